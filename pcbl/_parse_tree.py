@@ -109,6 +109,54 @@ class ToAst:
     def type(self, span, name):
         return ast.TypeRef(str(name), span=span)
 
+    # -- learners ------------------------------------------------------------------
+
+    def learner(self, span, name, *items):
+        return ast.Learner(str(name), tuple(items), span=span)
+
+    def feature(self, span, name, replicate, expr):
+        return ast.Feature(str(name), replicate, expr, span=span)
+
+    def learner_motor(self, span, name, replicate, *actions):
+        return ast.LearnerMotor(str(name), replicate, tuple(actions), span=span)
+
+    def action(self, span, name, *sends):
+        return ast.Action(str(name), tuple(s for s in sends if s is not None), span=span)
+
+    def action_send(self, span, target, value):
+        return ast.ActionSend(target, value, span=span)
+
+    def reward(self, span, expr):
+        return ast.Reward(expr, span=span)
+
+    def decide(self, span, cond):
+        return ast.Decide(cond, span=span)
+
+    def parameters(self, span, *items):
+        return ast.Parameters(tuple(items), span=span)
+
+    def parameter(self, span, name, value):
+        return ast.Parameter(str(name), value, span=span)
+
+    def partial_rule(self, span, view, *rest):
+        *command, stats = rest
+        return ast.PartialRuleDecl(view, tuple(command), stats, span=span)
+
+    def command_item(self, span, motor, index, action):
+        return ast.CommandItem(str(motor), index, str(action), span=span)
+
+    def statistics(self, span, *parts):
+        """``q Q e E i I``: the three names must be q, e, i in this order."""
+        names = [str(parts[k]) for k in (0, 2, 4)]
+        if names != ["q", "e", "i"]:
+            self.diagnostics.append(error(span, "a rule's statistics are written `q Q e E i I`, "
+                                                f"not `{' '.join(names)}`",
+                                          "e.g. `rule when f do m = a q 1.5 e 0.25 i 3`"))
+        return (parts[1], parts[3], parts[5])
+
+    def frozen(self, span):
+        return ast.Frozen(span=span)
+
     # -- behavior members ----------------------------------------------------------
 
     def input_decl(self, span, name, type_, default, combine):

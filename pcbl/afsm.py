@@ -606,4 +606,29 @@ def dump(program: AfsmProgram) -> str:
     for inh in program.inhibitions:
         out.append(f"inhibit {inh.instance}.{inh.output} by {inh.by_instance}.{inh.by_output} "
                    f"for {inh.duration}")
+    for spec in program.linked.learners:
+        out.append("")
+        out += _learner_lines(spec)
     return "\n".join(out) + "\n"
+
+
+def _learner_lines(spec) -> list[str]:
+    """A learner's arbiter: features, motors, parameters, and each hand-written partial
+    rule as the whenever rule it stands for (pcbl.learner_lowering)."""
+    from .learner_export import command_text, view_text
+    from .learner_spec import PARAMETER_FIELDS
+
+    mode = "frozen: rules used greedily" if spec.frozen else "learning"
+    out = [f"learner {spec.name} ({mode}; arbiter of instance {spec.name})"]
+    out += [f"  feature {k}: {name}" for k, name in enumerate(spec.features)]
+    out += [f"  motor {k}: {name} actions {' '.join(acts)}"
+            for k, (name, acts) in enumerate(spec.motors)]
+    config = spec.config()
+    out.append("  parameters " + " ".join(f"{name}={_value_text(getattr(config, f))}"
+                                          for name, f in PARAMETER_FIELDS.items()))
+    for r in spec.rules:
+        rule = r.rule()
+        out.append(f"  whenever {view_text(spec.features, rule)} propose "
+                   f"{command_text(spec.motors, rule)} q {rule.q!r} e {rule.e!r} i {rule.i}"
+                   f"{_line(r.span)}")
+    return out

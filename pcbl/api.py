@@ -252,6 +252,30 @@ class Session:
     def render_fault(self, fault: RuntimeFault) -> str:
         return render_fault(fault, self.program.linked.sources)
 
+    @property
+    def learners(self) -> dict[str, Any]:
+        """The :class:`pcbl.arbiter.Arbiter` of each learner block, by name (its
+        ``learner`` attribute is the :class:`~pcbl.learning.PartialRuleLearner`)."""
+        return dict(self.runtime.arbiters)
+
+    def learned_program(self, out_path: str) -> str:
+        """The program's learner file with the rules learned so far, frozen
+        (:func:`pcbl.learner_export.export`), its includes relative to ``out_path``."""
+        from .learner_export import export
+
+        linked = self.program.linked
+        specs = [s for s in linked.learners if s.name in self.runtime.arbiters]
+        if not specs:
+            raise ValueError(f"{linked.path} has no learner block")
+        elsewhere = sorted({s.span.path for s in specs} - {linked.path})
+        if elsewhere:
+            raise ValueError(f"the learners must be in {linked.path} itself, not in "
+                             + ", ".join(elsewhere))
+        text = linked.sources[linked.path].text
+        for spec in specs:
+            text = export(spec, self.runtime.arbiters[spec.name].learner, text, out_path)
+        return text
+
 
 def render_fault(fault: RuntimeFault, sources: dict[str, Source]) -> str:
     """gcc-style text of a run-time fault: location, message, source line, caret."""

@@ -478,8 +478,127 @@ class Layer:
     span: Span = _span()
 
 
+# ----------------------------------------------------------------------------
+# Learners (PCBL.md section 5)
+# ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Feature:
+    """``feature name[var in C] = expr``: a binary feature detector (section 5.1.1),
+    one per replication value (``in_air[3]``); the expression must be bool."""
+
+    name: str
+    replicate: ForClause | None
+    expr: Expr
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class ActionSend:
+    """``Step[leg].trigger <- true`` inside an action: a send on a wire to an input or
+    a motor of the robot."""
+
+    target: "PortRef | MotorRef"
+    value: Expr
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Action:
+    """``action name: send, send``: an elementary action (``m <- v``); no sends = idle."""
+
+    name: str
+    sends: tuple[ActionSend, ...]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class LearnerMotor:
+    """``motor name[var in C] { action ... }``: a virtual motor; its actions are
+    mutually incompatible (section 6.5.1)."""
+
+    name: str
+    replicate: ForClause | None
+    actions: tuple[Action, ...]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Reward:
+    """``reward = expr``: the reward of each slice (summed between decisions)."""
+
+    expr: Expr
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Decide:
+    """``decide when expr``: the slices in which the learner chooses actions."""
+
+    cond: Expr
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """``gamma = 0.2`` in ``parameters { .. }``."""
+
+    name: str
+    value: Expr
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Parameters:
+    items: tuple[Parameter, ...]
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class CommandItem:
+    """``step[1] = go``: motor (with its index) and action."""
+
+    motor: str
+    index: Expr | None
+    action: str
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class PartialRuleDecl:
+    """``rule when <view> do <command> q Q e E i I``: a partial rule w = (v, c) with its
+    statistics (section 6.2); ``command`` empty is TRUE_c (``do true``); ``stats`` is
+    None when not written (q = e = i = 0)."""
+
+    view: Expr
+    command: tuple[CommandItem, ...]
+    stats: "tuple[Expr, Expr, Expr] | None" = None
+    span: Span = _span()
+
+
+@dataclass(frozen=True)
+class Frozen:
+    """``frozen``: no learning; the rules are the whole controller, used greedily."""
+
+    span: Span = _span()
+
+
+LearnerItem = Union[Member, Feature, LearnerMotor, Reward, Decide, Parameters,
+                    PartialRuleDecl, Frozen]
+
+
+@dataclass(frozen=True)
+class Learner:
+    """``learner Name { items }``: a behavior whose actions the partial rule algorithm
+    chooses (PCBL.md section 5); ``items`` in source order."""
+
+    name: str
+    items: tuple[LearnerItem, ...]
+    span: Span = _span()
+
+
 Decl = Union[RobotDecl, Include, ConstDecl, DefDecl, SharedDecl, Layer, Behavior,
-             Connect, Inhibit]
+             Connect, Inhibit, Learner]
 
 
 @dataclass(frozen=True)

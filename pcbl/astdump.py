@@ -19,7 +19,9 @@ __all__ = ["dump"]
 _POSITIONED = (ast.RobotDecl, ast.Include, ast.ConstDecl, ast.DefDecl, ast.SharedDecl,
                ast.Layer, ast.Behavior, ast.Connect, ast.Inhibit, ast.InputDecl,
                ast.OutputDecl, ast.RegisterDecl, ast.TimerDecl, ast.MonostableDecl,
-               ast.OnStart, ast.Whenever, ast.Every)
+               ast.OnStart, ast.Whenever, ast.Every, ast.Learner, ast.Feature,
+               ast.LearnerMotor, ast.Action, ast.Reward, ast.Decide, ast.Parameters,
+               ast.PartialRuleDecl, ast.Frozen)
 
 #: How the two halves of a pair are labelled (If branches, map items).
 _PAIR_LABELS = {(ast.If, "branches"): ("cond", "body"), (ast.MapLit, "items"): ("key", "value")}

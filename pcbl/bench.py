@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -340,7 +341,7 @@ def simulator(slices: int = 20000, repeat: int = 3, terrain: str = "flat") -> di
     rates = [genghis.bench(slices, terrain=terrain) for _ in range(repeat)]
     return {"bench": "sim", "terrain": terrain, "slices": slices, "repeat": repeat,
             "slices_per_s": round(max(rates), 1), "us_per_slice": round(1e6 / max(rates), 2),
-            "goal_slices_per_s": SIM_GOAL}
+            "goal_slices_per_s": SIM_GOAL, "load_average": _load()}
 
 
 def genghis(slices: int = 2000, repeat: int = 3, terrain: str = "flat",
@@ -364,7 +365,17 @@ def genghis(slices: int = 2000, repeat: int = 3, terrain: str = "flat",
             "instances": len(program.instances), "slices": slices, "repeat": repeat,
             "slices_per_s": round(1 / best, 1), "us_per_slice": round(best * 1e6, 2),
             "goal_slices_per_s": GENGHIS_GOAL, "faults": len(session.faults),
-            "distance": round(summary["distance"], 3), "falls": summary["falls"]}
+            "distance": round(summary["distance"], 3), "falls": summary["falls"],
+            "load_average": _load()}
+
+
+def _load() -> float | None:
+    """The machine's 1-minute load average after the runs: above its number of cores,
+    other work was competing for them and the figures are low (None where unknown)."""
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):     # not on this platform
+        return None
 
 
 def format_genghis_report(report: dict[str, Any]) -> str:
@@ -375,18 +386,21 @@ def format_genghis_report(report: dict[str, Any]) -> str:
                 f"Genghis simulator, {report['terrain']} terrain")
     rate, goal = report["slices_per_s"], report["goal_slices_per_s"]
     lines = [f"{head}: {report['slices']} slices, best of {report['repeat']}",
-             f"  {rate:12.1f} slices/s   {report['us_per_slice']:10.2f} us/slice   "
-             f"(goal > {goal}: {'met' if rate > goal else 'NOT met'})"]
+             (f"  {rate:12.1f} slices/s   {report['us_per_slice']:10.2f} us/slice   "
+              f"(goal > {goal}: {'met' if rate > goal else 'NOT met'})")]
     if report["bench"] == "genghis":
         lines.append(f"  last run: distance {report['distance']:.1f}, falls {report['falls']}, "
                      f"faults {report['faults']}")
+    if report.get("load_average") is not None:
+        lines.append(f"  machine load average {report['load_average']:.2f} on "
+                     f"{os.cpu_count()} cores (the run itself counts about 1)")
     return "\n".join(lines)
 
 
 def format_report(report: dict[str, Any]) -> str:
     lines = [
-        f"scheduler benchmark: {report['instances']} behavior instances, "
-        f"{report['slices']} slices, best of {report['repeat']}",
+        (f"scheduler benchmark: {report['instances']} behavior instances, "
+         f"{report['slices']} slices, best of {report['repeat']}"),
         f"  pcbl                   {report['pcbl_us_per_slice']:10.2f} us/slice",
         f"  pcbl, tracing on       {report['pcbl_traced_us_per_slice']:10.2f} us/slice",
         f"  pcbl, JSONL trace      {report['pcbl_jsonl_trace_us_per_slice']:10.2f} us/slice",

@@ -102,6 +102,9 @@ class Checker:
         self.behaviors: dict[str, BehaviorInfo] = {}
         self.layers: list[str] = []
         self.wires: list[tuple[Any, str | None]] = []
+        self.learner_decls: list = []
+        """(ast.Learner, layer, BehaviorInfo) of each learner block (pcbl.learner_lowering)."""
+        self.learners: list = []
         self.robot: RobotSpec | None = None
         self.robot_decl: ast.RobotDecl | None = None
         self.env = ConstEnv(self.consts, self.defs)
@@ -139,13 +142,14 @@ class Checker:
     # -- the phases -------------------------------------------------------------
 
     def run(self, path: str, decls: list, sources: dict[str, Source]) -> LinkedProgram:
-        from . import rules, wiring
+        from . import learner_lowering, rules, wiring
 
         for decl in decls:
             self.declare(decl, None)
         self.check_constants()
         self.check_defs()
         self.check_shared()
+        learner_lowering.expand(self)
         for info in self.behaviors.values():
             self.where = info.decl.span
             rules.check_behavior(self, info)
@@ -161,6 +165,7 @@ class Checker:
             shared=dict(self.shared), shared_types=dict(self.shared_types),
             instances=tuple(instances), channels=tuple(channels),
             inhibitions=tuple(inhibitions), layers=tuple(self.layers), sources=dict(sources),
+            learners=tuple(self.learners),
             diagnostics=tuple(sorted(d for d in self.diagnostics if not d.is_error)))
 
     # -- declarations -----------------------------------------------------------
@@ -187,6 +192,10 @@ class Checker:
             self._behavior_decl(decl, layer)
         elif isinstance(decl, (ast.Connect, ast.Inhibit)):
             self.wires.append((decl, layer))
+        elif isinstance(decl, ast.Learner):
+            from .learner_lowering import declare
+
+            declare(self, decl, layer)
 
     def reserved(self, name: str, span: Span) -> bool:
         if name.startswith("__"):

@@ -17,6 +17,7 @@ import time
 import traceback
 from typing import Any, Sequence
 
+from . import learn_command
 from .source import PCBLError, RuntimeFault
 
 OK, ERRORS, USAGE, INTERNAL = 0, 1, 2, 3
@@ -56,9 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("file", metavar="FILE")
     run.add_argument("--sim", metavar="NAME",
                      help="simulator (default: the program's `robot`, else none)")
-    run.add_argument("--slices", type=_count, default=100, metavar="N",
-                     help="slices to run (default 100)")
-    run.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    run.add_argument("--slices", type=_count, default=None, metavar="N",
+                     help="slices to run (default 100, or the scenario's)")
+    run.add_argument("--seed", type=int, default=None, metavar="S",
+                     help="seed (default 0, or the scenario's seeds)")
     run.add_argument("--json", action="store_true",
                      help="print one JSON summary on stdout (log lines go to stderr)")
     run.add_argument("--trace", metavar="OUT.jsonl", help="write one JSON object per slice")
@@ -76,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "speed dashed (Figures 3.28-3.30; needs matplotlib)")
     run.add_argument("--terrain", metavar="NAME",
                      help="the simulator's terrain (the same as --option terrain=NAME)")
+    run.add_argument("--scenario", metavar="NAME",
+                     help="run a scenario and check it (`pcbl scenarios`); exit code 1 "
+                          "when its check fails")
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
                            "Genghis simulator alone, or the Genghis controller on it")
@@ -93,9 +98,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="genghis: the controller (default controllers/genghis/genghis.pcbl)")
     bench.add_argument("--json", action="store_true")
 
+    learn_command.add_parser(sub, _count)
     _add_experiment_parser(sub)
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
+    sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
     return parser
 
 
@@ -114,7 +121,7 @@ def _add_experiment_parser(sub) -> None:
         one = names.add_parser(name, help=experiment.summary, description=experiment.summary)
         docs = experiments.field_docs(experiment.parameters)
         for field in dataclasses.fields(experiment.parameters):
-            kind = type(field.default)
+            kind = _yes_no if isinstance(field.default, bool) else type(field.default)
             one.add_argument(experiments.option_name(field.name), dest=f"param_{field.name}",
                              type=kind, default=field.default,
                              metavar=field.name.upper(),
@@ -134,6 +141,17 @@ def _count(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must not be negative: {text}")
     return value
+
+
+def _yes_no(text: str) -> bool:
+    """An experiment's bool parameter: true/false, yes/no, on/off or 1/0 (argparse's
+    ``type=bool`` would take "false" for True)."""
+    word = text.strip().lower()
+    if word in ("true", "yes", "on", "1"):
+        return True
+    if word in ("false", "no", "off", "0"):
+        return False
+    raise argparse.ArgumentTypeError(f"not true or false: {text!r}")
 
 
 def parse_option(text: str) -> tuple[str, Any]:
@@ -292,8 +310,12 @@ def cmd_run(args) -> int:
     options = dict(parse_option(o) for o in args.option)
     if args.terrain is not None:
         options["terrain"] = args.terrain
+    if args.scenario is not None:
+        return _run_scenario(args, path, options)
     program = api.load(path)
     _print_warnings(program)
+    args.slices = _given(args.slices, 100)
+    args.seed = _given(args.seed, 0)
     if args.upto is not None:
         try:
             program = program.upto(args.upto)
@@ -334,6 +356,79 @@ def cmd_run(args) -> int:
         print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
     failed = result["fault"] is not None or (args.strict and session.faults)
     return ERRORS if failed else OK
+
+
+def _run_scenario(args, path: str, options: dict) -> int:
+    """``pcbl run FILE --scenario NAME``: the scenario's runs and their check
+    (:mod:`pcbl.scenarios`); ``--slices``, ``--seed``, ``--option`` and ``--upto``
+    override the scenario's, ``--plot`` draws the gait diagram of the first run."""
+    from . import api, scenarios
+
+    unsupported = [flag for flag, given in (("--trace", args.trace),
+                                            ("--plot-position", args.plot_position))
+                   if given]
+    if unsupported:
+        raise UsageError(f"{unsupported[0]} cannot be used with --scenario")
+    try:
+        scenario = scenarios.get(args.scenario)
+    except ValueError as exc:
+        raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+    if args.sim is not None and args.sim != scenario.sim:
+        raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, not {args.sim}")
+    if args.plot:
+        _check_matplotlib()
+    program = api.load(path)
+    _print_warnings(program)
+    try:
+        report = scenarios.run(program, scenario, slices=args.slices, options=options,
+                               seeds=None if args.seed is None else (args.seed,),
+                               upto=args.upto, strict=args.strict,
+                               log=lambda line: print(line, file=sys.stderr))
+    except (ValueError, TypeError) as exc:       # an unknown layer, option or input
+        raise UsageError(str(exc)) from None
+    for run in report.runs:
+        for fault in run.session.faults:
+            print(run.session.render_fault(fault), file=sys.stderr)
+    if args.plot:
+        first = report.runs[0]
+        _plot_gait([f.sensors for f in first.frames], args.plot,
+                   f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}")
+    print(json.dumps(report.to_json(), sort_keys=True) if args.json
+          else scenarios.format_report(report))
+    return OK if report.passed else ERRORS
+
+
+def cmd_scenarios(args) -> int:
+    from . import scenarios
+
+    for name, scenario in scenarios.SCENARIOS.items():
+        print(f"{name}: {scenario.summary}")
+    return OK
+
+
+def cmd_learn(args) -> int:
+    """``pcbl learn``: see :mod:`pcbl.learn_command`."""
+    from . import api
+
+    path = _readable(args.file)
+    program = api.load(path)
+    _print_warnings(program)
+    out = sys.stderr if args.json else sys.stdout
+    sim = args.sim or program.robot_name or "none"
+    options = dict(parse_option(o) for o in args.option)
+    try:
+        session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
+                                               args.out, lambda line: print(line, file=out))
+    except (ValueError, TypeError) as exc:   # no learner, unknown simulator, unwritable out
+        raise UsageError(str(exc)) from None
+    for fault in session.faults:
+        print(session.render_fault(fault), file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    else:
+        rules = ", ".join(f"{n}: {v['rules']} rules" for n, v in summary["learners"].items())
+        print(f"learned for {summary['slices']} slices ({rules}); wrote {args.out}")
+    return ERRORS if session.faults else OK
 
 
 def _open_output(path: str):
@@ -583,7 +678,9 @@ def _indices(values: tuple) -> str:
 
 
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
-            "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims}
+            "learn": cmd_learn,
+            "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
+            "scenarios": cmd_scenarios}
 
 
 if __name__ == "__main__":

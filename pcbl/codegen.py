@@ -28,6 +28,7 @@ from typing import Any, Callable
 
 from . import afsm, ast
 from .afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
+from .learner_spec import ARBITER_CALL
 from .limits import MAX_INT_BITS, MAX_VALUE_LENGTH
 from .model import MotorEnd
 from .source import PCBLError, Span, error
@@ -379,7 +380,8 @@ class _InstanceGen:
     def make(self, i: int) -> None:
         """``_make_<i>(...)``: binds the buffers and returns ``run(t, sensors)``."""
         em = self.em
-        em.line(0, f"def _make_{i}(S, OV, snd, SH, SHN, shw, log):")
+        arbiter = ", arb" if self.inst.name in self.g.learners else ""   # pcbl.arbiter
+        em.line(0, f"def _make_{i}(S, OV, snd, SH, SHN, shw, log{arbiter}):")
         em.line(1, f"def run(t, sensors):  # {safe(self.inst.name)}")
         for m in self.inst.machines:
             self.machine(m)
@@ -396,6 +398,7 @@ class _Generator:
         self.shared = {name: i for i, name in enumerate(linked.shared)}
         self.shared_types = linked.shared_types
         self.natives = linked.natives
+        self.learners = {spec.name for spec in linked.learners}
         self.motor_outputs: set[int] = set()
         self.outputs: list[tuple[str, str]] = []
 
@@ -404,6 +407,8 @@ class _Generator:
 
         if name in self.program.functions:
             return f"_f_{name}"
+        if name == ARBITER_CALL:
+            return "arb"
         if name in self.natives:
             self.em.globals[f"_n_{name}"] = self.natives[name]
             return f"_n_{name}"

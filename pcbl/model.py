@@ -102,6 +102,8 @@ class LinkedProgram:
     sources: dict[str, Source]
     diagnostics: tuple[Diagnostic, ...] = ()
     """Warnings of a program without errors."""
+    learners: tuple = ()
+    """:class:`pcbl.learner_spec.LearnerSpec` of each learner block (PCBL.md section 5)."""
 
     def instance(self, name: str) -> Instance:
         for inst in self.instances:

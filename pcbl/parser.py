@@ -38,8 +38,10 @@ __all__ = ["parse", "grammar_text", "keywords"]
 MAX_SYNTAX_ERRORS = 25
 
 #: Words that are both keywords and ordinary names (the normative example of PCBL.md
-#: declares ``input trigger`` and uses ``trigger kicked``).
-SOFT_KEYWORDS = frozenset({"trigger"})
+#: declares ``input trigger`` and uses ``trigger kicked``; the words of learner blocks
+#: are keywords only where a learner item can stand, so no existing program breaks).
+SOFT_KEYWORDS = frozenset({"trigger", "learner", "feature", "action", "reward", "decide",
+                           "parameters", "rule", "when", "do", "frozen"})
 
 _OPEN = {"LPAR": "(", "LSQB": "[", "LBRACE": "{"}
 _CLOSE = {"RPAR", "RSQB", "RBRACE"}

@@ -105,9 +105,23 @@ class Runtime:
         self._shared_next = list(self._shared)
         self._shared_written: list[int] = []
 
+    def _setup_arbiters(self) -> dict:
+        """One :class:`pcbl.arbiter.Arbiter` per learner block, each with its own
+        generator stream spawned from the seed (PCBL.md section 5)."""
+        specs = [s for s in self.compiled.afsm.linked.learners if s.name in self._index]
+        if not specs:
+            return {}
+        import numpy as np
+
+        from .arbiter import Arbiter
+
+        streams = np.random.default_rng(self.seed).spawn(len(specs))
+        return {s.name: Arbiter(s, rng) for s, rng in zip(specs, streams)}
+
     def _setup_instances(self) -> None:
         ns = self.compiled.namespace
         self._states: list[list] = []
+        self.arbiters = self._setup_arbiters()
         runs = []
         init_faults = []
         for i, name in enumerate(self._names):
@@ -117,9 +131,10 @@ class Runtime:
                 state = [None] * self.compiled.layouts[i].size
                 init_faults.append((i, exc))
             self._states.append(state)
+            extra = (self.arbiters[name],) if name in self.arbiters else ()
             runs.append(ns[f"_make_{i}"](state, self._values, self._sent.append,
                                          self._shared, self._shared_next,
-                                         self._shared_written.append, self._log))
+                                         self._shared_written.append, self._log, *extra))
         self._all_runs = tuple(runs)
         self._run_index = {id(r): i for i, r in enumerate(runs)}
         self._runs = self._all_runs

@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 from . import ast
 from .builtins import BUILTINS, ArgTypeError, Transform, arity_text
+from .learner_spec import ARBITER_CALL
 from .source import Diagnostic, Span, error, nearest_name
 from .values import type_name
 
@@ -259,6 +260,8 @@ class ExprTyper:
 
     def _Call(self, e: ast.Call):
         args = [self.type_of(a) for a in e.args]
+        if e.func == ARBITER_CALL:
+            return self._arbiter(e, args)
         if e.func in self.ctx.defs:
             d = self.ctx.defs[e.func]
             if len(args) != len(d.params):
@@ -274,6 +277,17 @@ class ExprTyper:
                             + list(self.ctx.natives) + list(ast.PREDICATES))
         return self._err(e.span, f"unknown function `{e.func}`",
                          f"did you mean `{near}`?" if near else None)
+
+    def _arbiter(self, e: ast.Call, args: list[str]) -> str:
+        """The generated call of a learner's arbiter (pcbl.learner_lowering):
+        ``__arbiter(decide, reward, feature, ...)``."""
+        wants = [("bool", "the `decide when` condition")] + [("float", "the reward")] \
+            + [("bool", "a feature")] * (len(args) - 2)
+        for arg, t, (want, what) in zip(e.args, args, wants):
+            if not compatible(want, t):
+                self._err(arg.span, f"{what} must be {'a number' if want == 'float' else want}, "
+                                    f"but this expression is {t}")
+        return "list"
 
     def _builtin(self, e, builtin, args) -> str:
         n = len(args)

@@ -12,13 +12,15 @@ limits.  The body moves only through what touches the ground:
   pressed into the ground carry its weight and balance its moments
   (:func:`sim2d.stability.equilibrium`); that fixes body height, pitch and roll,
   which feet touch (``contact``) and the share of the weight on each (``load``).
-  A leg raised while the feet still pressed can hold the body where it is leaves
-  the ground (a step).  When they cannot, the body settles onto the feet raised
-  less than ``settle``, sinking and tilting; tilting by more than ``tip_limit`` in
-  one slice is tipping over, a fall, and so is no support at all.  So lifting the
-  three legs of one side at once is a fall; lowering that side slowly rolls the
-  body.  The underside's corners are springs too when they reach the ground: the
-  body can rest on its belly (``belly``).
+  A leg raised more than ``settle`` above the ground leaves it (a step); the body
+  settles onto the feet less than that above the ground (pressed in, raised a
+  little, or in the air just above it), sinking and tilting.  Tilting by more than
+  ``tip_limit`` in one slice onto feet (or the underside) that did not carry before
+  is tipping over, a fall, and so is no support at all; the weight shifting among
+  feet that all stay down tilts the body too, as their springs give, but is no
+  fall.  So lifting the three legs of one side at once is a fall; lowering that
+  side slowly rolls the body.  The underside's corners are springs too when they
+  reach the ground: the body can rest on its belly (``belly``).
 * Horizontally, grounded feet do not slip: after the legs move, the body takes the
   rigid planar motion (translation and rotation) that best keeps the grounded feet
   where they are in the world (a least-squares, Kabsch fit).  Moving the grounded
@@ -33,12 +35,15 @@ equilibrium over them says which lift off; the body moves with the legs still do
 slip instead); the legs in the air move up, then forward or back (a swinging foot
 that meets a step edge or an obstacle stops there and reports ``collision``; one
 the body carries into an obstacle gives way back to the end of its workspace and
-then holds the body back), then down; the spring equilibrium over all feet gives
-the new contacts, loads, height, pitch and roll.  A fall sets ``fallen`` for that
-slice and counts in ``summary()["falls"]``; the robot recovers at once: the body is
-set level at its nominal ``height`` over the ground under it, every leg that can
-reach is put on the ground at its current x, and the targets are reset to that
-posture (a controller sees ``fallen`` and commands afresh).
+then holds the body back; each foot moves from where it really is, so one held
+back at a step face stays on its side of it), then down; the spring equilibrium
+over all feet gives the new contacts, loads, height, pitch and roll.  A fall sets
+``fallen`` for that slice and counts in ``summary()["falls"]``; the robot recovers
+at once: the body is set level at its nominal ``height`` over the ground under the
+feet that can reach it (not a hole's), every leg that can reach is put on the
+ground at its current x (where those cannot hold it, the body rests on its
+underside), and the targets are reset to that posture (a controller sees
+``fallen`` and commands afresh).
 
 Units are about a millimetre (Genghis II: body 400 x 150, legs about 100 long,
 clearance 80).  Timing profile (defaults): a raised leg lifts and advances a full
@@ -130,7 +135,8 @@ class GenghisOptions:
     seed: int = 0
     """Seed used when :meth:`Genghis.reset` gets none (terrain and posture)."""
     posture: str = "random"
-    """Initial posture: random advance positions of the feet, or neutral (all x = 0)."""
+    """Initial posture: random advance positions of the feet, neutral (all x = 0), or
+    released (x = 0, put down as if the ground were flat: see ``_set_down``)."""
     x_min: float = -50.0
     """Rearmost foot advance relative to the hip."""
     x_max: float = 50.0
@@ -170,16 +176,17 @@ class GenghisOptions:
     pushes the body up: without a height balance the body drifts upward on rough
     ground (section 3.5.2, ground accommodation)."""
     settle: float = 20.0
-    """When the feet still pressed into the ground cannot hold the body, it sinks
-    onto the grounded feet raised less than this above the ground; feet raised
-    further have lifted off."""
+    """The body settles onto the feet less than this above the ground under it (a
+    foot raised a little, or one in the air just above the ground, carries again
+    if the body sinks or tilts onto it); feet raised further have lifted off."""
     contact_miss: float = 0.0
     """Probability that a foot on the ground reads ``contact`` false in a slice (its
     ``load`` reads 0 too), as Genghis II's force sensing occasionally missed ground
     contact (Figure 3.24, mark C).  Drawn from a generator seeded by ``reset``."""
     tip_limit: float = 0.05
     """Largest change of the body's slope (pitch and roll, about radians) in one
-    slice that is a settling of the body onto its feet rather than a fall."""
+    slice onto feet that did not carry before that is a settling of the body onto
+    its feet rather than a fall."""
     whisker_reach: float = 260.0
     """How far ahead of the body centre the whisker tips are."""
     whisker_offset: float = 60.0
@@ -240,8 +247,8 @@ class Genghis:
         if options.feature_side not in ("left", "right"):
             raise ValueError(f"genghis option 'feature_side' is left or right, "
                              f"got {options.feature_side!r}")
-        if options.posture not in ("random", "neutral"):
-            raise ValueError(f"genghis option 'posture' is random or neutral, "
+        if options.posture not in ("random", "neutral", "released"):
+            raise ValueError(f"genghis option 'posture' is random, neutral or released, "
                              f"got {options.posture!r}")
         if not (options.x_min < options.x_max and options.z_min < options.z_max):
             raise ValueError("genghis workspace needs x_min < x_max and z_min < z_max")
@@ -292,7 +299,7 @@ class Genghis:
         self.steps = [0] * 6
         self.collisions = 0
         self.slip = 0.0
-        self._set_down()
+        self._set_down(o.posture == "released")
         self.tx = self.x[:]
         self.tz = self.z[:]
         self._last = [None] * 6
@@ -307,22 +314,30 @@ class Genghis:
         c, s = math.cos(th), math.sin(th)
         return X + c * u - s * v, Y + s * u + c * v
 
-    def _set_down(self) -> None:
+    def _set_down(self, released: bool = False) -> None:
         """Body level at its nominal height over the ground under it, and every leg
-        that can reach put on the ground at its current x (reset and recovery)."""
+        that can reach put on the ground at its current x (reset and recovery).
+        ``released`` (posture=released): the body level at its nominal height over
+        the ground under its centre, as if the ground were flat, each foot ``height``
+        below it or on higher ground; a foot over lower ground hangs in the air
+        (section 3.7.2: the robot released on an uneven surface)."""
         o = self.options
         feet = [self._foot_world(i, self.x[i], self.pose) for i in range(6)]
         ground = [self.terrain.height(fx, fy) for fx, fy in feet]
-        h = sum(ground) / 6 + o.height
-        lo = max(g - o.z_max for g in ground)
-        hi = min(g - o.z_min for g in ground)
-        if lo <= hi:
-            h = clamp(h, lo, hi)
-        self.z = [clamp(g - h, o.z_min, o.z_max) for g in ground]
+        if released:
+            h = self.terrain.height(self.pose[0], self.pose[1]) + o.height
+            self.z = [clamp(max(g - h, -o.height), o.z_min, o.z_max) for g in ground]
+        else:
+            h = self._rest_height(ground)
+            self.z = [clamp(g - h, o.z_min, o.z_max) for g in ground]
         reach = [i for i in range(6) if ground[i] - self.z[i] >= h - 1e-9]
         us = [self.hip_u[i] + self.x[i] for i in range(6)]
         rs = [ground[i] - self.z[i] for i in range(6)]
-        found = equilibrium(reach, reach, us, self.hip_v, rs, o.compliance)
+        # the same equilibrium a slice finds (underside included), so the robot is
+        # set down at rest and does not tip over again at once
+        found = self._solve(reach, reach, us, list(self.hip_v), rs, self.pose)
+        if found is None and not released:  # the feet cannot hold it: it rests on its underside
+            found, reach, rs = self._set_on_belly(ground, us)
         if found is None:          # resting on what reaches: level, equal shares
             plane, active = (h, 0.0, 0.0), reach
             share = 1.0 / len(reach) if reach else 0.0
@@ -334,6 +349,37 @@ class Genghis:
         self.contact = [i in active for i in range(6)]
         self.anchor = feet
         self.ground = ground
+
+    def _set_on_belly(self, ground, us):
+        """The body lowered onto the highest ground under its underside, the legs
+        that reach on the ground: (equilibrium or None, legs that reach, rs)."""
+        o = self.options
+        X, Y, th = self.pose
+        c, s = math.cos(th), math.sin(th)
+        h = max(self.terrain.height(X + c * u - s * v, Y + s * u + c * v)
+                for u, v in self.belly_uv)
+        self.z = [clamp(g - h, o.z_min, o.z_max) for g in ground]
+        reach = [i for i in range(6) if ground[i] - self.z[i] >= h - 1e-9]
+        rs = [ground[i] - self.z[i] for i in range(6)]
+        us, vs = list(us), list(self.hip_v)
+        belly = self._belly_points(self.pose, us, vs, rs, (h, 0.0, 0.0))
+        found = equilibrium(reach + belly, reach + belly, us, vs, rs, o.compliance)
+        return found, reach, rs
+
+    def _rest_height(self, ground) -> float:
+        """The body's height at rest: nominal over the mean ground under the feet,
+        within reach of all of them; where that is impossible (a foot over a hole),
+        over the ground of the others, leaving out the lowest feet (three remain)."""
+        o = self.options
+        standing = sorted(ground, reverse=True)
+        while True:
+            h = sum(standing) / len(standing) + o.height
+            lo, hi = standing[0] - o.z_max, standing[-1] - o.z_min
+            if lo <= hi:
+                return clamp(h, lo, hi)
+            if len(standing) == 3:
+                return h
+            standing.pop()
 
     def _set_loads(self, plane, active, us, rs) -> None:
         h, p, q = plane
@@ -367,8 +413,8 @@ class Genghis:
         found, pressed = self._lift_off(grounded, us, vs, rs, old_pose)
         if found is None:
             return self._fall(x, z, [i for i in pressed if i < 6], us, old_pose)
-        plane, support = found
-        support = [i for i in support if i < 6]
+        plane, carrying = found
+        support = [i for i in carrying if i < 6]
         for i in range(6):
             if was[i] and i not in support:   # lifted off: it swings from where it was
                 x[i] = old_x[i]
@@ -376,18 +422,18 @@ class Genghis:
         # The body follows the supporting feet; the legs in the air swing.
         self.pose = self._fit(support, x, old_x)
         bumped = self._bump(support, x, plane, old_pose)
-        self._swing(x, z, support, plane, old_x, old_pose, was)
+        stopped = self._swing(x, z, support, plane, old_x, was)
 
         # All feet: contacts, loads, height, pitch and roll.
         us = [self.hip_u[i] + x[i] for i in range(6)]
         vs = list(self.hip_v)
-        feet, ground = self._feet(support, us, vs)
+        feet, ground = self._feet(support, us, vs, stopped)
         rs = [ground[i] - z[i] for i in range(6)]
         h, p, q = plane
         active = [i for i in range(6)
                   if i in support or rs[i] - h - p * us[i] - q * vs[i] > 0.0]
-        found = self._solve(list(range(6)), active, us, vs, rs, self.pose)
-        if found is None or self._tipped(found[0], plane):
+        found = self._solve(list(range(6)), active, us, vs, rs, self.pose, plane)
+        if found is None or self._tipped(found, plane, carrying):
             return self._fall(x, z, active, us, old_pose)
         plane, active = found
         self.belly = bumped or active[-1] >= 6
@@ -429,37 +475,45 @@ class Genghis:
         return x, z
 
     def _lift_off(self, grounded, us, vs, rs, pose):
-        """The support after the grounded legs moved.  If the feet still pressed into
-        the ground hold the body where it is, the others have lifted off; otherwise
-        the body settles onto the feet less than ``settle`` above the ground, and
-        settling by a tilt over ``tip_limit`` is a fall (None).  Returns (found,
-        pressed)."""
+        """The support after the grounded legs moved: the spring equilibrium over the
+        feet less than ``settle`` above the ground where the body is (a leg raised
+        further has lifted off; one raised less, or one in the air just above the
+        ground, carries if the body settles onto it).  Tipping over onto feet that
+        did not carry (:meth:`_tipped`) is a fall (None).  Returns (found, the
+        grounded feet still pressed in where the body is)."""
         h, p, q = self.plane
-        grounded = grounded + self._belly_points(pose, us, vs, rs, self.plane)
-        pressed = [i for i in grounded if rs[i] - h - p * us[i] - q * vs[i] > 0.0]
-        found = equilibrium(pressed, pressed, us, vs, rs, self.options.compliance)
-        if found is None:
-            settle = self.options.settle
-            near = [i for i in grounded if h + p * us[i] + q * vs[i] - rs[i] <= settle]
-            found = self._solve(near, [i for i in near if i < 6], us, vs, rs, pose)
-            if found is not None and self._tipped(found[0], self.plane):
-                found = None
+        belly = self._belly_points(pose, us, vs, rs, self.plane)
+        pressed = [i for i in grounded + belly if rs[i] - h - p * us[i] - q * vs[i] > 0.0]
+        settle = self.options.settle
+        near = [i for i in [*range(6), *belly] if h + p * us[i] + q * vs[i] - rs[i] <= settle]
+        found = self._solve(near, near, us, vs, rs, pose)
+        carrying = grounded + (belly if self.belly else [])
+        if found is not None and self._tipped(found, self.plane, carrying):
+            found = None
         return found, pressed
 
-    def _tipped(self, plane, before) -> bool:
-        """Whether going from ``before`` to ``plane`` tilts the body by more than
-        ``tip_limit`` (tipping over rather than settling)."""
+    def _tipped(self, found, before, carrying) -> bool:
+        """Whether the equilibrium ``found`` (plane, support) tips the body over from
+        the plane ``before``: it tilts it by more than ``tip_limit`` onto support that
+        did not carry (``carrying``: the feet and underside points that did).  The
+        weight shifting among feet that stay down is no fall."""
+        plane, support = found
+        if set(support) <= set(carrying):
+            return False
         return math.hypot(plane[1] - before[1], plane[2] - before[2]) > self.options.tip_limit
 
-    def _solve(self, candidates, active, us, vs, rs, pose):
+    def _solve(self, candidates, active, us, vs, rs, pose, before=None):
         """The spring equilibrium, with the body's underside as extra candidates
-        when the result puts it near the ground."""
+        when the result (or, if the feet alone cannot hold the body, the plane
+        ``before`` it) puts it near the ground."""
         c = self.options.compliance
         found = equilibrium(candidates, active, us, vs, rs, c)
-        if found is not None and len(us) == 6 and self._low(found[0]):
-            belly = self._belly_points(pose, us, vs, rs, found[0])
+        near = found[0] if found is not None else before
+        if near is not None and len(us) == 6 and self._low(near):
+            belly = self._belly_points(pose, us, vs, rs, near)
             if belly:
-                found = equilibrium(candidates + belly, found[1], us, vs, rs, c)
+                guess = found[1] if found is not None else active + belly
+                found = equilibrium(candidates + belly, guess, us, vs, rs, c)
         return found
 
     def _low(self, plane) -> bool:
@@ -467,9 +521,10 @@ class Genghis:
         h, p, q = plane
         return h - abs(p) * self.half_length - abs(q) * self.half_width <= self.terrain.highest
 
-    def _feet(self, support, us, vs):
+    def _feet(self, support, us, vs, stopped):
         """World positions of the feet and the ground heights under them: the
-        supporting feet where they stand, the others under the moved body."""
+        supporting feet where they stand, the feet ``stopped`` against ground in
+        their way where they stopped, the others under the moved body."""
         X, Y, th = self.pose
         c, s = math.cos(th), math.sin(th)
         feet, ground = list(self.anchor), list(self.ground)
@@ -477,7 +532,7 @@ class Genghis:
         for i in range(6):
             if i not in support:
                 u, v = us[i], vs[i]
-                feet[i] = fx, fy = X + c * u - s * v, Y + s * u + c * v
+                feet[i] = fx, fy = stopped.get(i) or (X + c * u - s * v, Y + s * u + c * v)
                 ground[i] = height(fx, fy)
         return feet, ground
 
@@ -582,51 +637,50 @@ class Genghis:
         self.anchor = anchors
         return pose
 
-    def _swing(self, x, z, support, plane, old_x, old_pose, was) -> None:
+    def _swing(self, x, z, support, plane, old_x, was) -> dict[int, tuple[float, float]]:
         """Legs in the air: horizontally at their raised height (stopping at an
-        obstacle), then down."""
+        obstacle), then down.  Each foot moves from where it is in the world (its
+        anchor: where it stood, if it has just left the ground, or where the last
+        slice left it) to where its leg and the moved body put it, so a foot held
+        back at a step face, or one that unloads against it, is not put inside the
+        ground beyond.  Returns the world positions of the feet that stopped."""
         o = self.options
         h, p, q = plane
         speed = o.swing_speed
         X, Y, th = self.pose
         c, s = math.cos(th), math.sin(th)
-        X0, Y0, th0 = old_pose
-        c0, s0 = math.cos(th0), math.sin(th0)
         hip_u, hip_v, highest = self.hip_u, self.hip_v, self.terrain.highest
+        stopped = {}
         for i in range(6):
             if i in support:
                 continue
             x[i] = approach(old_x[i], self.tx[i], speed, speed)
             u, v = hip_u[i] + x[i], hip_v[i]
+            fx, fy = X + c * u - s * v, Y + s * u + c * v
             height = h + p * u + q * v + z[i]
             alpha = None
             if height < highest:
-                if was[i]:                 # it lifts off from where its foot stood
-                    x0, y0 = self.anchor[i]
-                else:
-                    u0 = hip_u[i] + old_x[i]
-                    x0, y0 = X0 + c0 * u0 - s0 * v, Y0 + s0 * u0 + c0 * v
-                x1, y1 = X + c * u - s * v, Y + s * u + c * v
-                alpha = self.terrain.sweep(x0, y0, x1, y1, height)
+                x0, y0 = self.anchor[i]
+                alpha = self.terrain.sweep(x0, y0, fx, fy, height)
             if alpha is not None:
                 self.collision[i] = True
                 self.collisions += 1
-                length = math.hypot(x1 - x0, y1 - y0)
+                length = math.hypot(fx - x0, fy - y0)
                 back = min(alpha, _BACKOFF / length) if length > 0 else 0.0
-                px = x0 + (alpha - back) * (x1 - x0)
-                py = y0 + (alpha - back) * (y1 - y0)
-                wanted = c * (px - X) + s * (py - Y) - hip_u[i]
+                fx = x0 + (alpha - back) * (fx - x0)
+                fy = y0 + (alpha - back) * (fy - y0)
+                stopped[i] = fx, fy
+                wanted = c * (fx - X) + s * (fy - Y) - hip_u[i]
                 x[i] = clamp(wanted, o.x_min, o.x_max)
                 if x[i] != wanted:    # the leg cannot give way: it holds the body back
                     X, Y = self._hold_back(support, x, x[i] - wanted)
             if self.tz[i] < z[i] and not was[i]:   # a lifted-off leg has moved already
                 z[i] = max(self.tz[i], z[i] - o.descent_speed)
                 if o.touchdown_stop:
-                    u = hip_u[i] + x[i]
-                    fx, fy = X + c * u - s * v, Y + s * u + c * v
                     lowest = self.terrain.height(fx, fy) - 0.5 * o.compliance \
-                        - (h + p * u + q * v)
+                        - (h + p * (hip_u[i] + x[i]) + q * v)
                     z[i] = max(z[i], min(lowest, z[i] + o.descent_speed))
+        return stopped
 
     def _fall(self, x, z, support, us, old_pose) -> dict[str, Any]:
         """No support holds the body: count the fall, then set the robot down."""
@@ -650,8 +704,7 @@ class Genghis:
         mid = 0.5 * (th + old_pose[2])
         self.odometry += (X - old_pose[0]) * math.cos(mid) + (Y - old_pose[1]) * math.sin(mid)
         self.slices += 1
-        if self.margin < self.min_margin:
-            self.min_margin = self.margin
+        self.min_margin = min(self.min_margin, self.margin)
         return self._sensors()
 
     # -- sensors -----------------------------------------------------------------

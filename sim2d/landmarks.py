@@ -38,9 +38,17 @@ and is an assumption where the text is silent):
   drawn from the environment's seeded generator.
 * A trial that has not reached the goal after ``max_steps`` steps is truncated
   (the dissertation runs each trial "until the goal is reached", line 4500).
+
+Checked against section 6.3 (lines 4361-4606): ten detectors in the text's order, water
+always on, four random; seven areas with distinct relevant landmarks; two motors of
+three actions, nine combinations; blocked moves (lake, border) stay; reward 100 only
+on reaching the goal, which ends the trial; every trial starts in the den; the
+optimal path of Table 6.1 takes three steps and (-, N) from A4 is worth 81.  The
+learner's parameters are :class:`~pcbl.learning.PartialRuleConfig`'s defaults.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,17 +157,25 @@ class LandmarkNavigation:
         return obs
 
 
-def run_trials(env: LandmarkNavigation, learner, trials: int, *, seed: int) -> list[int]:
-    """Run ``trials`` learning trials from the den; return the steps each one took."""
+def run_trials(env: LandmarkNavigation, learner, trials: int, *, seed: int,
+               on_step: Callable[[int, dict[str, Any], np.ndarray, float], None] | None = None) -> list[int]:
+    """Run ``trials`` learning trials from the den; return the steps each one took.
+
+    ``on_step(trial, info, action, reward)``, if given, sees every step after the
+    environment moved and before the learner learns from it (``info`` is the state the
+    action was chosen in), so the learner still holds the evaluation that chose it."""
     steps = []
-    obs, _ = env.reset(seed=seed)
-    for _ in range(trials):
-        obs, _ = env.reset()
+    env.reset(seed=seed)
+    for trial in range(trials):
+        obs, info = env.reset()
         n = 0
         while True:
             a = learner.act(obs)
-            obs, r, term, trunc, _ = env.step(a)
+            obs, r, term, trunc, after = env.step(a)
+            if on_step is not None:
+                on_step(trial, info, a, r)
             learner.learn(r, obs, term, trunc)
+            info = after
             n += 1
             if term or trunc:
                 break

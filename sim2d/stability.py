@@ -26,27 +26,27 @@ NO_SUPPORT_MARGIN = -1000.0
 """The margin with no foot on the ground (more negative than any real distance)."""
 
 
-def _cross(o: Point, a: Point, b: Point) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
 def convex_hull(points: list[Point]) -> list[Point]:
     """The hull's vertices counter-clockwise, collinear points dropped
     (Andrew's monotone chain)."""
     pts = sorted(set(points))
     if len(pts) <= 2:
         return pts
-    lower: list[Point] = []
+    return _chain(pts)[:-1] + _chain(reversed(pts))[:-1]
+
+
+def _chain(pts) -> list[Point]:
+    """One half of the monotone chain: the points that turn left (counter-clockwise)."""
+    chain: list[Point] = []
     for p in pts:
-        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[Point] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
+        px, py = p
+        while len(chain) >= 2:
+            (ox, oy), (ax, ay) = chain[-2], chain[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0:
+                break
+            chain.pop()
+        chain.append(p)
+    return chain
 
 
 def _segment_distance(p: Point, a: Point, b: Point) -> float:
@@ -66,10 +66,12 @@ def stability_margin(feet: list[Point], cog: Point = (0.0, 0.0)) -> float:
         return -math.hypot(cog[0] - hull[0][0], cog[1] - hull[0][1])
     if len(hull) == 2:
         return -_segment_distance(cog, hull[0], hull[1])
+    cx, cy = cog
     edges = list(zip(hull, hull[1:] + hull[:1]))
-    inside = all(_cross(a, b, cog) >= 0 for a, b in edges)
-    if inside:
-        return min(_cross(a, b, cog) / math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in edges)
+    sides = [(bx - ax) * (cy - ay) - (by - ay) * (cx - ax) for (ax, ay), (bx, by) in edges]
+    if min(sides) >= 0:     # the COG is left of (inside) every edge
+        return min(side / math.hypot(bx - ax, by - ay)
+                   for side, ((ax, ay), (bx, by)) in zip(sides, edges))
     return -min(_segment_distance(cog, a, b) for a, b in edges)
 
 
@@ -94,7 +96,6 @@ def support_plane(active, us, vs, rs, sag):
     foot i if the foot just touched the ground (ground height minus the leg's z);
     the load on foot i is ``(rs[i] - plane at i) / sag``.  None when singular
     (fewer than three feet, or feet on a line)."""
-    n = len(active)
     su = sv = suu = suv = svv = sr = sru = srv = 0.0
     for i in active:
         u = us[i]
@@ -108,6 +109,13 @@ def support_plane(active, us, vs, rs, sag):
         sr += r
         sru += r * u
         srv += r * v
+    return _solve_plane(len(active), (su, sv, suu, suv, svv, sr, sru, srv), sag)
+
+
+def _solve_plane(n, sums, sag):
+    """:func:`support_plane` from the ``sums`` over its ``n`` feet of u, v, u*u, u*v,
+    v*v, r, r*u and r*v (Cramer's rule on the 3x3 normal equations)."""
+    su, sv, suu, suv, svv, sr, sru, srv = sums
     sr -= sag
     c00 = suu * svv - suv * suv
     c01 = sv * suv - su * svv
@@ -181,16 +189,41 @@ def _newton(candidates, active, us, vs, rs, sag):
 def _enumerate(candidates, us, vs, rs, sag):
     """The equilibrium by trying every support of three or more candidates, for the
     rare cases the Newton iteration cannot finish: by convexity at most one support
-    is consistent (its plane presses exactly its own feet)."""
+    is consistent (its plane presses exactly its own feet).
+
+    Supports are tried in the order of their bit masks over ``candidates``; the sums
+    of a mask are those of the mask without its highest bit plus that foot's terms,
+    the very additions :func:`support_plane` makes in the same order, so each plane
+    is its plane bit for bit, at about half the cost (a search that finds no support,
+    a fall, tries them all)."""
     candidates = list(candidates)
     n = len(candidates)
     if n > 12:
         return None
+    feet = [(us[i], vs[i], rs[i]) for i in candidates]
+    sums = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+    counts = [0]
     for mask in range(1, 1 << n):
-        if bin(mask).count("1") < 3:
+        top = mask.bit_length() - 1
+        rest = mask ^ (1 << top)
+        u, v, r = feet[top]
+        su, sv, suu, suv, svv, sr, sru, srv = sums[rest]
+        s = (su + u, sv + v, suu + u * u, suv + u * v, svv + v * v, sr + r, sru + r * u,
+             srv + r * v)
+        sums.append(s)
+        count = counts[rest] + 1
+        counts.append(count)
+        if count < 3:
             continue
-        active = [candidates[k] for k in range(n) if mask >> k & 1]
-        plane = support_plane(active, us, vs, rs, sag)
-        if plane is not None and _pressed(candidates, plane, us, vs, rs) == active:
-            return plane, active
+        plane = _solve_plane(count, s, sag)
+        if plane is None:
+            continue
+        h, p, q = plane
+        bit = 1
+        for u, v, r in feet:        # does it press exactly its own feet?
+            if (r - h - p * u - q * v > 0.0) != (mask & bit != 0):
+                break
+            bit <<= 1
+        else:
+            return plane, [candidates[k] for k in range(n) if mask >> k & 1]
     return None

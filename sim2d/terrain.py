@@ -16,22 +16,30 @@ units as the robot, about 1 mm):
 ``hole``      a hole of ``depth`` and ``length`` under the left (or right) track.
 ``obstacle``  a block of ``height`` at the left (or right) side only (Figure 3.25).
 
-Geometry and queries.  Each band's profile is also a pymunk 7 ``Space`` of static
-``Segment`` s (tops and vertical edges of the profile), built lazily, and the
-question "does a swinging foot, moving horizontally at height z, hit a step edge?"
-is a ``Space.segment_query_first`` along the foot's path (:meth:`Terrain.sweep`).
+Geometry and queries.  Each band's profile is also pymunk 7 ``Space`` s of static
+``Segment`` s (a face at each edge where the height changes), built lazily stretch
+by stretch, and the question "does a swinging foot, moving horizontally at height z,
+run into a step face?" is a ``Space.segment_query_first`` along the foot's path
+(:meth:`Terrain.sweep`).  A foot runs into a face where the ground rises in its
+way above both z and the ground it comes from: a foot below the surface of its cell
+(pressed in by its leg's compliance) is at that surface, as its leg gives, so it
+meets a face rising above the surface and nothing else.  So each face reaches down
+to the bottom of the world, and is in the ``ShapeFilter`` category of the direction
+in which the ground rises across it; a query sees only the faces rising its way.
 The foot-below-ground question ("how high is the ground under this foot?") is
 asked six times per slice and is answered analytically by a bisection over the
 same breakpoints (``bisect.bisect_right``, ~0.2 us) instead of a vertical pymunk
-ray (~5 us), to keep the simulator above 20,000 slices/s; tests check that both
-agree.  Turning robots cross bands; a sweep is checked in the band of its end
-point, an approximation good for paths much shorter than a band is wide.
+ray (~5 us), to keep the simulator above 20,000 slices/s; tests check the faces
+against a walk over the same breakpoints.  Turning robots cross bands; a sweep is
+split where it crosses a band edge and meets the side of the new band's ground there
+when that is higher.
 """
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 import pymunk
@@ -39,10 +47,22 @@ import pymunk
 TERRAINS = ("flat", "abrupt", "step", "hole", "obstacle")
 
 _FAR = 1.0e5
-"""Half-length of the pymunk geometry beyond a profile's last breakpoint."""
+"""How far down the faces of the pymunk geometry reach (the bottom of the world)."""
+_STRETCH = 480.0
+"""Length of x laid out as one pymunk space, on first use (16 abrupt cells): a new
+terrain pays only for the stretches its robot's feet sweep through."""
 _SKIM = 1.0e-6
-"""A sweep runs this far above the foot, so a foot resting on a top does not hit it."""
-_FILTER = pymunk.ShapeFilter()
+"""A sweep runs this far above the foot, so a foot resting on ground of its own height
+does not run into it."""
+_RISES_RIGHT = 0b01
+"""Category of a face where the ground is higher on its +x side."""
+_RISES_LEFT = 0b10
+"""Category of a face where the ground is higher on its -x side."""
+_FACE = {True: pymunk.ShapeFilter(categories=_RISES_RIGHT),
+         False: pymunk.ShapeFilter(categories=_RISES_LEFT)}
+"""The filter of a face rising in +x (True) or in -x."""
+_AHEAD = {True: pymunk.ShapeFilter(mask=_RISES_RIGHT), False: pymunk.ShapeFilter(mask=_RISES_LEFT)}
+"""The query filter of a sweep in +x (True) or -x: the faces it can run into."""
 
 
 @dataclass
@@ -58,7 +78,10 @@ class Profile:
     heights: list[float]
     period: float | None = None
     highest: float = field(init=False)
-    _space: pymunk.Space | None = field(default=None, init=False, repr=False)
+    _faces: list[tuple[float, float, float]] | None = field(default=None, init=False,
+                                                             repr=False)
+    _spaces: dict[int, pymunk.Space | None] = field(default_factory=dict, init=False,
+                                                    repr=False)
 
     def __post_init__(self) -> None:
         if len(self.heights) != len(self.edges) + 1:
@@ -72,48 +95,90 @@ class Profile:
             x %= self.period
         return self.heights[bisect_right(self.edges, x)]
 
-    def space(self) -> pymunk.Space:
-        """The profile as static pymunk segments (built on first use)."""
-        if self._space is None:
-            self._space = _profile_space(self)
-        return self._space
+    def faces(self) -> list[tuple[float, float, float]]:
+        """(x, ground before, ground after) at each edge where the height changes, in
+        order; a periodic profile laid out over two periods, so a sweep shifted into
+        the first period may run on into the second."""
+        if self._faces is None:
+            edges, heights = self.edges, self.heights
+            if self.period is not None:
+                p = self.period
+                edges, heights = edges + [p] + [e + p for e in edges], heights + heights
+            self._faces = [(x, h, after) for x, (h, after) in zip(edges, pairwise(heights))
+                           if after != h]
+        return self._faces
+
+    def space(self, stretch: int) -> pymunk.Space | None:
+        """The faces on [stretch, stretch + 1) x :data:`_STRETCH` as static pymunk
+        segments (built on first use), or None where there are none."""
+        if stretch not in self._spaces:
+            self._spaces[stretch] = _faces_space(self.faces(), stretch * _STRETCH,
+                                                 (stretch + 1) * _STRETCH)
+        return self._spaces[stretch]
 
     def sweep(self, x0: float, x1: float, z: float) -> float | None:
         """The first x on the way from ``x0`` to ``x1`` (at height ``z``) where the
-        ground rises above ``z``, or None when the path is clear."""
+        foot runs into a face (the ground rising in its way above ``z`` and above the
+        ground before the face), or None when the path is clear."""
         if self.highest <= z or x0 == x1:
             return None
+        level = z + _SKIM
+        rightward = x1 > x0
+        if not rightward and self._rises_at(x0, level, rightward):
+            return x0       # on the edge, so in the cell after it, and against the face
         shift = 0.0
         if self.period is not None:
             shift = math.floor(min(x0, x1) / self.period) * self.period
-        hit = self.space().segment_query_first(
-            (x0 - shift, z + _SKIM), (x1 - shift, z + _SKIM), 0.0, _FILTER)
-        return None if hit is None else hit.point.x + shift
+        start, end = (x0 - shift, level), (x1 - shift, level)
+        first, last = math.floor(start[0] / _STRETCH), math.floor(end[0] / _STRETCH)
+        for stretch in range(first, last + 1) if rightward else range(first, last - 1, -1):
+            space = self.space(stretch)
+            if space is None:
+                continue
+            hit = space.segment_query_first(start, end, 0.0, _AHEAD[rightward])
+            if hit is not None and hit.alpha == 0.0:     # a face at x0, decided above
+                later = [hit for hit in space.segment_query(start, end, 0.0, _AHEAD[rightward])
+                         if hit.alpha > 0.0]
+                hit = min(later, key=lambda hit: hit.alpha) if later else None
+            if hit is not None:
+                return hit.point.x + shift
+        return x1 if self._rises_at(x1, level, rightward) else None   # pymunk misses it
+
+    def _rises_at(self, x: float, level: float, rightward: bool) -> bool:
+        """Whether ``x`` is exactly an edge where the ground rises, in the direction of
+        motion, above ``level`` and above the ground before the edge."""
+        if self.period is not None:
+            x %= self.period
+        k = bisect_left(self.edges, x)
+        if k < len(self.edges) and self.edges[k] == x:
+            left, right = self.heights[k], self.heights[k + 1]
+        elif self.period is not None and x == 0.0:
+            left, right = self.heights[-1], self.heights[0]
+        else:
+            return False
+        near, beyond = (left, right) if rightward else (right, left)
+        return beyond > max(level, near)
 
 
-def _profile_space(profile: Profile) -> pymunk.Space:
-    """Tops and rising/falling edges of a profile as segments on the static body.
-
-    A periodic profile is laid out over two periods, so a sweep shifted into the
-    first period may run on into the second."""
-    if profile.period is not None:
-        p = profile.period
-        edges = profile.edges + [p] + [e + p for e in profile.edges]
-        heights = profile.heights + profile.heights
-        lo, hi = 0.0, 2 * p
-    else:
-        edges, heights = profile.edges, profile.heights
-        lo = (edges[0] if edges else 0.0) - _FAR
-        hi = (edges[-1] if edges else 0.0) + _FAR
+def _faces_space(faces, lo: float, hi: float) -> pymunk.Space | None:
+    """The ``faces`` (see :meth:`Profile.faces`) on [lo, hi) as segments on the static
+    body of a new space, or None where there are none: each face from the bottom of the
+    world up to the higher side (in two segments, the step itself and below it), in
+    the category of the direction in which the ground rises across it.  No tops: no
+    sweep can run into one."""
+    xs = [x for x, _, _ in faces]
+    chosen = faces[bisect_left(xs, lo):bisect_left(xs, hi)]
+    if not chosen:
+        return None
     space = pymunk.Space()
     body = space.static_body
-    bounds = [lo, *edges, hi]
     shapes = []
-    for k, h in enumerate(heights):
-        shapes.append(pymunk.Segment(body, (bounds[k], h), (bounds[k + 1], h), 0.0))
-        if k + 1 < len(heights) and heights[k + 1] != h:
-            shapes.append(pymunk.Segment(body, (bounds[k + 1], h),
-                                         (bounds[k + 1], heights[k + 1]), 0.0))
+    for x, before, after in chosen:
+        low, high = min(before, after), max(before, after)
+        for face in (pymunk.Segment(body, (x, low), (x, high), 0.0),      # the step
+                     pymunk.Segment(body, (x, -_FAR), (x, low), 0.0)):    # under it
+            face.filter = _FACE[after > before]
+            shapes.append(face)
     space.add(*shapes)
     return space
 
@@ -133,6 +198,7 @@ class Terrain:
         self.profiles = list(profiles)
         self.band_edges = list(band_edges)
         self.band_period = band_period
+        self._band_starts = [0.0, *self.band_edges]
         self.highest = max(p.highest for p in self.profiles)
 
     def band(self, y: float) -> Profile:
@@ -145,16 +211,48 @@ class Terrain:
         return self.band(y).height(x)
 
     def sweep(self, x0: float, y0: float, x1: float, y1: float, z: float) -> float | None:
-        """Where a foot moving from (x0, y0) to (x1, y1) at height ``z`` first meets
-        ground higher than ``z``, as a fraction of the path in [0, 1]; None if clear."""
+        """Where a foot moving from (x0, y0) to (x1, y1) at height ``z`` first runs
+        into a face, as a fraction of the path in [0, 1]; None if clear.  A face is
+        where the ground rises in its way above ``z`` and above the ground it comes
+        from (see the module docstring): a foot that starts below the surface of its
+        cell is not stopped by that cell.  A path that crosses from one band into
+        another (a turned robot's foot) meets the side of the new band's ground where
+        it crosses, if that is higher in the same way."""
         if self.highest <= z:
             return None
-        if abs(x1 - x0) < 1e-12 or self.height(x0, y0) > z + _SKIM:
-            return 0.0 if self.height(x0, y0) > z + _SKIM else None
-        hit = self.band(y1).sweep(x0, x1, z)
-        if hit is None:     # a path ending exactly on an edge touches it at its end
-            return 1.0 if self.height(x1, y1) > z + _SKIM else None
-        return min(1.0, max(0.0, (hit - x0) / (x1 - x0)))
+        level = z + _SKIM
+        cuts = [0.0, *self._band_crossings(y0, y1), 1.0]
+        band = None
+        for a, b in pairwise(cuts):
+            xa, xb = x0 + a * (x1 - x0), x0 + b * (x1 - x0)
+            before, band = band, self.band(y0 + 0.5 * (a + b) * (y1 - y0))
+            if before is not None and band.height(xa) > max(level, before.height(xa)):
+                return a
+            hit = band.sweep(xa, xb, z) if abs(xb - xa) >= 1e-12 else None
+            if hit is not None:
+                return min(b, max(a, a + (b - a) * (hit - xa) / (xb - xa)))
+        return None
+
+    def _band_crossings(self, y0: float, y1: float) -> list[float]:
+        """Fractions of the way from y0 to y1 where a band edge is crossed, in order."""
+        if not self.band_edges or y0 == y1:
+            return []
+        lo, hi = min(y0, y1), max(y0, y1)
+        edges = []
+        if self.band_period is None:
+            k = bisect_right(self.band_edges, lo)
+            while k < len(self.band_edges) and self.band_edges[k] < hi:
+                edges.append(self.band_edges[k])
+                k += 1
+        else:           # the edges of each period the path touches, from a bisection
+            period, starts = self.band_period, self._band_starts
+            for n in range(math.floor(lo / period), math.floor(hi / period) + 1):
+                offset = n * period
+                k = bisect_right(starts, lo, key=offset.__add__)   # key: the world y
+                while k < len(starts) and offset + starts[k] < hi:
+                    edges.append(offset + starts[k])
+                    k += 1
+        return sorted((e - y0) / (y1 - y0) for e in edges) if edges else edges
 
 
 def flat() -> Terrain:
@@ -193,7 +291,7 @@ def abrupt(rng: np.random.Generator, roughness: float = 20.0, cell: float = 30.0
     """Random heights uniform in [-roughness, +roughness] on cells ``cell`` long and
     ``band_width`` wide; a fraction ``hole_fraction`` of cells are holes ``hole_depth``
     deep.  Periodic (``period`` in x, ``bands * band_width`` in y)."""
-    cells = max(1, int(round(period / cell)))
+    cells = max(1, round(period / cell))
     period = cells * cell
     heights = rng.uniform(-roughness, roughness, size=(bands, cells))
     if hole_fraction > 0:

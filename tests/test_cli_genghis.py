@@ -132,3 +132,63 @@ def test_bench_text_and_bad_terrain(capsys):
     assert cli.main(["bench", "sim", "--slices", "10", "--repeat", "1"]) == 0
     assert "slices/s" in capsys.readouterr().out
     assert cli.main(["bench", "sim", "--slices", "10", "--terrain", "mud"]) == cli.USAGE
+
+
+# -- scenarios (pcbl run --scenario, pcbl scenarios) ------------------------------------
+
+def test_scenarios_are_listed(capsys):
+    from pcbl import scenarios
+
+    assert cli.main(["scenarios"]) == 0
+    names = [line.split(":")[0] for line in capsys.readouterr().out.splitlines()]
+    assert names == list(scenarios.SCENARIOS)
+
+
+def test_run_scenario_json_reports_the_check(capsys):
+    assert cli.main(["run", GENGHIS, "--sim", "genghis", "--scenario", "inversion",
+                     "--json"]) == 0
+    report = _json(capsys)
+    assert report["scenario"] == "inversion" and report["passed"] is True
+    assert report["seeds"] == [0] and report["slices"] == 250
+    assert report["runs"][0]["falls"] == 0
+    assert {c["name"] for c in report["criteria"]} >= {"falls", "token assignments"}
+
+
+def test_run_scenario_text_and_exit_code_1_when_its_check_fails(capsys):
+    assert cli.main(["run", GENGHIS, "--scenario", "step-climb", "--slices", "40"]) == cli.ERRORS
+    out = capsys.readouterr().out
+    assert "[FAIL] final x" in out and out.rstrip().endswith("step-climb: FAILED")
+
+
+def test_run_scenario_overrides_seed_slices_and_options(capsys):
+    assert cli.main(["run", GENGHIS, "--scenario", "abrupt", "--seed", "3", "--slices", "30",
+                     "--option", "roughness=5", "--json"]) in (0, 1)
+    report = _json(capsys)
+    assert report["seeds"] == [3] and report["slices"] == 30
+    assert report["options"]["roughness"] == 5 and report["options"]["terrain"] == "abrupt"
+
+
+def test_run_scenario_plot_draws_the_gait_diagram(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "inversion.png"
+    assert cli.main(["run", GENGHIS, "--scenario", "inversion", "--slices", "120",
+                     "--plot", str(out)]) in (0, 1)
+    assert out.read_bytes()[:8] == PNG
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--scenario", "stairs"], "step-climb"),
+    (["--scenario", "obstacle", "--sim", "cart"], "runs on genghis"),
+    (["--scenario", "obstacle", "--trace", "t.jsonl"], "--trace"),
+    (["--scenario", "obstacle", "--upto", "gaits"], "unknown layer"),
+    (["--scenario", "obstacle", "--option", "mud=1"], "unknown genghis option"),
+])
+def test_run_scenario_bad_usage(argv, message, capsys):
+    assert cli.main(["run", GENGHIS, *argv]) == cli.USAGE
+    assert message in capsys.readouterr().err
+
+
+def test_run_scenario_inversion_needs_a_heading_layer(capsys):
+    tripod = str(ROOT / "controllers" / "genghis" / "tripod.pcbl")
+    assert cli.main(["run", tripod, "--scenario", "inversion"]) == cli.USAGE
+    assert "HeadingControl.command" in capsys.readouterr().err

@@ -8,7 +8,12 @@ import pytest
 
 from pcbl import experiments, gait
 from pcbl.experiments import gait_speed
-from pcbl.experiments.phases import PhaseReader, initial_advance, leg_phases, text_diagram
+from pcbl.experiments.phases import (
+    PhaseReader,
+    initial_advance,
+    leg_phases,
+    text_diagram,
+)
 from pcbl.gait import Phase
 
 TINY = gait_speed.GaitSpeedParameters(postures=3, slices=60, seed=7)
@@ -72,7 +77,8 @@ def test_tiny_report_has_the_fields(tiny_report):
     names = list(gait_speed.STRATEGIES)
     assert tiny_report["experiment"] == "gait-speed"
     assert tiny_report["parameters"] == {"terrain": "flat", "postures": 3, "slices": 60,
-                                         "seed": 7, "strategies": ",".join(names)}
+                                         "seed": 7, "holes": 0.0,
+                                         "strategies": ",".join(names)}
     assert list(tiny_report["summary"]) == names
     for stats in tiny_report["summary"].values():
         assert set(stats) >= {"mean", "std", "min", "max", "runs", "falls"}
@@ -118,10 +124,23 @@ def test_one_strategy_and_progress():
 
 
 @pytest.mark.parametrize("change", [{"terrain": "mud"}, {"strategies": "wave"},
-                                    {"postures": 0}, {"slices": 0}, {"strategies": ""}])
+                                    {"postures": 0}, {"slices": 0}, {"strategies": ""},
+                                    {"holes": 1.0}, {"holes": -0.1},
+                                    {"holes": 0.1, "terrain": "flat"}])
 def test_bad_parameters(change):
     with pytest.raises(ValueError):
         gait_speed.check(dataclasses.replace(gait_speed.GaitSpeedParameters(), **change))
+
+
+def test_holes_are_in_the_abrupt_ground_of_every_strategy():
+    # The same posture seed on abrupt ground with and without holes: the holes make
+    # the feet search for footholds, and the report says which ground it ran on.
+    params = gait_speed.GaitSpeedParameters(terrain="abrupt", postures=1, slices=150,
+                                            seed=3, strategies="tripod", holes=0.3)
+    report = gait_speed.run(params)
+    plain = gait_speed.run(dataclasses.replace(params, holes=0.0))
+    assert report["runs"][0]["tripod"]["speed"] != plain["runs"][0]["tripod"]["speed"]
+    assert "abrupt terrain (30% holes)" in gait_speed.format_report(report)
 
 
 def test_plot_writes_png(tiny_report, tmp_path):
@@ -149,7 +168,7 @@ def _sensors(**legs) -> dict:
 
 
 def test_phases_of_a_scripted_step_with_a_retract():
-    air = dict(contact=False)
+    air = {"contact": False}
     history = [
         _sensors(),
         _sensors(leg1=dict(air, x=25.0, z=-40.0)),                 # lift and advance
@@ -159,7 +178,7 @@ def test_phases_of_a_scripted_step_with_a_retract():
         _sensors(leg1=dict(air, x=25.0, z=-31.0)),                 # steps again higher
         _sensors(leg1=dict(air, x=25.0, z=-39.0)),                 # descends
         _sensors(leg1=dict(air, x=25.0, z=-39.0)),                 # waits, no contact
-        _sensors(leg1=dict(x=25.0, z=-47.0)),                      # ground
+        _sensors(leg1={"x": 25.0, "z": -47.0}),                      # ground
     ]
     phases = leg_phases(history)
     assert len(phases) == len(history) - 1
@@ -172,16 +191,16 @@ def test_phases_of_a_scripted_step_with_a_retract():
 
 def test_a_new_step_after_landing_is_a_step_again():
     reader = PhaseReader(_sensors())
-    assert reader.read(_sensors(leg2=dict(contact=False, collision=True)))[2] is Phase.RETRACT
+    assert reader.read(_sensors(leg2={"contact": False, "collision": True}))[2] is Phase.RETRACT
     assert reader.read(_sensors())[2] is Phase.STANCE
-    assert reader.read(_sensors(leg2=dict(contact=False, z=-40.0)))[2] is Phase.STEP
+    assert reader.read(_sensors(leg2={"contact": False, "z": -40.0}))[2] is Phase.STEP
 
 
 def test_a_missed_contact_reading_is_a_descent_not_a_step():
     """Mark C of Figure 3.24: a grounded foot reads no contact while the posture
     balances move it a little (up 3, back 8): gray, not a step."""
     reader = PhaseReader(_sensors())
-    phase = reader.read(_sensors(leg4=dict(contact=False, x=-8.0, z=-77.0)))[4]
+    phase = reader.read(_sensors(leg4={"contact": False, "x": -8.0, "z": -77.0}))[4]
     assert phase is Phase.DESCENT
 
 
@@ -203,8 +222,8 @@ def test_phases_of_the_scripted_tripod_gait_on_the_simulator():
 
 
 def test_initial_advance_feeds_the_token_assignment():
-    sensors = _sensors(leg1=dict(x=-30.0), leg2=dict(x=10.0), leg3=dict(x=20.0),
-                       leg4=dict(x=-5.0), leg5=dict(x=0.5), leg6=dict(x=40.0))
+    sensors = _sensors(leg1={"x": -30.0}, leg2={"x": 10.0}, leg3={"x": 20.0},
+                       leg4={"x": -5.0}, leg5={"x": 0.5}, leg6={"x": 40.0})
     advance = initial_advance(sensors)
     assert advance == {1: -30.0, 2: 10.0, 3: 20.0, 4: -5.0, 5: 0.5, 6: 40.0}
     assert gait_speed.initial_state(sensors) == gait.tokens_from_positions(advance)

@@ -8,6 +8,7 @@ falls, or breaks a gait rule."""
 from __future__ import annotations
 
 import functools
+import itertools
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,7 @@ PROGRAMS = ("genghis.pcbl", "tripod.pcbl", "tokens_no_ccn.pcbl")
 NEIGHBOURS = {leg: gait.neighbours(leg) for leg in gait.LEGS}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def program(name: str) -> api.Program:
     return api.load(HERE / name)
 
@@ -89,17 +90,16 @@ def test_on_flat_ground_the_token_gait_is_as_fast_as_the_tripod_gait():
 
 
 @pytest.mark.parametrize("name", ["genghis.pcbl", "tripod.pcbl"])
-def test_both_gaits_walk_on_abrupt_terrain_and_seldom_fall(name):
-    """Seeds 0-7, 200 slices each: at most two falls in all (most falls left come from
-    the simulator re-placing a foot that was held back at a ground edge, see
-    terrain.pcbl), and at least 1.8 units a slice."""
+def test_both_gaits_walk_on_abrupt_terrain_without_falls(name):
+    """Seeds 0-7, 200 slices each: no fall at all, and at least 1.8 units a slice
+    (issue 3, item 7; the 20-seed, 500-slice measurement is in docs/results.md)."""
     falls = distance = 0.0
     for seed in range(8):
         s = run(name, 200, seed, terrain="abrupt")
         assert not s.faults
         falls += s.summary()["falls"]
         distance += s.summary()["distance"]
-    assert falls <= 2
+    assert falls == 0
     assert distance > 1.8 * 200 * 8
 
 
@@ -134,7 +134,7 @@ def test_the_tripod_controller_alternates_the_two_tripods():
         before = now
     assert len(lifts) >= 10
     assert all(group in gait.TRIPODS for group in lifts)
-    assert all(a != b for a, b in zip(lifts, lifts[1:]))        # 1 4 5, 2 3 6, 1 4 5, ...
+    assert all(a != b for a, b in itertools.pairwise(lifts))        # 1 4 5, 2 3 6, 1 4 5, ...
     assert s.summary()["falls"] == 0 and s.summary()["distance"] > 6.0 * 150
 
 
@@ -272,3 +272,24 @@ def test_an_obstacle_at_the_left_makes_left_legs_retract():
     assert sum(retracts[l] for l in (1, 3, 5)) >= 2
     assert sum(retracts[l] for l in (2, 4, 6)) == 0
     assert s.summary()["collisions"] > 0 and s.summary()["distance"] > 400
+
+
+def test_the_controllers_robot_constants_agree_with_the_simulator():
+    """body.pcbl (and the 2-DOF posture layer) hold the robot's dimensions and leg
+    stiffness as a controller of the real robot knows them; they must be those of
+    the simulated robot (sim2d.genghis defaults)."""
+    from sim2d import genghis
+    from sim2d.legs import LEFT, hip_layout
+
+    o = genghis.GenghisOptions()
+    c = program("genghis.pcbl").linked.constants
+    layout = hip_layout(o.hip_spacing, o.foot_offset)
+    assert {leg: c["ROW"][leg] for leg in gait.LEGS} == {
+        leg: layout[leg - 1][0] for leg in gait.LEGS}
+    assert all((c["SIDE"][leg] > 0) == (leg in LEFT) for leg in gait.LEGS)
+    assert c["FOOT_V"] == o.foot_offset and c["BODY_HALF"] == o.hip_spacing
+    assert c["LEG_SPRING"] == o.compliance
+    assert c["Z_REF"] == -o.height
+    assert o.x_min <= -c["X_LIMIT"] < c["X_LIMIT"] <= o.x_max      # restricted workspace
+    assert o.z_min <= c["Z_BOTTOM"] < c["Z_TOP"] <= o.z_max
+    assert {leg: tuple(c["NEIGHBOURS"][leg]) for leg in gait.LEGS} == NEIGHBOURS

@@ -6,7 +6,13 @@ from pcbl.learning.actions import ActionSpace
 from pcbl.learning.features import FeatureDetectors
 from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
 from sim2d import landmarks as lm
-from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation, run_trials, transition
+from sim2d.landmarks import (
+    DETECTORS,
+    MOTORS,
+    LandmarkNavigation,
+    run_trials,
+    transition,
+)
 
 W, STAY, E = 0, 1, 2
 N, S = 0, 2
@@ -72,10 +78,11 @@ def _landmark_runs(seeds, trials=50):
 
 def test_partial_rule_learner_learns_the_landmark_task():
     """Section 6.3 parameters (gamma 0.9, beta 0.99, eta 5, alpha 0.1, tau 5, mu 200,
-    lambda 0.95), Algorithm 6.1.  Measured: trials 40-50 average 4.45 steps over seeds
-    0-9 and 4.41 over seeds 0-19 (optimum 3; the issue's target was <= 4, missed by
-    about 0.4-0.5).  Here seeds 0-4 (4.68), with bounds that check learning without
-    claiming the target."""
+    lambda 0.95), Algorithm 6.1.  Measured (``pcbl experiment landmarks --runs 20``):
+    trials 40-50 average 4.41 steps over seeds 0-19 (median of runs 4.18) and 8.54 over
+    seeds 20-39 (median 3.91: one run locked in a loop, 84.9); optimum 3, the issue's
+    target <= 4 is missed (see docs/learning.md, "The landmark task").  Here seeds 0-4
+    (4.68), with bounds that check learning without claiming the target."""
     runs = _landmark_runs(range(5))
     late = runs[:, 39:50].mean()
     assert late < 6.0
@@ -96,3 +103,22 @@ def test_learned_values_resemble_table_6_1():
         rows = {row["combination"]: row for row in L.explain(obs)}
         assert rows[combination]["q"] == pytest.approx(value, abs=3.0)
     assert L.table.size <= 200
+
+
+def test_run_trials_shows_every_step_before_learning():
+    """``on_step`` sees the state the action was chosen in and the reward it earned."""
+    class Scripted:
+        path = iter([(W, N), (E, N), (E, STAY)])
+
+        def act(self, obs):
+            return next(self.path)
+
+        def learn(self, reward, obs, terminated, truncated=False):
+            seen.append(("learn", reward))
+
+    seen = []
+    steps = run_trials(LandmarkNavigation(), Scripted(), 1, seed=0,
+                       on_step=lambda trial, info, a, r: seen.append((trial, info["area"], a, r)))
+    assert steps == [3]
+    assert seen == [(0, "A2", (W, N), 0.0), ("learn", 0.0), (0, "A4", (E, N), 0.0), ("learn", 0.0),
+                    (0, "A6", (E, STAY), 100.0), ("learn", 100.0)]

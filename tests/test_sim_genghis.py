@@ -1,6 +1,7 @@
 """Genghis II on the 2D ground: invariants a walking controller relies on."""
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -67,7 +68,7 @@ def test_registry_spec_and_keys():
     assert spec.find("sensor", "leg", "contact").keys()[0] == "leg[1].contact"
     robot = registry.create("genghis")
     assert isinstance(robot, Robot)
-    keys = {k for s in spec.sensors for k in s.keys()}
+    keys = {k for s in spec.sensors for k in s.keys()}  # noqa: SIM118 (a Signal, not a dict)
     assert set(robot.reset(0)) == keys
     assert set(robot.step({})) == keys
     assert all(s.doc for s in spec.sensors + spec.motors)
@@ -173,7 +174,7 @@ def test_tripod_gait_advances_fifty_units_per_tripod():
     script = genghis.tripod_script()
     trajectory = run_script(robot, script, 6 * 21)
     at_tripod = [s["odometry"] for s in trajectory[5::6]]
-    gains = [b - a for a, b in zip(at_tripod, at_tripod[1:])]
+    gains = [b - a for a, b in itertools.pairwise(at_tripod)]
     assert gains == pytest.approx([50.0] * len(gains))
     assert robot.summary()["falls"] == 0
     assert robot.summary()["steps_per_leg"] == {i: 11 if i in TRIPODS[0] else 10 for i in LEGS}
@@ -261,7 +262,7 @@ def test_a_tripod_gait_with_opposite_strokes_turns_in_place():
         up |= {target(i): Vec(x(i, -1), -80) for i in stance}
         cycle += [up] + [up | {target(i): Vec(x(i, 1), -80) for i in swing}] * 5
     headings = [s["heading"] for s in run_script(robot, cycle, 120)[5::6]]
-    turns = [b - a for a, b in zip(headings, headings[1:])]
+    turns = [b - a for a, b in itertools.pairwise(headings)]
     assert all(t > 0.1 for t in turns)                       # left turn, every tripod
     assert turns[-1] == pytest.approx(turns[-2], rel=0.05)
     assert abs(robot.summary()["distance"]) < 5 and robot.summary()["falls"] == 0
@@ -530,3 +531,102 @@ def test_a_pcbl_tripod_controller_walks_it():
     summary = session.robot.summary()
     assert not session.faults and summary["falls"] == 0
     assert summary["distance"] == pytest.approx(25 + 50 * 19)
+
+
+# -- regressions: the foot's world position, the support, the recovery ----------
+
+def _still(robot) -> dict[str, Vec]:
+    """Commands holding every leg where it is."""
+    return {target(i): Vec(robot.x[i - 1], robot.z[i - 1]) for i in LEGS}
+
+
+def test_a_foot_held_at_a_step_face_that_unloads_stays_on_its_side():
+    # Leg 1's foot stood 1 unit short of a 30-high step while its leg moved 2.5
+    # forward (a slip "across the edge" the fit refused), so its position under the
+    # body lies inside the step.  Unloaded, 5 units above the ground, it must stay
+    # where it stood, against the step face, not be put inside the step (the next
+    # equilibrium would throw the body up).
+    robot = genghis.create(terrain="step", posture="neutral", step_height=30.0,
+                           feature_at=600.0)
+    robot.pose = (449.0, 0.0, 0.0)
+    robot._set_down()
+    assert robot.anchor[0][0] == pytest.approx(599.0)
+    robot.x[0] = robot.tx[0] = 2.5
+    robot.z[0] = robot.tz[0] = robot.z[0] + 5.0
+    robot.contact[0], robot.load[0] = False, 0.0
+    height = robot.plane[0]
+    sensors = robot.step(_still(robot))
+    assert not sensors["fallen"] and not sensors["leg[1].contact"]
+    assert robot.anchor[0][0] < 600.0 and robot.ground[0] == 0.0
+    assert sensors["leg[1].collision"] and sensors["leg[1].x"] < 2.5
+    assert abs(robot.plane[0] - height) < 2.0
+
+
+def test_the_body_settles_onto_a_foot_hovering_just_above_the_ground():
+    # Legs 4, 5 and 6 alone cannot hold the body (the centre of gravity is in front
+    # of their triangle), but leg 1 hovers 1 unit above the ground: lifting legs 2
+    # and 3 rocks the body onto it, a settling, not a fall.
+    robot = genghis.create(terrain="flat", posture="neutral")
+    robot.z[0] = robot.tz[0] = robot.z[0] + 1.0
+    robot.contact[0], robot.load[0] = False, 0.0
+    commands = _still(robot)
+    for leg in (2, 3):
+        commands[target(leg)] = Vec(0.0, robot.z[leg - 1] + 40.0)
+    sensors = robot.step(commands)
+    assert not sensors["fallen"]
+    assert sensors["leg[1].contact"] and not sensors["leg[2].contact"]
+
+
+def test_a_foot_over_a_hole_does_not_lower_the_body_at_reset():
+    # The body stands at its nominal height over the feet that reach the ground,
+    # the foot over the hole hangs at the bottom of its workspace, and the robot
+    # stands still without falling.
+    robot = genghis.create(terrain="hole", posture="neutral", feature_at=-30.0,
+                           hole_length=60.0, hole_depth=150.0)
+    assert robot.plane[0] == pytest.approx(robot.options.height, abs=3.0)
+    assert robot.z[2] == robot.options.z_min and not robot.contact[2]
+    for _ in range(10):
+        assert not robot.step(_still(robot))["fallen"]
+
+
+def test_set_down_where_the_feet_that_reach_cannot_hold_it_rests_on_the_belly():
+    # Legs 2, 3 and 5 over holes out of reach: legs 1, 4 and 6 alone do not hold
+    # the centre of gravity, so the robot rests on its underside instead of falling
+    # again at every slice.
+    from sim2d import terrain as terrains
+    robot = genghis.create(terrain="flat", posture="neutral")
+    left = terrains.Profile([-170.0, -130.0, -20.0, 20.0], [0.0, -150.0, 0.0, -150.0, 0.0])
+    right = terrains.Profile([130.0, 170.0], [0.0, -150.0, 0.0])
+    robot.terrain = terrains.Terrain("holes", [right, terrains.Profile([], [0.0]), left],
+                                     [-100.0, 100.0])
+    robot.reset(robot.options.seed)
+    assert [robot.ground[i] for i in (1, 2, 4)] == [-150.0] * 3
+    for _ in range(10):
+        assert not robot.step(_still(robot))["fallen"]
+    assert robot.summary()["falls"] == 0
+
+
+def test_the_weight_shifting_among_feet_that_stay_down_is_no_fall():
+    # Uneven ground and legs of different lengths (a twisted support): when leg 5
+    # lifts, the other four feet stay down and take its weight, and the springs
+    # giving tilt the body by more than tip_limit in that slice: a settling, no
+    # tipping over (no foot that was not carrying had to catch the body).
+    from sim2d import terrain as terrains
+    robot = genghis.create(terrain="flat", posture="neutral")
+    robot.terrain = terrains.Terrain("twisted", [
+        terrains.Profile([-70.0, 80.0], [11.0, 16.8, 4.9]),
+        terrains.Profile([-50.0, 80.0], [-19.8, -5.9, -3.8])], [0.0])
+    x = [-20.4, 28.3, 29.3, -19.6, -19.6, 29.3]
+    robot.x, robot.tx = list(x), list(x)
+    robot._set_down()
+    commands = {target(i): Vec(x[i - 1], z) for i, z in
+                zip(LEGS, (-86.2, -33.9, -87.3, -82.9, -106.7, -85.5))}
+    for _ in range(4):
+        robot.step(commands)
+    assert robot.contact == [True, False, True, True, True, True]
+    before = robot.plane
+    commands[target(5)] = Vec(27.8, -66.7)
+    sensors = robot.step(commands)
+    tilt = math.hypot(robot.plane[1] - before[1], robot.plane[2] - before[2])
+    assert tilt > robot.options.tip_limit
+    assert not sensors["fallen"] and robot.contact == [True, False, True, True, False, True]

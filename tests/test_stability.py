@@ -7,8 +7,13 @@ import numpy as np
 import pytest
 
 from sim2d.legs import CIRCUIT, TRIPODS, hip_layout, neighbours
-from sim2d.stability import (NO_SUPPORT_MARGIN, convex_hull, equilibrium, is_stable,
-                             stability_margin)
+from sim2d.stability import (
+    NO_SUPPORT_MARGIN,
+    convex_hull,
+    equilibrium,
+    is_stable,
+    stability_margin,
+)
 
 SQUARE = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
 
@@ -110,7 +115,7 @@ def test_no_support_when_the_cog_is_outside():
     rs = [80.0, 80.0, -1e3, -1e3, -1e3, -1e3]         # only the front feet can touch
     assert equilibrium(range(6), list(range(6)), US, VS, rs, 6.0) is None
     rs = [80.0, 80.0, 0.0, 0.0, 0.0, 0.0]             # short rear legs: it tips back
-    (h, p, q), active = equilibrium(range(6), list(range(6)), US, VS, rs, 6.0)
+    (_, p, _), active = equilibrium(range(6), list(range(6)), US, VS, rs, 6.0)
     assert p > 0.2 and {0, 1} <= set(active)
     assert equilibrium([0, 2, 4], [0, 2, 4], US, VS, [80.0] * 6, 6.0) is None   # a line
 

@@ -20,7 +20,7 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any, Callable
 
-MODULES = ("pcbl.experiments.gait_speed",)
+MODULES = ("pcbl.experiments.gait_speed", "pcbl.experiments.gait_learning", "pcbl.experiments.landmarks", "pcbl.experiments.tree_vs_brute")
 """Modules that register experiments (imported lazily by :func:`experiments`)."""
 
 Progress = Callable[[str], None]
@@ -79,8 +79,16 @@ def get(name: str) -> Experiment:
 
 
 def field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each field of dataclass ``cls`` (empty when the source
-    cannot be read), for ``--help``."""
+    """The docstring under each field of dataclass ``cls`` or of the dataclasses it
+    derives from (empty when the source cannot be read), for ``--help``."""
+    docs: dict[str, str] = {}
+    for base in reversed(cls.__mro__):
+        if dataclasses.is_dataclass(base):
+            docs.update(_own_field_docs(base))
+    return docs
+
+
+def _own_field_docs(cls: type) -> dict[str, str]:
     try:
         tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
     except (OSError, TypeError, SyntaxError):

@@ -14,6 +14,9 @@ Each controller is compiled once and bound afresh for every posture (binding cos
 about 2 ms).  Posture ``i`` uses the simulator seed :func:`posture_seed` (seed, i):
 that seed fixes the random advance positions of the feet and, on abrupt terrain,
 the ground profile, so every strategy meets the same posture on the same ground.
+``holes`` makes a fraction of the abrupt cells holes out of the legs' reach, so that
+the time each foot takes to find a foothold varies much more (the premise of the
+dissertation's argument for the token gait on abrupt terrain).
 """
 from __future__ import annotations
 
@@ -51,6 +54,10 @@ class GaitSpeedParameters:
     """Slices each strategy runs from each posture (the dissertation: 500)."""
     seed: int = 0
     """Seed of the experiment; posture i runs with a simulator seed derived from it and i."""
+    holes: float = 0.0
+    """Fraction of the cells of abrupt terrain that are holes out of the legs' reach
+    (the simulator's ``hole_fraction``): feet that meet one need a foothold search,
+    so the time to find ground varies much more from leg to leg."""
     strategies: str = ",".join(STRATEGIES)
     """Comma-separated strategies to run (tripod, tokens, tokens_no_ccn)."""
     controllers: str = str(CONTROLLERS)
@@ -87,15 +94,21 @@ def check(params: GaitSpeedParameters) -> None:
         raise ValueError(f"unknown terrain {params.terrain!r}; terrains: " + ", ".join(TERRAINS))
     if params.postures < 1 or params.slices < 1:
         raise ValueError("gait-speed needs at least 1 posture and 1 slice")
+    if not 0.0 <= params.holes < 1.0:
+        raise ValueError(f"gait-speed holes is a fraction in [0, 1), got {params.holes}")
+    if params.holes and params.terrain != "abrupt":
+        raise ValueError("gait-speed holes applies to abrupt terrain only")
 
 
-def run_one(program, terrain: str, sim_seed: int, slices: int) -> dict[str, Any]:
+def run_one(program, terrain: str, sim_seed: int, slices: int,
+            holes: float = 0.0) -> dict[str, Any]:
     """One strategy from one posture: a fresh robot and session of ``program``."""
     from sim2d import registry
 
     from .. import api
 
-    robot = registry.create("genghis", terrain=terrain, seed=sim_seed)
+    options = {"hole_fraction": holes} if holes else {}
+    robot = registry.create("genghis", terrain=terrain, seed=sim_seed, **options)
     session = api.Session(program, robot, seed=sim_seed, log=None)
     start = session.sensors
     session.run(min(slices, ASSIGNED_BY))
@@ -128,7 +141,8 @@ def run(params: GaitSpeedParameters, progress: Progress | None = None) -> dict[s
         sim_seed = posture_seed(params.seed, i)
         record: dict[str, Any] = {"posture": i, "sim_seed": sim_seed}
         for name in names:
-            result = run_one(programs[name], params.terrain, sim_seed, params.slices)
+            result = run_one(programs[name], params.terrain, sim_seed, params.slices,
+                             params.holes)
             start = result.pop("start")
             record.setdefault("state", initial_state(start))
             record[name] = {k: _round(v) for k, v in result.items()}
@@ -220,13 +234,18 @@ def _assignments(runs: list[dict[str, Any]], name: str) -> dict[str, Any]:
             "assigned_ccn": dict(sorted(counts.items()))}
 
 
+def _ground(p: dict[str, Any]) -> str:
+    """The terrain of a report's parameters in words ("abrupt terrain (10% holes)")."""
+    return f"{p['terrain']} terrain" + (f" ({p['holes']:.0%} holes)" if p.get("holes") else "")
+
+
 def format_report(report: dict[str, Any]) -> str:
     p = report["parameters"]
-    lines = [f"gait-speed on {p['terrain']} terrain: {p['postures']} postures x "
-             f"{p['slices']} slices, seed {p['seed']} (compile {report['compile_s']:.1f} s, "
-             f"runs {report['wall_s']:.1f} s, {report['slices_per_s']:.0f} slices/s)",
-             f"  {'strategy':<14} {'mean':>7} {'std':>7} {'min':>7} {'max':>7}"
-             f" {'falls':>6} {'2nd half':>8}  (average speed, units/slice)"]
+    lines = [(f"gait-speed on {_ground(p)}: {p['postures']} postures x "
+              f"{p['slices']} slices, seed {p['seed']} (compile {report['compile_s']:.1f} s, "
+              f"runs {report['wall_s']:.1f} s, {report['slices_per_s']:.0f} slices/s)"),
+             (f"  {'strategy':<14} {'mean':>7} {'std':>7} {'min':>7} {'max':>7}"
+              f" {'falls':>6} {'2nd half':>8}  (average speed, units/slice)")]
     for name, s in report["summary"].items():
         lines.append(f"  {name:<14} {s['mean']:7.3f} {s['std']:7.3f} {s['min']:7.3f}"
                      f" {s['max']:7.3f} {s['falls']:6d} {s['second_half_mean']:8.3f}")
@@ -252,7 +271,7 @@ def plot(report: dict[str, Any], path: str) -> Path:
     p = report["parameters"]
     speeds = {name: [run[name]["speed"] for run in report["runs"]] for name in report["summary"]}
     return plot_speed_by_strategy(speeds, path, title=(
-        f"Average speed on {p['terrain']} terrain ({p['postures']} postures x "
+        f"Average speed on {_ground(p)} ({p['postures']} postures x "
         f"{p['slices']} slices)"))
 
 

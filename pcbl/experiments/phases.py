@@ -128,5 +128,14 @@ def token_state(session) -> str | None:
     return state if isinstance(state, str) and len(state) == 6 else None
 
 
-__all__ = ["ASSIGNED_BY", "LIFT", "MOVED", "PhaseReader", "TEXT_MARKS", "initial_advance",
-           "leg_phases", "text_diagram", "token_state"]
+__all__ = [
+    "ASSIGNED_BY",
+    "LIFT",
+    "MOVED",
+    "TEXT_MARKS",
+    "PhaseReader",
+    "initial_advance",
+    "leg_phases",
+    "text_diagram",
+    "token_state",
+]

@@ -1,4 +1,6 @@
-"""Speed measurements (learning steps per second); no test asserts on them.
+"""Speed measurements (learning steps per second); no test asserts on them.  The
+landmark task's learning curve and the tree-vs-brute-force timing of Figure 6.18 are
+experiments: ``pcbl experiment landmarks`` and ``pcbl experiment tree-vs-brute``.
 
 The reference task of the issue: 12 binary features, 6 motors of 2 actions each (64
 combinations), up to mu = 10,000 rules.  :class:`SyntheticTask` is a small categorizable
@@ -120,54 +122,6 @@ def landmarks_steps_per_second(trials: int = 50, seed: int = 0, evaluation: str 
             "seconds": dt, "steps_per_second": sum(steps) / dt}
 
 
-def landmarks_results(seeds=range(10), trials: int = 50, restructured: bool = False) -> dict:
-    """Steps per trial on the landmark task with the section 6.3 parameters: the mean over
-    trials 40-50 (inclusive, 11 trials) for every seed, their mean, and the mean curve.
-    Learner seed s, environment seed 1000 + s (the seeds the tests use)."""
-    from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation, run_trials
-    features, space = FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS)
-    runs = []
-    for seed in seeds:
-        L = PartialRuleLearner(features, space, PartialRuleConfig(restructured=restructured),
-                               rng=np.random.default_rng(seed))
-        runs.append(run_trials(LandmarkNavigation(), L, trials, seed=1000 + seed))
-    runs = np.array(runs)
-    late = runs[:, 39:50].mean(axis=1)
-    return {"restructured": restructured, "seeds": list(seeds), "late_per_seed": late.round(2).tolist(),
-            "late_mean": float(late.mean()), "late_median": float(np.median(late)),
-            "curve": runs.mean(axis=0).round(1).tolist()}
-
-
-class _VoidMotors:
-    """The landmark task with ``n`` extra two-valued motors that have no effect (the
-    "void motors" of Figure 6.18): only the first two action entries reach the world."""
-
-    def __init__(self, env):
-        self.env = env
-
-    def reset(self, **kw):
-        return self.env.reset(**kw)
-
-    def step(self, action):
-        return self.env.step(action[:2])
-
-
-def void_motor_seconds(void: int, evaluation: str, runs: int = 2, trials: int = 50) -> dict:
-    """Seconds for ``runs`` x ``trials`` learning trials of the landmark task with ``void``
-    void motors (Figure 6.18 compares brute force and the tree this way, with 10 x 50)."""
-    from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation, run_trials
-    motors = dict(MOTORS) | {f"void{k}": ("0", "1") for k in range(void)}
-    features, space = FeatureDetectors(DETECTORS), ActionSpace.of(motors)
-    t0 = time.perf_counter()
-    steps = 0
-    for seed in range(runs):
-        L = PartialRuleLearner(features, space, PartialRuleConfig(evaluation=evaluation),
-                               rng=np.random.default_rng(seed))
-        steps += sum(run_trials(_VoidMotors(LandmarkNavigation()), L, trials, seed=1000 + seed))
-    return {"void_motors": void, "combinations": space.n_combinations, "evaluation": evaluation,
-            "seconds": time.perf_counter() - t0, "steps": steps}
-
-
 def main() -> None:
     for ev in ("brute", "tree"):
         for restructured in (True, False):
@@ -176,11 +130,6 @@ def main() -> None:
     print(qlearning_steps_per_second())
     for ev in ("brute", "tree"):
         print(landmarks_steps_per_second(evaluation=ev))
-    for restructured in (False, True):
-        print(landmarks_results(range(20), restructured=restructured))
-    for void in (0, 2, 4):
-        for ev in ("brute", "tree"):
-            print(void_motor_seconds(void, ev))
 
 
 if __name__ == "__main__":

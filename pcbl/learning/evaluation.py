@@ -7,7 +7,8 @@ return an :class:`Evaluation`:
 
 * :func:`brute_force` -- the winner of every valid combination a' is the first rule of
   ``order`` in accordance with a' (= argmax relevance over AC(a')); vectorised with
-  numpy over a (rules x combinations) boolean accordance matrix;
+  numpy over a (rules x combinations) boolean accordance matrix (or, for a space of
+  one motor, over the rules' motor values: :func:`first_by_value`);
 * :func:`tree` -- Algorithms 6.6-6.7: rules are inserted from the most to the least
   relevant into a tree that splits the combinations by motor value, until every node
   is closed.
@@ -77,11 +78,41 @@ def brute_force(acc: np.ndarray, q: np.ndarray, ga: np.ndarray) -> Evaluation:
     if acc.shape[0] == 0 or not acc.any(axis=0).all():
         raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
     winners = acc.argmax(axis=0)
-    value = float(q[winners].max())
-    g = ga[winners]
-    top = g.max()
-    best = int(winners[g == top].min())
-    return Evaluation(value, float(top), best, np.flatnonzero(winners == best), winners, q[winners], g)
+    return from_winners(winners, q[winners], ga[winners])
+
+
+def first_accordant(acc: np.ndarray) -> np.ndarray:
+    """For every combination, the first row of ``acc`` in accordance with it, or -1."""
+    winners = acc.argmax(axis=0)
+    if len(acc):
+        winners[~acc[winners, np.arange(acc.shape[1])]] = -1
+    else:
+        winners[:] = -1
+    return winners
+
+
+def first_by_value(values: np.ndarray, combination_values: np.ndarray) -> np.ndarray:
+    """:func:`first_accordant` for a space of one motor, without the accordance matrix:
+    ``values`` is the value each sorted rule gives the motor (-1: none, as w∅), and
+    ``combination_values`` the motor value of each valid combination."""
+    uniq, first = np.unique(values, return_index=True)
+    by_value = np.full(int(combination_values.max()) + 2, -1, dtype=np.int64)
+    keep = (uniq >= 0) & (uniq < len(by_value) - 1)
+    by_value[uniq[keep]] = first[keep]
+    winners = by_value[combination_values]
+    if len(uniq) and uniq[0] == -1:          # a rule with an empty command wins where it is first
+        any_value = first[0]
+        winners = np.where((winners < 0) | (winners > any_value), any_value, winners)
+    return winners
+
+
+def from_winners(winners: np.ndarray, values: np.ndarray, guesses: np.ndarray) -> Evaluation:
+    """The evaluation given the winner (position in the sorted rules) of every
+    combination and that winner's q (``values``) and guess (``guesses``), per combination."""
+    top = guesses.max()
+    best = int(winners[guesses == top].min())
+    return Evaluation(float(values.max()), float(top), best, np.flatnonzero(winners == best), winners,
+                      values, guesses)
 
 
 class Node:
@@ -94,7 +125,7 @@ class Node:
     still under open nodes (so that subtrees with nothing left to decide are skipped).
     """
 
-    __slots__ = ("command", "mask", "open", "motor", "subtrees", "rule", "value", "guess")
+    __slots__ = ("command", "guess", "mask", "motor", "open", "rule", "subtrees", "value")
 
     def __init__(self, command: dict[int, int], mask: int):
         self.command, self.mask, self.open = command, mask, mask
@@ -170,17 +201,12 @@ class Tree:
         self.leaves.append(n)
         if gw > self.guess:
             self.guess, self.best = gw, pos
-        if qw > self.value:
-            self.value = qw
+        self.value = max(self.value, qw)
         return n.mask
 
 
-def _bits(mask: int) -> list[int]:
-    out = []
-    k = 0
-    while mask:
-        if mask & 1:
-            out.append(k)
-        mask >>= 1
-        k += 1
-    return out
+def _bits(mask: int) -> np.ndarray:
+    """Indices of the set bits of ``mask``, ascending.  Unpacked by numpy: a Python loop
+    over the bits costs O(n_c^2 / 64) per leaf and made the tree slower than brute force."""
+    raw = np.frombuffer(mask.to_bytes((mask.bit_length() + 7) // 8, "little"), dtype=np.uint8)
+    return np.flatnonzero(np.unpackbits(raw, bitorder="little"))

@@ -39,7 +39,15 @@ import numpy as np
 
 from . import confidence as eq
 from .actions import ActionSpace
-from .evaluation import Evaluation, Tree, brute_force, rank, rank_prefix
+from .evaluation import (
+    Evaluation,
+    Tree,
+    first_accordant,
+    first_by_value,
+    from_winners,
+    rank,
+    rank_prefix,
+)
 from .features import FeatureDetectors, Literal
 from .rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
@@ -81,6 +89,10 @@ class PartialRuleConfig:
     """Initial controller: "order2" = w∅ and all (v(fd), c(ea)), (v(¬fd), c(ea)) (Algorithm 6.1);
     "order1" = w∅ and all (v(fd), TRUE_c), (v(¬fd), TRUE_c), (TRUE_v, c(ea)) (section 6.1);
     "empty" = w∅ only (plus any hand-written rules)."""
+    generation: bool = True
+    """False: the controller keeps its initial rules; no partial rule is generated or
+    eliminated (Algorithm 6.4 is skipped; "without the partial rule generation
+    procedure", Figure 6.14)."""
     pair_candidates: int = 32
     """Rule generation combines pairs among the this-many rules of AC_ant(a) that best
     minimise |q_wi - q| c_wi + e (1 - c_wi) (Algorithm 6.4; a cap of ours to bound the cost)."""
@@ -108,6 +120,9 @@ class PartialRuleLearner:
             else:
                 self.table.q[slot], self.table.e[slot], self.table.i[slot] = rule.q, rule.e, rule.i
         self._tree = Tree(space)
+        self._prefix = 64                         # ranking prefix length that sufficed last
+        # one motor: the motor value of each valid combination (winners without acc)
+        self._values = space.combinations[:, 0].copy() if space.n_motors == 1 else None
         # confidence_function on 0..eta (it is constant beta from eta on): a lookup table
         self._conf = np.asarray(eq.confidence(np.arange(config.eta + 1), config.beta, config.eta), dtype=np.float64)
         self.refresh(self.table.live_slots())
@@ -208,46 +223,56 @@ class PartialRuleLearner:
         c = t.c[slots]
         return c, t.rho[slots], eq.epsilon(t.e[slots], c, self.e_bar)
 
-    def _evaluate(self, ac: np.ndarray) -> Evaluation:
-        """Action Evaluation: rank AC by relevance, one guess per rule, winner-takes-all.
-
-        Only a prefix of the ranking is ever needed (the winners of all combinations are
-        among the first rules; Algorithm 6.6 stops as soon as every node is closed), so
-        the ranking is computed for the top 64 rules first and widened until the prefix
-        covers every valid combination.  One uniform number is drawn per active rule
-        whatever the prefix, so the random stream does not depend on it."""
+    def _ranked(self, ac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The first positions of AC ranked by relevance (``r``), their slots, and the
+        winner of every valid combination (its position among them): a prefix long
+        enough to hold a rule in accordance with every valid combination (the winners
+        of all combinations are among the first rules; Algorithm 6.6 stops as soon as
+        every node is closed).  The prefix starts at the length that sufficed last time
+        (at least 64) and is widened until it covers every combination; any sufficient
+        prefix gives the same winners."""
         t = self.table
         rho = t.rho[ac]
-        u = self.rng.uniform(-1.0, 1.0, len(ac))
-        k = 64
+        k = self._prefix
         while True:
             r = rank_prefix(ac, rho, k)
             order = ac[r]
-            acc = t.acc[order]
-            if len(r) == len(ac) or acc.any(axis=0).all():
+            if self._values is not None:          # one motor: by the rules' motor values
+                winners = first_by_value(t.cmd[order, 0], self._values)
+            else:
+                winners = first_accordant(t.acc[order])
+            if len(r) == len(ac) or (winners >= 0).all():
                 break
             k *= 4
-        qo = t.q[order]
-        ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
+        if (winners < 0).any():
+            raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+        self._prefix = max(64, k if k > self._prefix else (self._prefix + len(r)) // 2)
+        return r, order, winners
+
+    def _evaluate(self, ac: np.ndarray) -> Evaluation:
+        """Action Evaluation: rank AC by relevance, one guess per rule, winner-takes-all.
+
+        One uniform number is drawn per active rule whatever the prefix of the ranking
+        used (:meth:`_ranked`), and the j-th ranked rule gets the j-th, so the random
+        stream and the decisions do not depend on it."""
+        t = self.table
+        u = self.rng.uniform(-1.0, 1.0, len(ac))
+        r, order, winners = self._ranked(ac)
         if self.config.evaluation == "tree":
+            qo = t.q[order]
+            ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
             ev = self._tree.evaluate(t.cmd[order], qo, ga)
-        else:
-            ev = brute_force(acc, qo, ga)
+        else:                                     # only the winners' guesses are needed
+            w = order[winners]
+            qw = t.q[w]
+            ev = from_winners(winners, qw, eq.guess(qw, eq.epsilon(t.e[w], t.c[w], self.e_bar), u[winners]))
         self.last_evaluation, self.last_order = ev, order
         return ev
 
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
-        t = self.table
-        rho = t.rho[ac]
-        k = 64
-        while True:
-            r = rank_prefix(ac, rho, k)
-            order = ac[r]
-            if len(r) == len(ac) or t.acc[order].any(axis=0).all():
-                break
-            k *= 4
-        return float(t.q[order][t.acc[order].argmax(axis=0)].max())
+        _, order, winners = self._ranked(ac)
+        return float(self.table.q[order][winners].max())
 
     def _choose(self, ev: Evaluation) -> int:
         cand = ev.candidates
@@ -282,7 +307,7 @@ class PartialRuleLearner:
 
     def _rule_management(self, ant: np.ndarray, q: float) -> None:
         """Algorithm 6.4."""
-        if len(ant) == 0:
+        if len(ant) == 0 or not self.config.generation:
             return
         t, cfg = self.table, self.config
         w = ant[int(np.argmax(t.rho[ant]))]                   # winner(AC_ant, a); ant is sorted by slot
@@ -357,18 +382,21 @@ class PartialRuleLearner:
         ok = ~((((t.pos[a] & t.neg[b]) | (t.neg[a] & t.pos[b])) != 0).any(axis=1)
                | ((ca >= 0) & (cb >= 0) & (ca != cb)).any(axis=1))
         cmd = np.maximum(ca, cb)
-        made = 0
+        # the syntactic keys of all candidates at once (the bytes RuleTable.key makes)
+        keys = np.concatenate([pos.view(np.uint8), neg.view(np.uint8),
+                               cmd.astype(np.int16).view(np.uint8)], axis=1)
+        made = []
         for k in np.flatnonzero(ok):
-            if t.size >= cfg.mu or made >= cfg.tau:
+            if t.size >= cfg.mu or len(made) >= cfg.tau:
                 break
-            key = t.key(pos[k], neg[k], cmd[k])
+            key = keys[k].tobytes()
             if key in t.keys:                    # no syntactic duplicates
                 continue
-            slot = t.insert_encoded(pos[k], neg[k], cmd[k], creation_error=err,
-                                    parents=(int(a[k]), int(b[k])), key=key)
-            self.refresh(np.array([slot]))
-            made += 1
-        self.rules_created += made
+            made.append(t.insert_encoded(pos[k], neg[k], cmd[k], creation_error=err,
+                                         parents=(int(a[k]), int(b[k])), key=key))
+        if made:
+            self.refresh(np.array(made))
+        self.rules_created += len(made)
 
     # -- introspection ----------------------------------------------------------------
     def rules(self) -> list[PartialRule]:
@@ -379,7 +407,7 @@ class PartialRuleLearner:
         (like Table 6.1), without drawing random numbers or changing any state."""
         t = self.table
         ac = t.active(self.features.pack(np.asarray(observation, dtype=bool)), self._full)
-        c, rho, eps = self._stats(ac)
+        _, rho, eps = self._stats(ac)
         r = rank(ac, rho)
         order = ac[r]
         winners = t.acc[order].argmax(axis=0)

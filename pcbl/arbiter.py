@@ -1,0 +1,78 @@
+"""The arbiter of a learner block at run time (PCBL.md section 5).
+
+A learner's generated rule (:mod:`pcbl.learner_lowering`) calls its :class:`Arbiter`
+once per slice with the ``decide when`` condition, the slice's reward and the values
+of the feature detectors.  The rewards are summed until the next decision; in a slice
+where ``decide`` holds, the arbiter runs one slice of the partial rule algorithm of
+:class:`~pcbl.learning.PartialRuleLearner` (``learn`` with the summed reward of the
+last action, then ``act``: Action Evaluation, Statistics Update, Partial Rule
+Management, Algorithms 6.1/6.5, 6.3, 6.4) and returns the chosen action of every motor;
+the generated code then performs the sends of those elementary actions.  In other
+slices it returns -1 for every motor (nothing is sent).
+
+A frozen learner does not learn: its rules are used greedily (:func:`greedy`), with no
+random guesses, so a run is fully determined by the rules and the situations.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .learner_spec import LearnerSpec
+from .learning import PartialRuleLearner
+from .learning.evaluation import brute_force, rank
+
+
+def greedy(learner: PartialRuleLearner, observation: np.ndarray) -> int:
+    """The greedy policy of a rule table: for every combination its winner (the most
+    relevant active rule in accordance with it, section 6.2.1), then the combination
+    whose winner has the largest q; ties go to the most relevant winner, then to the
+    lowest combination index."""
+    t, features = learner.table, learner.features
+    ac = t.active(features.pack(observation), features.mask())
+    order = ac[rank(ac, t.rho[ac])]
+    q = t.q[order]
+    return int(brute_force(t.acc[order], q, q).candidates[0])
+
+
+class Arbiter:
+    """Feature values in, chosen elementary actions out (see the module docstring)."""
+
+    def __init__(self, spec: LearnerSpec, rng: np.random.Generator):
+        self.spec = spec
+        self.learner = PartialRuleLearner(spec.detectors(), spec.space(), spec.config(),
+                                          rng=rng, rules=spec.partial_rules())
+        self.frozen = spec.frozen
+        self._idle = (-1,) * self.learner.space.n_motors
+        self._reward = 0.0
+        self._acted = False
+        self.decided = 0
+        """Decisions made so far."""
+        self.decisions: list[tuple[np.ndarray, int]] | None = None
+        """When set to a list, every decision is appended as (observation, combination)."""
+
+    def __call__(self, decide: bool, reward: float, *features: bool) -> tuple[int, ...]:
+        if not math.isfinite(reward):
+            raise ValueError(f"the reward of learner {self.spec.name} is {reward}")
+        self._reward += reward
+        if not decide:
+            return self._idle
+        obs = np.array(features, dtype=bool)
+        if self.frozen:
+            k = greedy(self.learner, obs)
+        else:
+            if self._acted:
+                self.learner.learn(self._reward, obs, False)
+            self.learner.act(obs)
+            k = self.learner.last_action
+            self._acted = True
+        self._reward = 0.0
+        self.decided += 1
+        if self.decisions is not None:
+            self.decisions.append((obs, k))
+        return tuple(int(v) for v in self.learner.space.combinations[k])
+
+    def policy(self, observation: np.ndarray) -> int:
+        """The combination the current rules choose greedily in ``observation``."""
+        return greedy(self.learner, np.asarray(observation, dtype=bool))

@@ -1,0 +1,112 @@
+"""A learned controller written back as PCBL (PCBL.md section 5).
+
+Every live rule w = (v, c) of a learner's table becomes one line
+``rule when <v> do <c> q Q e E i I`` (``true`` for TRUE_v and TRUE_c; floats written
+with ``repr``, which reads back bit for bit), in slot order, so relevance ties break
+as they did while learning.  :func:`export` copies the file that holds the learner,
+replaces the block's hand-written rules by the learned ones, marks the block
+``frozen`` and rewrites ``include`` paths for the output's directory: running the new
+file reproduces the learned greedy policy (:func:`pcbl.arbiter.greedy`).
+"""
+from __future__ import annotations
+
+import os
+
+from . import ast
+from .learning import PartialRuleLearner
+from .learning.rules import PartialRule
+from .source import PCBLError, Span, error
+
+
+def view_text(features: tuple[str, ...], rule: PartialRule) -> str:
+    lits = sorted(rule.view.literals, key=lambda l: (l.index, not l.positive))
+    return " and ".join(("" if l.positive else "not ") + features[l.index] for l in lits) or "true"
+
+
+def command_text(motors: tuple[tuple[str, tuple[str, ...]], ...], rule: PartialRule) -> str:
+    acts = sorted(rule.command.actions, key=lambda a: a.motor)
+    return ", ".join(f"{motors[a.motor][0]} = {motors[a.motor][1][a.value]}" for a in acts) or "true"
+
+
+def rule_line(features, motors, rule: PartialRule) -> str:
+    return (f"rule when {view_text(features, rule)} do {command_text(motors, rule)} "
+            f"q {rule.q!r} e {rule.e!r} i {rule.i}")
+
+
+def rule_lines(features, motors, learner: PartialRuleLearner) -> list[str]:
+    """The learner's live rules, in slot order."""
+    return [rule_line(features, motors, learner.table.rule(int(s)))
+            for s in learner.table.live_slots()]
+
+
+def export(spec, learner: PartialRuleLearner, source_text: str, out_path: str) -> str:
+    """The text of the learner's file with its rules replaced by ``learner``'s, frozen."""
+    from .parser import parse
+
+    path = spec.span.path
+    program = parse(source_text, path)
+    block = _find(program.decls, spec.name)
+    if block is None:
+        raise PCBLError([error(Span(path, 1, 1), f"learner `{spec.name}` is not in {path}")])
+    starts = _line_starts(source_text)
+    edits: list[tuple[int, int, str]] = []
+    for item in block.items:
+        if isinstance(item, (ast.PartialRuleDecl, ast.Frozen)):
+            edits.append(_whole_lines(source_text, starts, item.span))
+    indent = " " * (block.span.column + 1)
+    lines = [f"{indent}frozen                               # written by `pcbl learn`"]
+    lines += [indent + line for line in rule_lines(spec.features, spec.motors, learner)]
+    close = _offset(starts, block.span.end_line, block.span.end_column)
+    line_start = starts[block.span.end_line - 1]
+    if source_text[line_start:close].strip():            # `... }` on one line
+        edits.append((close, close, "\n" + "\n".join(lines) + "\n" + " " * (block.span.column - 1)))
+    else:                                                # `}` on a line of its own
+        edits.append((line_start, line_start, "\n".join(lines) + "\n"))
+    for decl in program.decls:
+        if isinstance(decl, ast.Include):
+            target = os.path.join(os.path.dirname(os.path.abspath(path)), decl.path)
+            new = os.path.relpath(target, os.path.dirname(os.path.abspath(out_path)))
+            start = _offset(starts, decl.span.line, decl.span.column)
+            end = _offset(starts, decl.span.end_line, decl.span.end_column) + 1
+            edits.append((start, end, f'include "{new}"'))
+    text = source_text
+    for start, end, new in sorted(edits, reverse=True):
+        text = text[:start] + new + text[end:]
+    return text
+
+
+def _find(decls, name: str) -> ast.Learner | None:
+    for decl in decls:
+        if isinstance(decl, ast.Learner) and decl.name == name:
+            return decl
+        if isinstance(decl, ast.Layer):
+            found = _find(decl.items, name)
+            if found is not None:
+                return found
+    return None
+
+
+def _line_starts(text: str) -> list[int]:
+    starts = [0]
+    for k, ch in enumerate(text):
+        if ch == "\n":
+            starts.append(k + 1)
+    return starts
+
+
+def _offset(starts: list[int], line: int, column: int) -> int:
+    return starts[line - 1] + column - 1
+
+
+def _whole_lines(text: str, starts: list[int], span: Span) -> tuple[int, int, str]:
+    """The item's text, with its whole lines when nothing but blanks and a comment
+    share them."""
+    start = _offset(starts, span.line, span.column)
+    end = _offset(starts, span.end_line, span.end_column) + 1
+    line_start = starts[span.line - 1]
+    line_end = text.find("\n", end)
+    line_end = len(text) if line_end < 0 else line_end
+    rest = text[end:line_end].strip()
+    if not text[line_start:start].strip() and (not rest or rest.startswith("#")):
+        return line_start, min(line_end + 1, len(text)), ""
+    return start, end, ""

@@ -1,0 +1,178 @@
+"""The gait-learning task of section 6.4 (sim2d.gait_learning) and its experiments."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pcbl import experiments
+from pcbl.gait import rule_3_1_holds
+from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
+from sim2d.gait_learning import (
+    FEATURES,
+    NEXT,
+    OPTIMUM,
+    GaitLearning,
+    GaitLearningConfig,
+    TokenGait,
+    action_space,
+    feature_names,
+    lift_sets,
+    safety_rules,
+    stepping_legs,
+)
+from sim2d.legs import LEGS, neighbours
+
+
+def test_detectors_and_action_sets_have_the_dissertations_sizes():
+    assert len(FEATURES) == 12 and FEATURES[0] == "In_the_air(1)" and FEATURES[6] == "Advanced(1)"
+    assert feature_names(6)[-1] == "Random(6)" and len(feature_names(6)) == 18
+    incompatible, compatible, safe = (action_space(a) for a in ("incompatible", "compatible", "safe"))
+    assert (incompatible.n_motors, incompatible.n_combinations) == (1, 64)
+    assert len(compatible.elementary_actions()) == 12 and compatible.n_combinations == 64
+    assert safe.n_combinations == 18          # 1 + 6 + 9 + 2 (section 6.4.4)
+    assert sorted(len(s) for s in lift_sets("safe")).count(3) == 2
+    assert stepping_legs("compatible", compatible, (1, 0, 0, 1, 1, 0)) == {1, 4, 5}
+    k = safe.motors[0].values.index("Step(2,3,6)")
+    assert stepping_legs("safe", safe, (k,)) == {2, 3, 6}
+
+
+def test_lifts_that_keep_rule_3_1_stand_and_most_others_fall():
+    env = GaitLearning()
+    falls = {True: 0, False: 0}
+    for seed in range(4):
+        for legs in lift_sets("incompatible"):
+            env.reset(seed=seed)
+            _, reward, terminated, _, info = env.step_legs(legs)
+            falls[rule_3_1_holds(legs)] += info["fallen"]
+            assert (reward == -50.0) == info["fallen"] and not terminated
+    assert falls[True] == 0
+    assert falls[False] > 0.7 * 4 * 46          # 46 of the 64 lift two neighbours
+
+
+def test_the_token_gait_with_ccn_adjustment_reaches_the_tripod_optimum():
+    env = GaitLearning()
+    _, info = env.reset(seed=0)
+    policy, rewards = TokenGait(adjust=True), []
+    for _ in range(80):
+        _, r, _, _, info = env.step_legs(policy.legs(info))
+        rewards.append(r)
+    tail = rewards[40:]
+    assert env.falls == 0
+    assert np.mean(tail) == pytest.approx(OPTIMUM)                 # 0, 50, 0, 50, ...
+    assert sorted({round(r, 6) for r in tail}) == [0.0, 50.0]
+
+
+def test_observations_follow_contacts_and_positions_and_are_deterministic():
+    env = GaitLearning(GaitLearningConfig(irrelevant=3))
+    runs = []
+    for _ in range(2):
+        obs, info = env.reset(seed=11)
+        seen = [obs]
+        rng = np.random.default_rng(5)
+        for _ in range(30):
+            a = env.space.combinations[rng.integers(env.space.n_combinations)]
+            obs, _, _, _, info = env.step(a)
+            seen.append(obs)
+            for i, leg in enumerate(LEGS):
+                assert obs[i] == (not info["down"][leg])
+                assert obs[6 + i] == (info["x"][leg] > info["x"][NEXT[leg]])
+        runs.append(np.array(seen))
+    assert np.array_equal(runs[0], runs[1])
+    assert runs[0][:, 12:].any() and not runs[0][:, 12:].all()    # the random detectors vary
+
+
+def test_safety_rules_forbid_lifting_a_neighbour_of_a_lifted_leg():
+    features, space = FeatureDetectors(FEATURES), action_space("safe")
+    rules = safety_rules(features, space, eta=5)
+    for rule in rules:
+        (lit,), (act,) = rule.view.literals, rule.command.actions
+        leg = LEGS[lit.index]
+        lifted = stepping_legs("safe", space, (act.value,))
+        assert lit.positive and lifted & set(neighbours(leg))
+        assert (rule.q, rule.e, rule.i) == (-50.0, 0.0, 5)
+    # every (lifted leg, action lifting one of its neighbours) pair has its rule
+    expected = sum(1 for leg in LEGS for s in lift_sets("safe") if s & set(neighbours(leg)))
+    assert len(rules) == expected
+
+
+def test_the_free_gait_learner_never_falls_with_the_hand_made_rules():
+    env = GaitLearning(GaitLearningConfig(actions="safe", heading_every=10))
+    features = FeatureDetectors(env.detectors)
+    config = PartialRuleConfig(gamma=0.2, eta=5, alpha=0.1, tau=150, mu=10000)
+    learner = PartialRuleLearner(features, env.space, config, rng=np.random.default_rng(0),
+                                 rules=safety_rules(features, env.space, 5))
+    obs, _ = env.reset(seed=2)
+    for _ in range(200):
+        a = learner.act(obs)
+        obs, r, term, trunc, _ = env.step(a)
+        learner.learn(r, obs, term, trunc)
+    assert env.falls == 0 and learner.rules_created > 0
+
+
+def test_without_rule_generation_the_controller_keeps_its_initial_rules():
+    env = GaitLearning(GaitLearningConfig(actions="compatible"))
+    learner = PartialRuleLearner(FeatureDetectors(env.detectors), env.space,
+                                 PartialRuleConfig(gamma=0.2, eta=22, tau=150, mu=10000, generation=False),
+                                 rng=np.random.default_rng(0))
+    size = learner.table.size
+    obs, _ = env.reset(seed=1)
+    for _ in range(150):
+        a = learner.act(obs)
+        obs, r, term, trunc, _ = env.step(a)
+        learner.learn(r, obs, term, trunc)
+    assert learner.table.size == size == 1 + 24 * 12 and learner.rules_created == 0
+
+
+def test_gait_experiments_run_and_report_per_algorithm():
+    known = experiments.experiments()
+    for name in ("gait-incompatible", "q-exploration", "gait-irrelevant", "gait-compatible",
+                 "gait-no-generation", "free-gait"):
+        assert name in known
+    exp = known["gait-incompatible"]
+    params = exp.parameters(runs=2, slices=120, smooth=40, final=40, falls_after=60, mu=2000)
+    lines = []
+    report = exp.run(params, progress=lines.append)
+    json.dumps(report)
+    assert lines[-1].endswith("6/6")
+    algos = report["algorithms"]
+    assert set(algos) == {"partial_rule", "qlearning", "tokens_no_ccn"}
+    assert len(algos["partial_rule"]["curve"]) == 3
+    assert algos["qlearning"]["values_full_table"] == 4096 * 64
+    assert algos["partial_rule"]["values_stored"] == 3 * algos["partial_rule"]["rules"]
+    assert algos["tokens_no_ccn"]["falls_total"] == 0
+    assert "partial_rule" in exp.format(report)
+    again = exp.run(params)
+    assert again["algorithms"]["partial_rule"]["curve"] == algos["partial_rule"]["curve"]
+
+
+def test_gait_experiment_parameters_are_checked():
+    exp = experiments.get("gait-compatible")
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        exp.check(exp.parameters(algorithms="sarsa"))
+    with pytest.raises(ValueError, match="final"):
+        exp.check(exp.parameters(slices=100, final=200))
+    q = experiments.get("q-exploration")
+    with pytest.raises(ValueError, match="explorations"):
+        q.check(q.parameters(explorations="0.1,lots"))
+    assert experiments.field_docs(exp.parameters)["runs"].startswith("Runs")   # inherited docs
+
+
+def test_one_motor_winners_equal_the_accordance_matrix_winners():
+    from pcbl.learning.evaluation import first_accordant, first_by_value
+
+    rng = np.random.default_rng(4)
+    combos = np.arange(18)
+    for _ in range(50):
+        values = rng.integers(-1, 18, size=rng.integers(1, 60))   # -1: an empty command
+        acc = (values[:, None] < 0) | (values[:, None] == combos[None, :])
+        assert np.array_equal(first_by_value(values, combos), first_accordant(acc))
+
+
+def test_reset_with_a_seed_repeats_the_posture_and_without_one_draws_another():
+    env = GaitLearning()
+    first = env.reset(seed=1)[1]["x"]
+    other = env.reset()[1]["x"]
+    assert env.reset(seed=1)[1]["x"] == first != other
+    assert all(-50.0 <= x <= 50.0 for x in other.values())
