@@ -618,7 +618,7 @@ def _learner_lines(spec) -> list[str]:
     from .learner_export import command_text, view_text
     from .learner_spec import PARAMETER_FIELDS
 
-    mode = "frozen: rules used greedily" if spec.frozen else "learning"
+    mode = ("frozen, greedy" if spec.greedy() else "frozen: no learning") if spec.frozen else "learning"
     out = [f"learner {spec.name} ({mode}; arbiter of instance {spec.name})"]
     out += [f"  feature {k}: {name}" for k, name in enumerate(spec.features)]
     out += [f"  motor {k}: {name} actions {' '.join(acts)}"

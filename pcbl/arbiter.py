@@ -10,8 +10,16 @@ Management, Algorithms 6.1/6.5, 6.3, 6.4) and returns the chosen action of every
 the generated code then performs the sends of those elementary actions.  In other
 slices it returns -1 for every motor (nothing is sent).
 
-A frozen learner does not learn: its rules are used greedily (:func:`greedy`), with no
-random guesses, so a run is fully determined by the rules and the situations.
+A frozen learner runs the same Action Evaluation -- for every combination its winner
+rule, a guess drawn uniformly from the winner's interval I_w = [q_w - 2 eps_w,
+q_w + 2 eps_w], the combination with the largest guess (section 6.2.1, Algorithm 6.2)
+-- with the Statistics Update and the Partial Rule Management switched off: the
+policy the learner was following, exploration included ("the system always keeps a
+certain degree of exploration", section 6.2: beta < 1), not a greedy reading of it.
+Given the same rules, statistics, e-bar and random stream it makes the learner's
+decisions.  With ``greedy = true`` a frozen learner chooses by :func:`greedy`
+instead, the noise-free reading of its rules (not the dissertation's; an option for a
+controller that should only exploit).
 """
 from __future__ import annotations
 
@@ -25,7 +33,7 @@ from .learning.evaluation import brute_force, rank
 
 
 def greedy(learner: PartialRuleLearner, observation: np.ndarray) -> int:
-    """The greedy policy of a rule table: for every combination its winner (the most
+    """The noise-free choice of a rule table: for every combination its winner (the most
     relevant active rule in accordance with it, section 6.2.1), then the combination
     whose winner has the largest q; ties go to the most relevant winner, then to the
     lowest combination index."""
@@ -43,6 +51,8 @@ class Arbiter:
         self.spec = spec
         self.learner = PartialRuleLearner(spec.detectors(), spec.space(), spec.config(),
                                           rng=rng, rules=spec.partial_rules())
+        if spec.e_bar() is not None:
+            self.learner.e_bar = spec.e_bar()
         self.frozen = spec.frozen
         self._idle = (-1,) * self.learner.space.n_motors
         self._reward = 0.0
@@ -59,14 +69,14 @@ class Arbiter:
         if not decide:
             return self._idle
         obs = np.array(features, dtype=bool)
-        if self.frozen:
+        if self._acted and not self.frozen:
+            self.learner.learn(self._reward, obs, False)
+        if self.frozen and self.spec.greedy():
             k = greedy(self.learner, obs)
         else:
-            if self._acted:
-                self.learner.learn(self._reward, obs, False)
             self.learner.act(obs)
             k = self.learner.last_action
-            self._acted = True
+        self._acted = True
         self._reward = 0.0
         self.decided += 1
         if self.decisions is not None:
@@ -74,5 +84,6 @@ class Arbiter:
         return tuple(int(v) for v in self.learner.space.combinations[k])
 
     def policy(self, observation: np.ndarray) -> int:
-        """The combination the current rules choose greedily in ``observation``."""
+        """The combination the current rules choose without noise in ``observation``
+        (:func:`greedy`)."""
         return greedy(self.learner, np.asarray(observation, dtype=bool))

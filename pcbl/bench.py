@@ -1,6 +1,7 @@
 """``pcbl bench scheduler``: the cost of one slice, against py_trees; ``pcbl bench
-sim`` and ``pcbl bench genghis``: slices per second of the Genghis simulator alone and
-of the full Genghis controller on it (see the end of the module).
+sim`` and ``pcbl bench genghis``: slices per second of the Genghis simulator alone
+(replaying the full controller's recorded commands) and of the full Genghis
+controller on it (see the end of the module).
 
 A generated PCBL program of 51 behavior instances (three behaviors replicated 17
 times: a ``Counter``, a ``Filter`` and a ``Sink`` per replica, 2 rules each, wired
@@ -20,6 +21,8 @@ import os
 import time
 from pathlib import Path
 from typing import Any
+
+from . import resources
 
 REPLICAS = 17
 ALARM_PERIOD = 7       # Counter[i] sends alarm when count % 7 == i % 7
@@ -324,7 +327,7 @@ class _JsonlSink:
 # The Genghis simulator, alone and with the full controller
 # ----------------------------------------------------------------------------
 
-GENGHIS_CONTROLLER = Path(__file__).resolve().parents[1] / "controllers" / "genghis" / "genghis.pcbl"
+GENGHIS_CONTROLLER = resources.controller("genghis", "genghis.pcbl")
 """The full Genghis II controller (``pcbl bench genghis``)."""
 SIM_GOAL = 20000
 """Slices per second the simulator alone should exceed (issue 3)."""
@@ -332,16 +335,66 @@ GENGHIS_GOAL = 2000
 """Slices per second the full controller on the simulator should exceed (issue 3)."""
 
 
-def simulator(slices: int = 20000, repeat: int = 3, terrain: str = "flat") -> dict[str, Any]:
-    """``pcbl bench sim``: slices per second of the Genghis simulator alone, driven by
-    the scripted tripod gait (:func:`sim2d.genghis.bench`), best of ``repeat``."""
-    from sim2d import genghis
+class _Recorder:
+    """A robot that passes everything on to ``robot`` and keeps the motor commands it
+    was given and the sensors it returned, slice by slice."""
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+        self.spec = robot.spec
+        self.commands: list[dict[str, Any]] = []
+        self.sensors: list[dict[str, Any]] = []
+
+    def reset(self, seed: int) -> dict[str, Any]:
+        return self.robot.reset(seed)
+
+    def step(self, commands: dict[str, Any]) -> dict[str, Any]:
+        self.commands.append(dict(commands))
+        sensors = self.robot.step(commands)
+        self.sensors.append(sensors)
+        return sensors
+
+    def summary(self) -> dict[str, Any]:
+        return self.robot.summary()
+
+
+def record(slices: int, terrain: str = "flat", seed: int = 0,
+           controller: str | Path | None = None) -> tuple[_Recorder, dict[str, Any]]:
+    """Run the controller (default the full Genghis II controller) on the Genghis
+    simulator for ``slices`` slices, keeping every slice's motor commands and sensors:
+    (the recorder, the simulator's summary)."""
+    from sim2d import genghis as simulator
+
+    from . import api
+
+    program = api.load(Path(controller) if controller is not None else GENGHIS_CONTROLLER)
+    recorder = _Recorder(simulator.create(terrain=terrain, seed=seed))
+    api.Session(program, recorder, seed=seed, log=None).run(slices)
+    return recorder, recorder.summary()
+
+
+def simulator(slices: int = 20000, repeat: int = 3, terrain: str = "flat",
+              seed: int = 0) -> dict[str, Any]:
+    """``pcbl bench sim``: slices per second of the Genghis simulator alone, best of
+    ``repeat``.  The full controller walks ``slices`` slices on the terrain first
+    (untimed) and its motor commands are recorded; then the simulator alone, reset
+    to the same seed, replays them (:func:`sim2d.genghis.replay`), timed.  The
+    replayed sensors must be those the controller saw (``same_run``): the simulator
+    measured is doing the controller's walk, falls and all."""
+    from sim2d import genghis as sim
 
     slices, repeat = max(slices, 1), max(repeat, 1)
-    rates = [genghis.bench(slices, terrain=terrain) for _ in range(repeat)]
-    return {"bench": "sim", "terrain": terrain, "slices": slices, "repeat": repeat,
-            "slices_per_s": round(max(rates), 1), "us_per_slice": round(1e6 / max(rates), 2),
-            "goal_slices_per_s": SIM_GOAL, "load_average": _load()}
+    recorded, summary = record(slices, terrain, seed)
+    rates, same = [], True
+    for _ in range(repeat):
+        rate, sensors = sim.replay(recorded.commands, terrain=terrain, seed=seed)
+        rates.append(rate)
+        same = same and sensors == recorded.sensors
+    return {"bench": "sim", "terrain": terrain, "seed": seed, "slices": slices,
+            "repeat": repeat, "slices_per_s": round(max(rates), 1),
+            "us_per_slice": round(1e6 / max(rates), 2), "goal_slices_per_s": SIM_GOAL,
+            "same_run": same, "distance": round(summary["distance"], 3),
+            "falls": summary["falls"], "load_average": _load()}
 
 
 def genghis(slices: int = 2000, repeat: int = 3, terrain: str = "flat",
@@ -380,7 +433,8 @@ def _load() -> float | None:
 
 def format_genghis_report(report: dict[str, Any]) -> str:
     if report["bench"] == "sim":
-        head = f"Genghis simulator alone (scripted tripod gait), {report['terrain']} terrain"
+        head = (f"Genghis simulator alone (replaying {GENGHIS_CONTROLLER.name}'s commands), "
+                f"{report['terrain']} terrain, seed {report['seed']}")
     else:
         head = (f"{report['controller']} ({report['instances']} behavior instances) on the "
                 f"Genghis simulator, {report['terrain']} terrain")
@@ -391,6 +445,9 @@ def format_genghis_report(report: dict[str, Any]) -> str:
     if report["bench"] == "genghis":
         lines.append(f"  last run: distance {report['distance']:.1f}, falls {report['falls']}, "
                      f"faults {report['faults']}")
+    else:
+        lines.append(f"  the recorded walk: distance {report['distance']:.1f}, falls "
+                     f"{report['falls']}; replayed exactly: {'yes' if report['same_run'] else 'NO'}")
     if report.get("load_average") is not None:
         lines.append(f"  machine load average {report['load_average']:.2f} on "
                      f"{os.cpu_count()} cores (the run itself counts about 1)")

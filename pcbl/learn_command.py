@@ -11,6 +11,10 @@ import time
 
 from .limits import MAX_SOURCE_BYTES
 
+FINAL_SLICES = 500
+"""The summary's ``final`` figures are those of the last this-many slices of learning:
+how the learner walked at the end, to compare with a frozen run of that length."""
+
 
 def add_parser(sub, count) -> None:
     learn = sub.add_parser("learn", help="run a program with its learners learning and "
@@ -42,7 +46,10 @@ def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: st
     robot = api.make_robot(program, sim, options)
     session = api.Session(program, robot, seed=seed, log=log)
     start = time.perf_counter()
-    session.run(slices)
+    final = min(FINAL_SLICES, slices)
+    session.run(slices - final)
+    before = session.summary()
+    session.run(final)
     wall = time.perf_counter() - start
     text = session.learned_program(out_path)
     size = len(text.encode("utf-8"))
@@ -61,7 +68,9 @@ def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: st
                        "rules_created": arb.learner.rules_created,
                        "rules_removed": arb.learner.rules_removed}
                 for name, arb in session.learners.items()}
-    figures = {k: v for k, v in session.summary().items() if k in ("distance", "falls")}
+    after = session.summary()
+    figures = {k: after[k] for k in ("distance", "falls")}
     summary = {"sim": sim, "slices": session.slice, "seed": seed, "out": out_path,
-               "wall_s": round(wall, 6), "learners": learners, **figures}
+               "wall_s": round(wall, 6), "learners": learners, **figures,
+               "final": {"slices": final, **{k: after[k] - before[k] for k in figures}}}
     return session, summary

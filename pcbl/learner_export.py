@@ -4,9 +4,11 @@ Every live rule w = (v, c) of a learner's table becomes one line
 ``rule when <v> do <c> q Q e E i I`` (``true`` for TRUE_v and TRUE_c; floats written
 with ``repr``, which reads back bit for bit), in slot order, so relevance ties break
 as they did while learning.  :func:`export` copies the file that holds the learner,
-replaces the block's hand-written rules by the learned ones, marks the block
-``frozen`` and rewrites ``include`` paths for the output's directory: running the new
-file reproduces the learned greedy policy (:func:`pcbl.arbiter.greedy`).
+replaces the block's hand-written rules by the learned ones, writes the learner's
+e-bar as the parameter ``e_bar`` (the rest of epsilon_w), marks the block ``frozen``
+and rewrites ``include`` paths for the output's directory: running the new file
+reproduces the learned policy, the Action Evaluation of the final rules with its
+guesses (:mod:`pcbl.arbiter`).
 """
 from __future__ import annotations
 
@@ -56,12 +58,13 @@ def export(spec, learner: PartialRuleLearner, source_text: str, out_path: str) -
     indent = " " * (block.span.column + 1)
     lines = [f"{indent}frozen                               # written by `pcbl learn`"]
     lines += [indent + line for line in rule_lines(spec.features, spec.motors, learner)]
-    close = _offset(starts, block.span.end_line, block.span.end_column)
-    line_start = starts[block.span.end_line - 1]
-    if source_text[line_start:close].strip():            # `... }` on one line
-        edits.append((close, close, "\n" + "\n".join(lines) + "\n" + " " * (block.span.column - 1)))
-    else:                                                # `}` on a line of its own
-        edits.append((line_start, line_start, "\n".join(lines) + "\n"))
+    e_bar = f"e_bar = {learner.e_bar!r}"
+    params = next((i for i in block.items if isinstance(i, ast.Parameters)), None)
+    if params is None:
+        lines.insert(1, f"{indent}parameters {{ {e_bar} }}")
+    else:
+        edits.append(_set_e_bar(source_text, starts, params, learner.e_bar))
+    edits.append(_before_close(source_text, starts, block.span, lines))
     for decl in program.decls:
         if isinstance(decl, ast.Include):
             target = os.path.join(os.path.dirname(os.path.abspath(path)), decl.path)
@@ -73,6 +76,30 @@ def export(spec, learner: PartialRuleLearner, source_text: str, out_path: str) -
     for start, end, new in sorted(edits, reverse=True):
         text = text[:start] + new + text[end:]
     return text
+
+
+def _before_close(text: str, starts: list[int], span: Span, lines: list[str]):
+    """Insert ``lines`` before the ``}`` that ends ``span``."""
+    close = _offset(starts, span.end_line, span.end_column)
+    line_start = starts[span.end_line - 1]
+    if text[line_start:close].strip():                   # `... }` on one line
+        return close, close, "\n" + "\n".join(lines) + "\n" + " " * (span.column - 1)
+    return line_start, line_start, "\n".join(lines) + "\n"   # `}` on a line of its own
+
+
+def _set_e_bar(text: str, starts: list[int], params: ast.Parameters, value: float):
+    """The edit that gives ``e_bar`` its new value in a ``parameters`` block."""
+    old = next((p for p in params.items if p.name == "e_bar"), None)
+    if old is not None:
+        s = old.value.span
+        return (_offset(starts, s.line, s.column), _offset(starts, s.end_line, s.end_column) + 1,
+                repr(value))
+    close = _offset(starts, params.span.end_line, params.span.end_column)
+    before = text[starts[params.span.end_line - 1]:close]
+    if not before.strip():                               # `}` on a line of its own
+        return close, close, f"  e_bar = {value!r}\n{before}"
+    end = len(text[:close].rstrip())                     # after the last item (or `{`)
+    return end, end, f"{' ' if text[end - 1] == '{' else '; '}e_bar = {value!r}"
 
 
 def _find(decls, name: str) -> ast.Learner | None:

@@ -28,7 +28,13 @@ import re
 from dataclasses import fields, is_dataclass, replace
 
 from . import ast
-from .learner_spec import ARBITER_CALL, PARAMETER_FIELDS, LearnerSpec, RuleSpec
+from .learner_spec import (
+    ARBITER_CALL,
+    ARBITER_PARAMETERS,
+    PARAMETER_FIELDS,
+    LearnerSpec,
+    RuleSpec,
+)
 from .rules import collection_values
 from .source import Span, nearest_name
 from .values import format_value
@@ -53,6 +59,8 @@ _RANGES = {
     "initial": (lambda v: v in ("order2", "order1", "empty"), '"order2", "order1" or "empty"'),
     "evaluation": (lambda v: v in ("tree", "brute"), '"tree" or "brute"'),
     "restructured": (lambda v: isinstance(v, bool), "true or false"),
+    "e_bar": (lambda v: _number(v) and v >= 0, "a number >= 0"),
+    "greedy": (lambda v: isinstance(v, bool), "true or false"),
 }
 
 
@@ -137,11 +145,16 @@ class _Lowering:
                          "add e.g. `motor m { action a: Out.port <- 1.0; action idle }`")
         self._combinations()
         params = self._parameters(single.get(ast.Parameters))
+        arbiter = {k: params.pop(k) for k in ARBITER_PARAMETERS if k in params}
+        if arbiter.get("greedy") and frozen is None:
+            self.c.error(single[ast.Parameters].span, "`greedy = true` is for a frozen learner",
+                         "a learning learner explores through its guesses (section 6.2.1); "
+                         "add `frozen` or remove `greedy`")
         rules = self._rules()
         spec = LearnerSpec(self.decl.name, tuple(n for n, _ in self.features),
                            tuple((n, tuple(a)) for n, a, _ in self.motors), params,
                            tuple(rules), frozen is not None, self.decl.span,
-                           frozen.span if frozen is not None else None)
+                           frozen.span if frozen is not None else None, arbiter)
         return self._behavior(single), self.wires, spec
 
     def _singles(self) -> dict:
@@ -272,12 +285,13 @@ class _Lowering:
     def _parameters(self, block: ast.Parameters | None) -> dict:
         out: dict = {}
         seen: set[str] = set()
+        names = [*PARAMETER_FIELDS, *ARBITER_PARAMETERS]
         for p in block.items if block else ():
-            if p.name not in PARAMETER_FIELDS:
-                near = nearest_name(p.name, list(PARAMETER_FIELDS))
+            if p.name not in names:
+                near = nearest_name(p.name, names)
                 self.c.error(p.span, f"unknown learner parameter `{p.name}`",
                              f"did you mean `{near}`?" if near else
-                             "parameters: " + ", ".join(PARAMETER_FIELDS))
+                             "parameters: " + ", ".join(names))
                 continue
             if p.name in seen:
                 self.c.error(p.span, f"parameter `{p.name}` is given twice")
@@ -291,7 +305,8 @@ class _Lowering:
                 self.c.error(p.value.span, f"parameter `{p.name}` must be {what}, "
                                            f"got {format_value(value)}")
             else:
-                out[PARAMETER_FIELDS[p.name]] = float(value) if what.startswith("a number") else value
+                out[PARAMETER_FIELDS.get(p.name, p.name)] = \
+                    float(value) if what.startswith("a number") else value
         if "tau" in out and "mu" in out and out["tau"] >= out["mu"] and block:
             self.c.error(block.span, f"`tau` ({out['tau']}) must be smaller than `mu` ({out['mu']})",
                          "tau is the room kept free among the mu rules (Algorithm 6.4)")

@@ -25,6 +25,11 @@ ARBITER_CALL = "__arbiter"
 PARAMETER_FIELDS = {"gamma": "gamma", "beta": "beta", "eta": "eta", "alpha": "alpha",
                     "tau": "tau", "mu": "mu", "lambda": "lam", "initial": "initial_rules",
                     "evaluation": "evaluation", "restructured": "restructured"}
+#: Parameters of the arbiter, not of the algorithm: ``e_bar``, the learner's average
+#: error e-bar of epsilon_w (section 6.2), state that ``pcbl learn`` writes so that a
+#: frozen learner guesses exactly as the learner did; ``greedy``, a frozen learner
+#: that chooses by the winners' q without the guesses (:func:`pcbl.arbiter.greedy`).
+ARBITER_PARAMETERS = ("e_bar", "greedy")
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,8 @@ class LearnerSpec:
     span: Span = field(default=NO_SPAN, compare=False)
     """The whole ``learner`` block (the exporter replaces its rules)."""
     frozen_span: Span | None = field(default=None, compare=False)
+    arbiter: dict = field(default_factory=dict)
+    """The :data:`ARBITER_PARAMETERS` given in the block."""
 
     def detectors(self) -> FeatureDetectors:
         from .learning import FeatureDetectors
@@ -90,6 +97,13 @@ class LearnerSpec:
         if self.frozen:
             config = dataclasses.replace(config, initial_rules="empty")
         return config
+
+    def e_bar(self) -> float | None:
+        """The starting e-bar written in the block (``None``: the learner's own, 0)."""
+        return self.arbiter.get("e_bar")
+
+    def greedy(self) -> bool:
+        return bool(self.arbiter.get("greedy", False))
 
     def partial_rules(self) -> list[PartialRule]:
         return [r.rule() for r in self.rules]

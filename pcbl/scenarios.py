@@ -383,8 +383,9 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
                                after_lift=True),)),
     Scenario("abrupt", "500 slices on abrupt terrain, seeds 0-19, without a fall "
              "(Figure 3.32)",
-             # walking, not standing still: a quarter of the tripod's 8 per slice on flat
-             {"terrain": "abrupt"}, 500, (no_falls(), walks(1000.0)),
+             # walking, not standing still: an eighth of the tripod's 8 per slice on flat
+             # (the default abrupt ground has 5 % holes; docs/results.md has the speeds)
+             {"terrain": "abrupt"}, 500, (no_falls(), walks(500.0)),
              seeds=tuple(range(20))),
 )}
 

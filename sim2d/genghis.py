@@ -58,6 +58,7 @@ balance on rough ground (or the ``touchdown_stop`` servo reflex).
 """
 from __future__ import annotations
 
+import gc
 import math
 import time
 from dataclasses import dataclass, fields
@@ -202,7 +203,11 @@ class GenghisOptions:
     step_length: float = 400.0
     """Length of the top of the step before it goes down again."""
     hole_depth: float = 150.0
-    """Depth of the hole (terrain=hole; out of the legs' reach by default)."""
+    """Depth of the hole (terrain=hole) and of the holes of abrupt terrain: out of the
+    legs' reach (a foot reaches 40 below the ground under a body at its nominal
+    height, about 100 with the body lowered as far as the controller lowers it),
+    deeper than the 12 cm holes Genghis II accommodated to (section 3.7.2), so a foot
+    that meets one must search for a foothold nearby."""
     hole_length: float = 60.0
     """Length of the hole along x."""
     obstacle_height: float = 70.0
@@ -213,8 +218,15 @@ class GenghisOptions:
     """Heights of abrupt terrain are uniform in [-roughness, +roughness]."""
     cell: float = 30.0
     """Length of a cell of abrupt terrain."""
-    hole_fraction: float = 0.0
-    """Fraction of abrupt cells that are holes ``hole_depth`` deep."""
+    hole_fraction: float = 0.05
+    """Fraction of abrupt cells that are holes ``hole_depth`` deep.  Abrupt terrain
+    has "random heights and holes so that each foot needs a variable time to find
+    ground" (issue 3; section 3.7.2: "each leg takes a variable time to find a
+    foothold"); the dissertation gives no fraction.  With 5 % a foot meets a hole
+    about once in 20 steps: most steps find ground at once, as Genghis II on general
+    terrain got stuck "only on some rare occasions", and the foothold searches make
+    the time to find ground vary from leg to leg far more than the heights alone
+    (docs/results.md).  0 gives heights only."""
 
 
 def make_terrain(o: GenghisOptions, rng: np.random.Generator) -> terrains.Terrain:
@@ -453,12 +465,20 @@ class Genghis:
         o, tx, tz, last = self.options, self.tx, self.tz, self._last
         for i in range(6):
             command = commands.get(_TARGET_KEYS[i])
-            if command is not None and not (command is last[i] and isinstance(command, tuple)):
-                last[i] = command          # the same immutable command: same target
+            if command is None or command is last[i] and isinstance(command, tuple):
+                continue                   # none, or the same immutable command: same target
+            last[i] = command
+            if type(command) is Vec and len(command) == 2:    # a controller's: floats already
+                x, z = command
+                if x - x != 0.0 or z - z != 0.0:              # not finite
+                    continue
+            else:
                 target = parse_target(command)
-                if target is not None:
-                    tx[i] = clamp(target[0], o.x_min, o.x_max)
-                    tz[i] = clamp(target[1], o.z_min, o.z_max)
+                if target is None:
+                    continue
+                x, z = target
+            tx[i] = clamp(x, o.x_min, o.x_max)
+            tz[i] = clamp(z, o.z_min, o.z_max)
 
     def _move_grounded(self, was) -> tuple[list[float], list[float]]:
         """Grounded legs move toward their targets (stance speed, up or down); legs
@@ -791,7 +811,7 @@ def create(**options: Any) -> Genghis:
     return Genghis(GenghisOptions(**values))
 
 
-# -- scripted gaits and the benchmark ---------------------------------------------
+# -- a scripted gait, and replaying recorded commands (the benchmark) --------------
 
 def tripod_script(stroke: float = 25.0, lift: float = -40.0, ground: float = -80.0,
                   descent_slices: int = 5) -> list[dict[str, Vec]]:
@@ -809,15 +829,27 @@ def tripod_script(stroke: float = 25.0, lift: float = -40.0, ground: float = -80
     return cycle
 
 
-def bench(slices: int = 20000, **options: Any) -> float:
-    """Simulated slices per second of the simulator alone, driven by the scripted
-    tripod gait (no controller)."""
+def replay(commands: list[dict[str, Any]], **options: Any) -> tuple[float, list[dict[str, Any]]]:
+    """The simulator alone stepping through recorded motor commands (a list of one
+    dict per slice, as ``step`` takes them), from a reset to the ``seed`` option:
+    (simulated slices per second, the sensors of each slice).  The simulator is
+    deterministic, so commands recorded from a controller on the same options and
+    seed reproduce its run exactly (``pcbl bench sim``).  The garbage collector is off
+    while it runs, as in :mod:`timeit`: the sensors kept would otherwise make it
+    traverse a growing heap."""
     robot = create(**options)
     robot.reset(robot.options.seed)
-    script = tripod_script()
-    period = len(script)
     step = robot.step
-    start = time.perf_counter()
-    for k in range(slices):
-        step(script[k % period])
-    return slices / (time.perf_counter() - start)
+    sensors: list[dict[str, Any]] = []
+    keep = sensors.append
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        start = time.perf_counter()
+        for slice_commands in commands:
+            keep(step(slice_commands))
+        elapsed = time.perf_counter() - start
+    finally:
+        if collecting:
+            gc.enable()
+    return (len(commands) / elapsed if elapsed > 0 else math.inf), sensors

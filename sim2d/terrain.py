@@ -8,9 +8,10 @@ Genghis simulation (section 3.7.2, Figure 3.27).  Terrains (all heights in the s
 units as the robot, about 1 mm):
 
 ``flat``      height 0 everywhere.
-``abrupt``    random heights per cell (seeded ``numpy.random.Generator``), independent
-              per band and periodic in x and y, so each foot needs a variable time
-              to find ground (Figure 3.32).
+``abrupt``    random heights per cell (seeded ``numpy.random.Generator``) and a
+              fraction of the cells holes (the Genghis simulator's default: 5 %, out
+              of the legs' reach), independent per band and periodic in x and y, so
+              each foot needs a variable time to find ground (Figure 3.32).
 ``step``      a step up of ``step_height`` at ``at``, flat on top for ``length``,
               then back down (the climbing experiments of section 3.7.2).
 ``hole``      a hole of ``depth`` and ``length`` under the left (or right) track.

@@ -1,11 +1,10 @@
-"""``pcbl bench scheduler`` runs and reports its figures (no timing assertions)."""
+"""``pcbl bench scheduler`` runs and reports its figures (no timing assertions); ``pcbl
+bench sim`` replays the controller's recorded walk exactly."""
 from __future__ import annotations
 
 import json
 
-
 from pcbl import bench, cli
-
 
 
 def test_bench_program_has_51_instances():
@@ -47,3 +46,18 @@ def test_bench_without_py_trees(monkeypatch):
     assert report["py_trees_us_per_tick"] is None
     assert "not installed" in report["py_trees"]
     assert "not installed" in bench.format_report(report)
+
+
+def test_the_simulator_benchmark_replays_the_controllers_walk_exactly():
+    """``pcbl bench sim``: the controller's recorded commands, replayed on the
+    simulator alone, reproduce the sensors the controller saw."""
+    from sim2d import genghis
+
+    recorded, summary = bench.record(120, "abrupt", seed=3)
+    assert len(recorded.commands) == len(recorded.sensors) == 120
+    assert summary["distance"] > 0
+    assert any(recorded.commands)                      # it did command the legs
+    _, replayed = genghis.replay(recorded.commands, terrain="abrupt", seed=3)
+    assert replayed == recorded.sensors
+    report = bench.simulator(slices=60, repeat=2, terrain="abrupt", seed=3)
+    assert report["same_run"] is True and report["slices"] == 60

@@ -404,3 +404,26 @@ def test_run_upto_a_layer(capsys):
     assert cli.main(["run", bumper, "--upto", "nope"]) == 2
     err = capsys.readouterr().err
     assert "unknown layer `nope`" in err and "`cruise`, `avoid`" in err
+
+
+@pytest.mark.parametrize("word, value", [("false", False), ("no", False), ("on", True)])
+def test_experiment_bool_parameters_read_words(word, value, capsys):
+    import dataclasses
+
+    from pcbl import experiments
+
+    @dataclasses.dataclass
+    class Params:
+        fast: bool = True
+        """Whether to hurry."""
+
+    experiments.register(experiments.Experiment(
+        "tiny-bool", "a test experiment", Params,
+        run=lambda p, progress=None: {"fast": p.fast}, format=str))
+    try:
+        assert cli.main(["experiment", "tiny-bool", "--fast", word, "--json", "--quiet"]) == 0
+        assert json.loads(capsys.readouterr().out)["fast"] is value
+        assert cli.main(["experiment", "tiny-bool", "--fast", "maybe"]) == 2
+        assert "not true or false: 'maybe'" in capsys.readouterr().err
+    finally:
+        experiments._REGISTRY.pop("tiny-bool")

@@ -132,8 +132,9 @@ def test_readme_starts_with_the_two_commands():
     assert test.endswith(".venv/bin/python -m pytest -q")
     for path in re.findall(r"controllers/\S+\.pcbl", run):
         assert (ROOT / path).exists(), path
+    extras = re.search(r'pip install (".\[[a-z,]+\]")', test).group(1)
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "-m pytest -q" in ci and '".[test,bench,plot]"' in ci
+    assert "-m pytest -q" in ci and extras in ci     # CI installs what the README says
 
 
 def _logs_of(marker: str, slices: int) -> list[str]:

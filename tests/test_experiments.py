@@ -77,7 +77,7 @@ def test_tiny_report_has_the_fields(tiny_report):
     names = list(gait_speed.STRATEGIES)
     assert tiny_report["experiment"] == "gait-speed"
     assert tiny_report["parameters"] == {"terrain": "flat", "postures": 3, "slices": 60,
-                                         "seed": 7, "holes": 0.0,
+                                         "seed": 7, "holes": 0.05,
                                          "strategies": ",".join(names)}
     assert list(tiny_report["summary"]) == names
     for stats in tiny_report["summary"].values():
@@ -141,6 +141,13 @@ def test_holes_are_in_the_abrupt_ground_of_every_strategy():
     plain = gait_speed.run(dataclasses.replace(params, holes=0.0))
     assert report["runs"][0]["tripod"]["speed"] != plain["runs"][0]["tripod"]["speed"]
     assert "abrupt terrain (30% holes)" in gait_speed.format_report(report)
+    assert "abrupt terrain (heights only, no holes)" in gait_speed.format_report(plain)
+
+
+def test_the_default_holes_are_the_simulators():
+    from sim2d.genghis import GenghisOptions
+
+    assert gait_speed.GaitSpeedParameters().holes == GenghisOptions().hole_fraction > 0
 
 
 def test_plot_writes_png(tiny_report, tmp_path):

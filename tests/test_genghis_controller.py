@@ -243,6 +243,51 @@ def test_upto_drops_a_top_level_switch_of_a_dropped_layer():
         "legs", "posture2dof", "posture")
 
 
+
+def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped():
+    """A foothold search (or a retract) re-steps a leg in the air; once its foot is
+    on the ground the re-step is dropped, as its neighbours may be lifting now
+    (Rule 3.1).  The search's advance is for that one step: the next step of the
+    gait goes to the AEP again."""
+    s = run("genghis.pcbl", 20, 0, upto="terrain", posture="neutral")
+
+    def leg2():
+        return (s.register("Step[2]", "steps"), s.register("Step[2]", "dropped"),
+                s.sensors["leg[2].contact"], s.sensors["leg[2].x"])
+
+    assert leg2() == (0, 0, True, 0.0)
+    s.inject("Step[2]", "aep", 30.0)             # a search on the ground: no step
+    s.inject("Step[2]", "search", True)
+    s.run(3)
+    assert leg2() == (0, 1, True, 0.0)
+    s.inject("Step[2]", "trigger", True)         # the gait's step, neighbours down
+    s.run(2)
+    assert leg2()[:3] == (1, 1, False)
+    s.inject("Step[2]", "aep", -30.0)            # in the air: it steps there
+    s.inject("Step[2]", "search", True)
+    s.run(1)
+    steps, _, contact, x = leg2()
+    assert steps == 2 and not contact and x < -25.0
+    s.run(15)
+    assert s.sensors["leg[2].contact"]
+    s.inject("Step[2]", "trigger", True)
+    s.run(1)
+    steps, _, contact, x = leg2()
+    assert steps == 3 and not contact and x > 20.0
+
+
+def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs():
+    """Abrupt ground of gait-speed seed 2, posture 97: leg 2's foothold search used
+    to re-step it in the slice it found the ground, while its neighbours 1 and 4
+    stepped too, and the robot fell (slice 355)."""
+    from pcbl.experiments.gait_speed import posture_seed
+
+    seed = posture_seed(2, 97)
+    s = run("genghis.pcbl", 360, seed, terrain="abrupt", hole_fraction=0.0)
+    assert s.register("Step[2]", "dropped") >= 1
+    assert s.summary()["falls"] == 0
+
+
 # -- heading control and scenarios --------------------------------------------------------
 
 def test_a_direction_inversion_walks_back():

@@ -2,6 +2,8 @@
 an arbiter, learning runs, the export of learned rules as PCBL and frozen runs."""
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -107,19 +109,62 @@ def test_export_import_round_trip_is_exact(tmp_path):
     assert [r.rule() for r in spec.rules] == learner.rules()     # q, e, i bit for bit
 
 
-def test_frozen_run_reproduces_the_learned_greedy_policy(tmp_path):
+def test_frozen_run_makes_the_learners_action_evaluation(tmp_path):
+    """A frozen learner is the learner with Statistics Update and Partial Rule
+    Management off: with the same rules, statistics, e-bar and random stream it makes
+    the same decisions, guesses included (section 6.2.1, Algorithm 6.2)."""
     session, out = learn(tmp_path)
     final = session.learners["Drive"].learner
     program = api.load(str(out))
+    assert program.linked.learners[0].e_bar() == final.e_bar > 0     # written exactly
+    frozen = api.Session(program, api.make_robot(program, "cart", {}), seed=11, log=None)
+    arb = frozen.learners["Drive"]
+    reference = copy.deepcopy(final)
+    reference.rng = copy.deepcopy(arb.learner.rng)
+    arb.decisions = []
+    frozen.run(120)
+    assert len(arb.decisions) == 60 and arb.learner.rules() == final.rules()   # nothing learned
+    expected = []
+    for obs, _ in arb.decisions:
+        reference.act(obs)
+        expected.append(reference.last_action)
+    assert [k for _, k in arb.decisions] == expected
+    assert expected != [greedy(final, obs) for obs, _ in arb.decisions]   # the guesses count
+
+
+def test_greedy_frozen_learner_chooses_by_the_winners_q(tmp_path):
+    session, out = learn(tmp_path)
+    final = session.learners["Drive"].learner
+    out.write_text(out.read_text().replace("; e_bar =", "; greedy = true; e_bar ="))
+    program = api.load(str(out))
+    assert program.linked.learners[0].greedy()
     frozen = api.Session(program, api.make_robot(program, "cart", {}), seed=11, log=None)
     arb = frozen.learners["Drive"]
     arb.decisions = []
     frozen.run(120)
-    assert len(arb.decisions) == 60
-    chosen = [k for _, k in arb.decisions]
-    assert chosen == [greedy(final, obs) for obs, _ in arb.decisions]
+    assert [k for _, k in arb.decisions] == [greedy(final, obs) for obs, _ in arb.decisions]
     every = [np.array([(k >> b) & 1 for b in range(3)], dtype=bool) for k in range(8)]
     assert [arb.policy(obs) for obs in every] == [greedy(final, obs) for obs in every]
+
+
+def test_greedy_needs_a_frozen_learner():
+    with pytest.raises(PCBLError) as exc:
+        check_text(CART.replace("mu = 300", "mu = 300; greedy = true"))
+    assert "`greedy = true` is for a frozen learner" in exc.value.render()
+
+
+@pytest.mark.parametrize("params", ["", "  parameters { }\n",
+                                    "  parameters {\n    gamma = 0.5\n    e_bar = 3.0\n  }\n"])
+def test_export_writes_e_bar_into_any_parameters_block(tmp_path, params):
+    text = CART.replace("  parameters { gamma = 0.5; eta = 4; tau = 5; mu = 300 }\n", params)
+    src = tmp_path / "drive.pcbl"
+    src.write_text(text)
+    session = api.load(str(src)).bind("cart", seed=2, log=None)
+    session.run(40)
+    learned = session.learned_program(str(tmp_path / "out.pcbl"))
+    (tmp_path / "out.pcbl").write_text(learned)
+    (spec,) = api.load(str(tmp_path / "out.pcbl")).linked.learners
+    assert spec.e_bar() == session.learners["Drive"].learner.e_bar and learned.count("e_bar") == 1
 
 
 def test_frozen_learner_cannot_learn_again(tmp_path):
@@ -141,6 +186,7 @@ def test_cli_learn_writes_a_program_that_runs(tmp_path, capsys):
     assert main(["learn", str(src), "--slices", "100", "--seed", "1", "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["learners"]["Drive"]["decisions"] == 50 and summary["out"] == str(out)
+    assert summary["final"]["slices"] == 100 and summary["final"]["distance"] == summary["distance"]
     assert main(["run", str(out), "--slices", "20", "--json"]) == 0
     assert main(["learn", str(out), "--out", str(tmp_path / "y.pcbl")]) == 2
 
@@ -149,18 +195,41 @@ def test_learned_genghis_gait_runs_deterministically(tmp_path):
     program = api.load("controllers/genghis/learned_gait.pcbl")
     (spec,) = program.linked.learners
     assert spec.features[:1] + spec.features[6:7] == ("in_air[1]", "advanced[1]")
-    assert len(spec.features) == 12 and spec.space().n_combinations == 64
+    assert len(spec.features) == 12 and spec.space().n_combinations == 18   # section 6.4.4
+    assert len(spec.rules) == 48 and {r.q for r in spec.rules} == {-50.0}   # the safety rules
     runs = []
     for _ in range(2):
         session = program.bind("genghis", seed=4, log=None)
         session.run(60)
         runs.append((session.summary(), rule_lines(spec.features, spec.motors,
                                                    session.learners["Gait"].learner)))
-        assert session.faults == [] and session.learners["Gait"].decided == 9
+        assert session.faults == [] and session.learners["Gait"].decided > 5
     assert runs[0] == runs[1]
     (tmp_path / "learned.pcbl").write_text(session.learned_program(str(tmp_path / "learned.pcbl")))
     learned = api.load(str(tmp_path / "learned.pcbl"))      # the include path was rewritten
     assert learned.linked.learners[0].frozen and "Step[6]" in learned.instances
+
+
+def test_learned_genghis_gait_walks_when_exported(tmp_path):
+    """`pcbl learn` for 1500 slices, then a frozen run of the export as long as the
+    learner's `final` window: it walks about as far as the learner did at the end
+    (here it has found the tripod gait), more than half as far as tripod.pcbl, and
+    falls no more than while learning (never: the safe actions of section 6.4.4)."""
+    from pcbl.learn_command import FINAL_SLICES
+    from pcbl.learn_command import learn as learn_command
+
+    program = api.load("controllers/genghis/learned_gait.pcbl")
+    out = str(tmp_path / "learned.pcbl")
+    _, summary = learn_command(program, "genghis", {}, 1500, 1, out, None)
+    assert summary["falls"] == 0 and summary["final"]["slices"] == FINAL_SLICES
+    frozen = api.load(out).bind("genghis", seed=1, log=None)
+    frozen.run(FINAL_SLICES)
+    tripod = api.load("controllers/genghis/tripod.pcbl").bind("genghis", seed=1, log=None)
+    tripod.run(FINAL_SLICES)
+    walked = frozen.summary()["distance"]
+    assert walked >= 0.75 * summary["final"]["distance"] > 0
+    assert walked > 0.5 * tripod.summary()["distance"] > 0
+    assert frozen.summary()["falls"] <= summary["falls"]
 
 
 def test_learner_in_an_included_file_cannot_be_exported(tmp_path):

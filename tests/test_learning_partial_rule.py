@@ -5,7 +5,11 @@ import pytest
 from pcbl.learning import confidence as eq
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.features import FeatureDetectors
-from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner, initial_controller
+from pcbl.learning.partial_rule import (
+    PartialRuleConfig,
+    PartialRuleLearner,
+    initial_controller,
+)
 from pcbl.learning.protocol import Learner
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView
 from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation
@@ -118,15 +122,60 @@ def test_hand_written_rules_keep_their_statistics():
         assert L.table.rule(s) == r and L.table.creation_error[s] == np.inf
 
 
-def test_same_seed_same_trajectory_and_evaluators_agree():
-    runs = []
-    for evaluation in ("brute", "brute", "tree"):
-        L = PartialRuleLearner(FD, SPACE, PartialRuleConfig(evaluation=evaluation), rng=np.random.default_rng(11))
-        runs.append((_run(L, 400, seed=12), L.table.q[: L.table.top].copy()))
-    assert runs[0][0] == runs[1][0] == runs[2][0]
-    assert np.array_equal(runs[0][1], runs[2][1])
+def test_same_seed_same_trajectory_for_each_evaluator():
+    for evaluation in ("brute", "tree"):
+        runs = []
+        for _ in range(2):
+            L = PartialRuleLearner(FD, SPACE, PartialRuleConfig(evaluation=evaluation), rng=np.random.default_rng(11))
+            runs.append((_run(L, 400, seed=12), L.table.q[: L.table.top].copy()))
+        assert runs[0][0] == runs[1][0] and np.array_equal(runs[0][1], runs[1][1])
     L = PartialRuleLearner(FD, SPACE, rng=np.random.default_rng(99))
     assert _run(L, 400, seed=12) != runs[0][0]
+
+
+def test_both_evaluators_give_the_same_winners_and_goodness():
+    L = PartialRuleLearner(FD, SPACE, rng=np.random.default_rng(3))
+    _run(L, 300, seed=4)
+    L.act(LandmarkNavigation().reset(seed=5)[0])
+    evs = []
+    for evaluation in ("brute", "tree"):
+        L.config.evaluation = evaluation
+        evs.append(L._evaluate(L._ac))
+    assert np.array_equal(evs[0].winners, evs[1].winners) and evs[0].value == evs[1].value
+
+
+def test_algorithm_6_2_draws_one_guess_per_combination_and_6_6_one_per_rule():
+    """Only w∅ (i = 0, so c = 0 and eps = e_bar): it wins all nine combinations."""
+    guesses = {}
+    for evaluation in ("brute", "tree"):
+        cfg = PartialRuleConfig(initial_rules="empty", evaluation=evaluation)
+        L = PartialRuleLearner(FD, SPACE, cfg, rng=np.random.default_rng(0))
+        L.table.q[0], L.e_bar = 7.0, 2.0
+        L.act(np.zeros(len(DETECTORS), dtype=bool))
+        ev = L.last_evaluation
+        assert (ev.winners == 0).all()
+        assert ((ev.guesses >= 7.0 - 4.0) & (ev.guesses <= 7.0 + 4.0)).all()   # I_w = q ± 2 eps
+        guesses[evaluation] = ev.guesses
+        assert L.last_action in ev.candidates and ev.guesses[ev.candidates].max() == ev.guesses.max()
+    assert len(set(guesses["brute"].tolist())) == SPACE.n_combinations     # independent draws
+    assert len(set(guesses["tree"].tolist())) == 1                        # one per rule
+    # ... so brute force executes the combination of the largest guess, not any of the nine
+    cfg = PartialRuleConfig(initial_rules="empty")
+    L = PartialRuleLearner(FD, SPACE, cfg, rng=np.random.default_rng(0))
+    L.table.q[0], L.e_bar = 7.0, 2.0
+    L.act(np.zeros(len(DETECTORS), dtype=bool))
+    assert list(L.last_evaluation.candidates) == [int(np.argmax(L.last_evaluation.guesses))]
+
+
+def test_exact_ties_in_the_guess_are_broken_at_random():
+    """Before any reward e_bar = 0: every guess is exactly q = 0, all nine combinations tie."""
+    chosen = set()
+    for seed in range(20):
+        L = PartialRuleLearner(FD, SPACE, rng=np.random.default_rng(seed))
+        L.act(np.zeros(len(DETECTORS), dtype=bool))
+        assert len(L.last_evaluation.candidates) == SPACE.n_combinations
+        chosen.add(L.last_action)
+    assert len(chosen) > 4
 
 
 def test_learn_before_act_is_an_error():
@@ -161,3 +210,81 @@ def test_more_than_64_detectors():
         obs = rng.random(70) < 0.5
         L.learn(r, obs, False)
     _invariants(L)
+
+
+def test_one_motor_winners_without_ranking_equal_the_ranked_winners():
+    """The one-motor shortcut of Action Evaluation gives winner(AC, a') = arg max relevance
+    over AC(a') (ties to the lower slot) exactly as ranking all of AC does, also with
+    rules of no command and many ties in relevance."""
+    fd = FeatureDetectors(tuple(f"f{k}" for k in range(6)))
+    space = ActionSpace.of({"gait": [f"v{k}" for k in range(7)]})
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        L = PartialRuleLearner(fd, space, PartialRuleConfig(initial_rules="order1"), rng=np.random.default_rng(0))
+        t = L.table
+        live = t.live_slots()
+        t.i[live] = rng.integers(0, 7, len(live))           # few distinct values: ties
+        t.e[live] = rng.integers(0, 3, len(live)).astype(float)
+        L.refresh(live)
+        ac = t.active(fd.pack(rng.random(6) < 0.5), fd.mask())
+        order, winners = L._winners(ac)
+        _, ranked, ranked_winners = L._ranked(ac)
+        assert np.array_equal(order[winners], ranked[ranked_winners])
+        assert (np.diff(t.rho[order]) <= 0).all()               # by decreasing relevance
+
+
+def test_tree_on_a_prefix_of_the_ranking_widens_it_until_every_node_is_closed():
+    """A first prefix too short to close the tree (one rule) is widened; the decision
+    is the tree's on the whole ranking."""
+    from pcbl.learning.evaluation import Tree, rank
+
+    L = PartialRuleLearner(FD, SPACE, PartialRuleConfig(evaluation="tree"), rng=np.random.default_rng(2))
+    _run(L, 200, seed=3)
+    obs = LandmarkNavigation().reset(seed=4)[0]
+    L._set_active(obs)
+    L._prefix = 1
+    state = L.rng.bit_generator.state
+    ev = L._evaluate(L._ac)
+    L.rng.bit_generator.state = state
+    t, ac = L.table, L._ac
+    u = L.rng.uniform(-1.0, 1.0, len(ac))
+    order = ac[rank(ac, t.rho[ac])]
+    ga = eq.guess(t.q[order], eq.epsilon(t.e[order], t.c[order], L.e_bar), u)
+    whole = Tree(SPACE).evaluate(t.cmd[order], t.q[order], ga)
+    assert Tree(SPACE).evaluate(t.cmd[order[:1]], t.q[order[:1]], ga[:1], prefix=True) is None
+    assert np.array_equal(L.last_order[ev.winners], order[whole.winners])
+    assert ev.guess == whole.guess and ev.value == whole.value
+    assert np.array_equal(ev.candidates, whole.candidates) and L._prefix > 1
+
+
+@pytest.mark.parametrize("width", [2, 3, 1000])
+def test_rule_generation_composes_the_best_pairs_of_all_of_ac_ant(width):
+    """Algorithm 6.4 selects from all of AC_ant(a) the pairs minimising the sum of
+    |q_wi - q| c_wi + e (1 - c_wi); building them from the best ``width`` rules first
+    gives the same rules."""
+    cfg = PartialRuleConfig(tau=7, mu=10_000, pair_candidates=width)
+    L = PartialRuleLearner(FD, SPACE, cfg, rng=np.random.default_rng(0))
+    t, rng = L.table, np.random.default_rng(1)
+    live = t.live_slots()
+    t.q[live], t.i[live] = rng.normal(0.0, 10.0, len(live)), rng.integers(1, 8, len(live))
+    L.refresh(live)
+    L.e_bar, q, a = 3.0, 5.0, 0
+    ac = t.active(FD.pack(LandmarkNavigation().reset(seed=2)[0]), FD.mask())
+    ant = ac[t.acc[ac, a]]
+    cand = [int(s) for s in ant if s != 0]
+    score = {s: abs(t.q[s] - q) * t.c[s] + L.e_bar * (1 - t.c[s]) for s in cand}
+    cand.sort(key=score.get)
+    pairs = sorted((score[x] + score[y], i, j) for i, x in enumerate(cand) for j, y in enumerate(cand) if i < j)
+    expected, known = [], {(r.view, r.command) for r in L.rules()}
+    for _, i, j in pairs:
+        w = t.rule(cand[i]).compose(t.rule(cand[j]))
+        if w is not None and (w.view, w.command) not in known:
+            known.add((w.view, w.command))
+            expected.append((w.view, w.command))
+        if len(expected) == cfg.tau:
+            break
+    top = t.top
+    L._generate(ant, q, err=1.0)
+    made = [t.rule(s) for s in range(top, t.top)]
+    assert [(r.view, r.command) for r in made] == expected
+    assert all(t.creation_error[s] == 1.0 for s in range(top, t.top))

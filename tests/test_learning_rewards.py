@@ -40,7 +40,7 @@ def test_two_signals_learn_the_landmark_task():
     signals = reward_signals(lambda r, a, moved: r,
                              lambda r, a, moved: -1.0 if not moved and tuple(a) != (1, 1) else 0.0)
     late = []
-    for seed in range(2):
+    for seed in range(4):                 # 4 runs: one alone may loop a while (docs/learning.md)
         L = MultiRewardLearner(fd, space, ("food", "bumps"), rng=np.random.default_rng(seed))
         env = LandmarkNavigation(LandmarkConfig(max_steps=200))
         obs, _ = env.reset(seed=50 + seed)

@@ -77,7 +77,8 @@ def test_registry_spec_and_keys():
 @pytest.mark.parametrize("terrain", ["flat", "abrupt", "step", "hole", "obstacle"])
 @pytest.mark.parametrize("posture", ["random", "neutral"])
 def test_reset_puts_every_foot_on_the_ground(terrain, posture):
-    robot = genghis.create(terrain=terrain, posture=posture)
+    # (abrupt holes, out of the legs' reach, are left out: a foot over one hangs)
+    robot = genghis.create(terrain=terrain, posture=posture, hole_fraction=0.0)
     sensors = robot.reset(5)
     assert all(legs(sensors, "contact"))
     assert sum(legs(sensors, "load")) == pytest.approx(1.0)
@@ -330,11 +331,12 @@ def test_stiff_legs_on_rough_ground_ratchet_the_body_up():
     a height balance the body ratchets up until legs reach the bottom of their
     workspace.  The default, softer legs walk on; so do stiff legs whose servos
     stop at touchdown."""
-    stiff = genghis.create(terrain="abrupt", roughness=20, compliance=6)
+    heights = {"terrain": "abrupt", "roughness": 20, "hole_fraction": 0.0}   # (no holes)
+    stiff = genghis.create(compliance=6, **heights)
     stalled, _ = adaptive_tripod(stiff, 500)
     assert stiff.plane[0] > 90
     for options in ({}, {"compliance": 6, "touchdown_stop": "true"}):
-        robot = genghis.create(terrain="abrupt", roughness=20, **options)
+        robot = genghis.create(**heights, **options)
         trajectory, descents = adaptive_tripod(robot, 500)
         assert len(set(descents)) >= 6
         assert trajectory[-1]["odometry"] > 5 * stalled[-1]["odometry"]
@@ -498,8 +500,17 @@ def test_options_from_strings_and_errors():
         genghis.create(touchdown_stop="maybe")
 
 
-def test_bench_reports_slices_per_second():
-    assert genghis.bench(200) > 0
+def test_replay_repeats_a_run_from_its_commands():
+    """Replaying the commands of a run on the same options and seed gives the same
+    sensors slice by slice; another seed (another posture and ground) does not."""
+    robot = genghis.create(terrain="abrupt", seed=4)
+    robot.reset(4)
+    script = genghis.tripod_script()
+    commands = [script[k % len(script)] for k in range(120)]
+    sensors = [robot.step(c) for c in commands]
+    rate, replayed = genghis.replay(commands, terrain="abrupt", seed=4)
+    assert rate > 0 and replayed == sensors
+    assert genghis.replay(commands, terrain="abrupt", seed=5)[1] != sensors
 
 
 TRIPOD_PCBL = """

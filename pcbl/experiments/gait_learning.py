@@ -83,7 +83,7 @@ class PartialRuleParameters(GaitLearningParameters):
     lam: float = 0.95
     """λ: redundancy above which rules are eliminated (0.95)."""
     evaluation: str = "brute"
-    """Action evaluation: brute or tree (identical decisions)."""
+    """Action evaluation: brute (Algorithm 6.2, one guess per combination) or tree (6.6, one per rule)."""
     structure: str = "6.1"
     """Algorithm 6.1 (as in section 6.4) or 6.5 (the re-structured form of section 6.5.1:
     one action evaluation per slice, the reward used one slice late)."""

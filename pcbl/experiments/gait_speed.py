@@ -14,9 +14,10 @@ Each controller is compiled once and bound afresh for every posture (binding cos
 about 2 ms).  Posture ``i`` uses the simulator seed :func:`posture_seed` (seed, i):
 that seed fixes the random advance positions of the feet and, on abrupt terrain,
 the ground profile, so every strategy meets the same posture on the same ground.
-``holes`` makes a fraction of the abrupt cells holes out of the legs' reach, so that
-the time each foot takes to find a foothold varies much more (the premise of the
-dissertation's argument for the token gait on abrupt terrain).
+``holes`` is the fraction of the abrupt cells that are holes out of the legs' reach
+(the simulator's default, 5 %; 0 for heights only): a foot that meets one must
+search for a foothold, so the time each foot takes to find ground varies much more
+(the premise of the dissertation's argument for the token gait on abrupt terrain).
 """
 from __future__ import annotations
 
@@ -27,10 +28,11 @@ from pathlib import Path
 from typing import Any
 
 from .. import gait
+from ..resources import controller
 from . import Experiment, Progress, register
 from .phases import ASSIGNED_BY, initial_advance, token_state
 
-CONTROLLERS = Path(__file__).resolve().parents[2] / "controllers" / "genghis"
+CONTROLLERS = controller("genghis")
 
 STRATEGIES = {
     "tripod": "tripod.pcbl",
@@ -40,6 +42,9 @@ STRATEGIES = {
 """Strategy name -> controller file in ``controllers/genghis`` (plot and table order)."""
 
 TERRAINS = ("flat", "abrupt", "step", "hole", "obstacle")
+HOLES = 0.05
+"""The Genghis simulator's default ``hole_fraction`` (``sim2d.genghis.GenghisOptions``;
+not imported here, so that listing the experiments does not load the simulator)."""
 
 
 @dataclass
@@ -54,10 +59,11 @@ class GaitSpeedParameters:
     """Slices each strategy runs from each posture (the dissertation: 500)."""
     seed: int = 0
     """Seed of the experiment; posture i runs with a simulator seed derived from it and i."""
-    holes: float = 0.0
+    holes: float = HOLES
     """Fraction of the cells of abrupt terrain that are holes out of the legs' reach
-    (the simulator's ``hole_fraction``): feet that meet one need a foothold search,
-    so the time to find ground varies much more from leg to leg."""
+    (the simulator's ``hole_fraction``, whose default this is; 0: heights only): feet
+    that meet one need a foothold search, so the time to find ground varies much more
+    from leg to leg.  Abrupt terrain only."""
     strategies: str = ",".join(STRATEGIES)
     """Comma-separated strategies to run (tripod, tokens, tokens_no_ccn)."""
     controllers: str = str(CONTROLLERS)
@@ -96,18 +102,18 @@ def check(params: GaitSpeedParameters) -> None:
         raise ValueError("gait-speed needs at least 1 posture and 1 slice")
     if not 0.0 <= params.holes < 1.0:
         raise ValueError(f"gait-speed holes is a fraction in [0, 1), got {params.holes}")
-    if params.holes and params.terrain != "abrupt":
+    if params.holes != HOLES and params.terrain != "abrupt":
         raise ValueError("gait-speed holes applies to abrupt terrain only")
 
 
 def run_one(program, terrain: str, sim_seed: int, slices: int,
-            holes: float = 0.0) -> dict[str, Any]:
+            holes: float = HOLES) -> dict[str, Any]:
     """One strategy from one posture: a fresh robot and session of ``program``."""
     from sim2d import registry
 
     from .. import api
 
-    options = {"hole_fraction": holes} if holes else {}
+    options = {"hole_fraction": holes} if terrain == "abrupt" else {}
     robot = registry.create("genghis", terrain=terrain, seed=sim_seed, **options)
     session = api.Session(program, robot, seed=sim_seed, log=None)
     start = session.sensors
@@ -236,7 +242,10 @@ def _assignments(runs: list[dict[str, Any]], name: str) -> dict[str, Any]:
 
 def _ground(p: dict[str, Any]) -> str:
     """The terrain of a report's parameters in words ("abrupt terrain (10% holes)")."""
-    return f"{p['terrain']} terrain" + (f" ({p['holes']:.0%} holes)" if p.get("holes") else "")
+    if p["terrain"] != "abrupt":
+        return f"{p['terrain']} terrain"
+    return f"abrupt terrain ({p['holes']:.0%} holes)" if p["holes"] else \
+        "abrupt terrain (heights only, no holes)"
 
 
 def format_report(report: dict[str, Any]) -> str:

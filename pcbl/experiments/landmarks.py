@@ -44,7 +44,7 @@ class LandmarksParameters:
     late_first: int = 40
     """First trial (1-based) of the window whose mean steps are reported (40: trials 40-50)."""
     evaluation: str = "brute"
-    """Action evaluation: brute or tree (identical decisions)."""
+    """Action evaluation: brute (Algorithm 6.2, one guess per combination) or tree (6.6, one per rule)."""
     algorithm: str = "6.1"
     """6.1 (the algorithm of section 6.3) or 6.5 (re-structured, section 6.5.1)."""
     trace_rows: int = 3

@@ -17,11 +17,12 @@ For every ``n`` from 0 to ``void_motors``:
   differs;
 * **learning time** (Figure 6.18 times "10 repetitions of 50 learning trials"): the
   same runs with ``evaluation="brute"`` and with ``"tree"``, wall time of the whole
-  learning, and whether both took the same number of steps in every trial (identical
-  choices give identical runs, as both draw the same random numbers).  The learner's
-  tree path still gathers the accordance rows to check that its prefix of ranked rules
-  covers every combination, and Algorithm 6.1 computes v by brute force, so this ratio
-  stays below the evaluator's.
+  learning per learning step.  The runs are not step-for-step the same: brute force
+  draws one random guess per combination (Algorithm 6.2), the tree one per active
+  rule (Algorithm 6.6), so the choices agree only in distribution; the time per step
+  is compared.  The learner's tree path still gathers the accordance rows to check
+  that its prefix of ranked rules covers every combination, and Algorithm 6.1
+  computes v by brute force, so this ratio stays below the evaluator's.
 
 Run ``k`` uses learner seed ``seed + k`` and environment seed ``1000 + seed + k``.
 """
@@ -161,12 +162,13 @@ def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict
             "tree_rules_used": round(total["rules_used"] / d, 2),
             "tree_leaves": round(total["leaves"] / d, 2),
             "learning_brute_s": round(seconds["brute"], 3), "learning_tree_s": round(seconds["tree"], 3),
-            "learning_speedup": round(seconds["brute"] / seconds["tree"], 2),
-            "learning_steps": sum(steps["brute"]), "same_steps": steps["brute"] == steps["tree"]})
+            "learning_brute_steps": sum(steps["brute"]), "learning_tree_steps": sum(steps["tree"]),
+            "learning_speedup": round((seconds["brute"] / sum(steps["brute"]))
+                                      / (seconds["tree"] / sum(steps["tree"])), 2)})
         if progress is not None:
             progress(f"tree-vs-brute: void motors {void + 1}/{params.void_motors + 1}")
     return {"experiment": "tree-vs-brute", "parameters": asdict(params), "rows": rows,
-            "identical": all(r["mismatches"] == 0 and r["same_steps"] for r in rows)}
+            "identical": all(r["mismatches"] == 0 for r in rows)}
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -177,15 +179,15 @@ def format_report(report: dict[str, Any]) -> str:
               f"{'speedup':>7} {'rules':>5} {'leaves':>6} {'learn brute s':>13} {'tree s':>7} "
               f"{'speedup':>7}  identical")]
     for r in report["rows"]:
-        same = "yes" if r["mismatches"] == 0 and r["same_steps"] else \
-            f"NO ({r['mismatches']} decisions, same steps: {r['same_steps']})"
+        same = "yes" if r["mismatches"] == 0 else f"NO ({r['mismatches']} decisions)"
         lines.append(f"  {r['void_motors']:>4} {r['combinations']:>6} {r['decisions']:>9} "
                      f"{r['brute_us_per_decision']:>9.1f} {r['tree_us_per_decision']:>8.1f} "
                      f"{r['speedup']:>7.2f} {r['tree_rules_used']:>5.1f} {r['tree_leaves']:>6.1f} "
                      f"{r['learning_brute_s']:>13.2f} {r['learning_tree_s']:>7.2f} "
                      f"{r['learning_speedup']:>7.2f}  {same}")
     lines.append("  (us: evaluator alone per decision on identical inputs; rules, leaves: the "
-                 "tree's means; learn: wall time of the whole learning runs)")
+                 "tree's means; learn: wall time of the whole learning runs, speedup per "
+                 "learning step; identical: the evaluators' results on identical inputs)")
     return "\n".join(lines)
 
 

@@ -17,7 +17,11 @@ One concept per module:
 * :mod:`~pcbl.learning.rewards` -- several reward signals (section 6.5.2);
 * :mod:`~pcbl.learning.persistence` -- JSON save/load with an exact round trip;
 * :mod:`~pcbl.learning.protocol` -- the ``Learner`` protocol both learners follow;
-* :mod:`~pcbl.learning.bench` -- steps/s measurements.
+* :mod:`~pcbl.learning.bench` -- steps/s measurements;
+* :mod:`~pcbl.learning.gym` -- Gymnasium wrappers of the tasks (optional extra ``gym``).
+
+The tasks are environments in :mod:`sim2d.landmarks` and :mod:`sim2d.gait_learning`;
+the experiments of chapter 6 are in :mod:`pcbl.experiments`.
 
 Example (the landmark task of section 6.3, :mod:`sim2d.landmarks`)::
 

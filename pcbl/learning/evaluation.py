@@ -13,14 +13,15 @@ return an :class:`Evaluation`:
   relevant into a tree that splits the combinations by motor value, until every node
   is closed.
 
-They give identical decisions because a combination lands in the leaf of the first rule
-of ``order`` in accordance with it in both.  The guess of a combination is the guess of
-its winner; the goodness v of the situation is the largest q over the winners
-(Algorithm 6.3, computed "in parallel" by Algorithm 6.7); the best rule is the winner
-with the largest guess (first in ``order`` on ties, as the strict ``>`` of Algorithm 6.7),
-and the candidates are all valid combinations won by that rule.  Algorithm 6.2 draws
-one random guess per *combination*; drawing one per *rule* (as Algorithm 6.6 does) is
-what makes the two evaluators agree, and we use it for both.
+Given the same per-rule guesses they agree exactly, because a combination lands in the
+leaf of the first rule of ``order`` in accordance with it in both.  The guess of a
+combination is the guess of its winner; the goodness v of the situation is the largest
+q over the winners (Algorithm 6.3, computed "in parallel" by Algorithm 6.7); the best
+rule is the winner with the largest guess (first in ``order`` on ties, as the strict
+``>`` of Algorithm 6.7), and the candidates are all valid combinations won by that
+rule.  The learner's brute-force path draws one guess per *combination* instead, as
+Algorithm 6.2 does (:func:`per_combination`); the tree keeps Algorithm 6.6's one guess
+per *rule*.
 """
 from __future__ import annotations
 
@@ -115,6 +116,15 @@ def from_winners(winners: np.ndarray, values: np.ndarray, guesses: np.ndarray) -
                       values, guesses)
 
 
+def per_combination(winners: np.ndarray, values: np.ndarray, guesses: np.ndarray) -> Evaluation:
+    """The evaluation of Algorithm 6.2: ``guesses`` holds one guess per combination
+    (each drawn from its winner's interval); the candidates are the combinations with
+    the largest guess (arg max; more than one only on exact ties)."""
+    top = guesses.max()
+    cand = np.flatnonzero(guesses == top)
+    return Evaluation(float(values.max()), float(top), int(winners[cand[0]]), cand, winners, values, guesses)
+
+
 class Node:
     """A node of the evaluation tree (section 6.5.1).
 
@@ -146,8 +156,12 @@ class Tree:
                              for v in range(len(mo.values))] for m, mo in enumerate(space.motors)]
         self.all_mask = (1 << space.n_combinations) - 1
 
-    def evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray) -> Evaluation:
-        """``commands``: the (sorted) active rules' command rows (-1 = motor free)."""
+    def evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray,
+                 prefix: bool = False) -> Evaluation | None:
+        """``commands``: the (sorted) active rules' command rows (-1 = motor free).
+
+        ``prefix``: the rules are only the first ones of the ranking; None when some
+        node is still open after them (the caller takes a longer prefix)."""
         self.root = root = Node({}, self.all_mask)
         self.value, self.guess, self.best = -np.inf, -np.inf, -1
         self.leaves: list[Node] = []
@@ -161,6 +175,8 @@ class Tree:
             self._include(root, cow, accord, pos, float(q[pos]), float(ga[pos]))
             if root.open == 0:                    # every node closed: stop early
                 break
+        if root.open and prefix:
+            return None
         if root.open:
             raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
         winners = np.empty(self.space.n_combinations, dtype=np.int64)

@@ -17,16 +17,25 @@ Call pattern (see :mod:`pcbl.learning.protocol`)::
 Interpretations of the text (each also noted where it is coded):
 
 * the pseudocode of Algorithm 6.3 is executed in the order written: e_w uses the
-  already updated q_w, and ``q ∈ I_w`` is tested with the updated q_w and e_w (and the
-  confidence of the old i_w); after a miss i_w is kept >= 0 (``min(η-1, i_w-1)`` could
-  reach -1 and make 1/(i_w+1) undefined);
+  already updated q_w (as line 4160 requires: with m_w = 1 at first, "the initial
+  values of q_w and e_w have no influence on the future values"), and ``q ∈ I_w`` is
+  tested with the updated q_w and e_w (and the confidence of the old i_w); after a
+  miss i_w is kept >= 0 (``min(η-1, i_w-1)`` could reach -1 and make 1/(i_w+1)
+  undefined);
 * Algorithm 6.4 is executed after 6.3, so winner(AC_ant, a) and e are the updated ones;
-* one random guess is drawn per active rule (Algorithm 6.6), not per combination
-  (Algorithm 6.2), which is what lets brute force and the tree agree exactly;
-* ties in relevance are broken by slot (older rules first); ties in the guess by rank;
+* the guesses follow the evaluator: brute force is Algorithm 6.2, "For each
+  combination ... guess(a') <- q_w + 2 random(-eps_w, eps_w)" (lines 4016-4019), one
+  draw per combination, so combinations won by the same rule get independent
+  guesses; the tree is Algorithm 6.6, one draw per active rule (line 5075), so
+  all the combinations of a leaf share one guess.  The two evaluators give the same
+  winners and the same v; their choices agree only in distribution;
+* ties in relevance are broken by slot (older rules first); a ← arg max guess(a')
+  picks at random among exactly tied combinations (brute force; "we can choose it at
+  random", line 5010) and, in the tree, among the best leaf's combinations after
+  the strict ``>`` of Algorithm 6.7;
 * rule generation prefers pairs by the sum of |q_wi - q| c_wi + e (1 - c_wi) of both
   members (ties broken at random, pairs that would duplicate an existing rule or be
-  contradictory skipped), among the ``pair_candidates`` best rules of AC_ant(a); "low
+  contradictory skipped), over all the pairs of AC_ant(a) (line 4254); "low
   confidence index" for the redundancy rule means i_w < η; parents of live rules and
   w∅ are never eliminated; new rules start with q = e = i = 0 like the initial ones.
 """
@@ -44,7 +53,7 @@ from .evaluation import (
     Tree,
     first_accordant,
     first_by_value,
-    from_winners,
+    per_combination,
     rank,
     rank_prefix,
 )
@@ -77,8 +86,10 @@ class PartialRuleConfig:
     re-structured Algorithm 6.5 of section 6.5.1 (one action evaluation per slice gives
     both v and the next action; the last reward reaches the decisions one slice late)."""
     evaluation: str = "brute"
-    """Action evaluation: "brute" (brute force of section 6.2.1, vectorised with numpy: the
-    faster here) or "tree" (Algorithms 6.6-6.7); both give identical decisions."""
+    """Action evaluation: "brute" (Algorithm 6.2: brute force over the combinations, one
+    random guess per combination; vectorised with numpy) or "tree" (Algorithms 6.6-6.7:
+    one random guess per active rule).  Same winners and v; the choices differ only in
+    how the random guesses are drawn."""
     completion: str = "random"
     """How one combination is chosen among those of the best leaf (section 6.5.1: "at random
     or ... according to its similarity with the previously executed action"): "random" or
@@ -94,8 +105,10 @@ class PartialRuleConfig:
     eliminated (Algorithm 6.4 is skipped; "without the partial rule generation
     procedure", Figure 6.14)."""
     pair_candidates: int = 32
-    """Rule generation combines pairs among the this-many rules of AC_ant(a) that best
-    minimise |q_wi - q| c_wi + e (1 - c_wi) (Algorithm 6.4; a cap of ours to bound the cost)."""
+    """Rule generation first builds the pairs of the this-many rules of AC_ant(a) that best
+    minimise |q_wi - q| c_wi + e (1 - c_wi), and more only when those give too few new
+    rules; the rules made are those of all the pairs of AC_ant(a) (Algorithm 6.4), so this
+    changes only the cost."""
 
 
 class PartialRuleLearner:
@@ -249,29 +262,71 @@ class PartialRuleLearner:
         self._prefix = max(64, k if k > self._prefix else (self._prefix + len(r)) // 2)
         return r, order, winners
 
-    def _evaluate(self, ac: np.ndarray) -> Evaluation:
-        """Action Evaluation: rank AC by relevance, one guess per rule, winner-takes-all.
-
-        One uniform number is drawn per active rule whatever the prefix of the ranking
-        used (:meth:`_ranked`), and the j-th ranked rule gets the j-th, so the random
-        stream and the decisions do not depend on it."""
+    def _winners(self, ac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The winner of every valid combination: ``order`` (the distinct winners by
+        decreasing relevance, ties by slot) and ``winners`` (each combination's position
+        in it), the same as :meth:`_ranked` gives.  With one motor no ranking is needed:
+        a combination's winner is the most relevant active rule giving the motor its
+        value or, if more relevant, the most relevant rule with no command (w∅ among
+        them); ties go to the lower slot, and ``ac`` is sorted by slot."""
+        if self._values is None:
+            _, order, winners = self._ranked(ac)
+            return order, winners
         t = self.table
-        u = self.rng.uniform(-1.0, 1.0, len(ac))
-        r, order, winners = self._ranked(ac)
+        rho = t.rho[ac]
+        vals = t.cmd[ac, 0] + 1                   # 0: no command
+        best = np.full(len(self.space.motors[0].values) + 1, -np.inf)
+        np.maximum.at(best, vals, rho)
+        top = np.flatnonzero(rho == best[vals])
+        first = np.full(len(best), len(ac))
+        np.minimum.at(first, vals[top], top)      # the lowest slot among the most relevant
+        own, free = first[self._values + 1], first[0]
+        rho_own, rho_free = best[self._values + 1], best[0]
+        pick = np.where((rho_own > rho_free) | ((rho_own == rho_free) & (own < free)), own, free)
+        if (pick == len(ac)).any():
+            raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+        uniq, winners = np.unique(pick, return_inverse=True)
+        r = np.lexsort((uniq, -rho[uniq]))
+        rank_of = np.empty(len(r), dtype=np.int64)
+        rank_of[r] = np.arange(len(r))
+        return ac[uniq[r]], rank_of[winners]
+
+    def _evaluate(self, ac: np.ndarray) -> Evaluation:
+        """Action Evaluation: rank AC by relevance, winner-takes-all, and the guesses of
+        Algorithm 6.2 (brute: one per combination, from its winner's interval I_w) or
+        Algorithm 6.6 (tree: one per active rule).
+
+        The tree is built on a prefix of the ranking, widened 4x while a node stays
+        open (Algorithm 6.6 stops once every node is closed, so any prefix that closes
+        them gives the same tree); one uniform number is drawn per active rule whatever
+        the prefix, the j-th ranked rule getting the j-th, so the random stream and the
+        decisions do not depend on it."""
+        t = self.table
         if self.config.evaluation == "tree":
-            qo = t.q[order]
-            ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
-            ev = self._tree.evaluate(t.cmd[order], qo, ga)
-        else:                                     # only the winners' guesses are needed
+            u = self.rng.uniform(-1.0, 1.0, len(ac))
+            rho, k = t.rho[ac], self._prefix
+            while True:                           # Algorithm 6.6 on a prefix of the ranking
+                r = rank_prefix(ac, rho, k)
+                order = ac[r]
+                qo = t.q[order]
+                ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
+                ev = self._tree.evaluate(t.cmd[order], qo, ga, prefix=len(r) < len(ac))
+                if ev is not None:
+                    break
+                k *= 4                            # a node stayed open: a longer prefix
+            self._prefix = max(64, k if k > self._prefix else (self._prefix + self._tree.rules_used) // 2)
+        else:                                     # Algorithm 6.2: one guess per combination
+            order, winners = self._winners(ac)
+            u = self.rng.uniform(-1.0, 1.0, len(winners))
             w = order[winners]
             qw = t.q[w]
-            ev = from_winners(winners, qw, eq.guess(qw, eq.epsilon(t.e[w], t.c[w], self.e_bar), u[winners]))
+            ev = per_combination(winners, qw, eq.guess(qw, eq.epsilon(t.e[w], t.c[w], self.e_bar), u))
         self.last_evaluation, self.last_order = ev, order
         return ev
 
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
-        _, order, winners = self._ranked(ac)
+        order, winners = self._winners(ac)
         return float(self.table.q[order][winners].max())
 
     def _choose(self, ev: Evaluation) -> int:
@@ -365,17 +420,46 @@ class PartialRuleLearner:
         self.removed_creation_error += len(drop)
 
     def _generate(self, ant: np.ndarray, q: float, err: float) -> None:
-        """Compose pairs of AC_ant(a) (never w∅), preferring small |q_wi - q| c_wi + e (1 - c_wi)."""
+        """Partial Rule Generation (Algorithm 6.4): compose pairs of AC_ant(a) (never w∅),
+        preferring pairs of small |q_wi - q| c_wi + e (1 - c_wi) (the sum over both
+        members; ties at random), skipping pairs that would be a syntactic duplicate or
+        could never be used, until τ rules are made or ‖C‖ = μ.
+
+        Only the pairs among the ``k`` best rules are built, ``k`` starting at
+        ``pair_candidates``: a pair holding a rule beyond them scores at least
+        s_0 + s_k, so the pairs below that bound are, in the same order, the first of
+        all the pairs of AC_ant(a); ``k`` doubles while they give too few new rules."""
         t, cfg = self.table, self.config
         cand = ant[ant != 0]
-        if len(cand) < 2 or t.size >= cfg.mu:
+        room = min(cfg.tau, cfg.mu - t.size)
+        if len(cand) < 2 or room <= 0:
             return
-        c, _, _ = self._stats(cand)
+        c = t.c[cand]
         score = np.abs(t.q[cand] - q) * c + self.e_bar * (1.0 - c)
-        o = np.lexsort((self.rng.random(len(cand)), score))[: cfg.pair_candidates]
+        o = np.lexsort((self.rng.random(len(cand)), score))
         cand, score = cand[o], score[o]
+        k = min(len(cand), max(2, cfg.pair_candidates))
+        while True:
+            bound = score[0] + score[k] if k < len(cand) else np.inf
+            new = self._new_pairs(cand[:k], score[:k], bound, room)
+            if len(new) == room or k == len(cand):
+                break
+            k = min(len(cand), 2 * k)
+        made = [t.insert_encoded(pos, neg, cmd, creation_error=err, parents=parents, key=key)
+                for key, pos, neg, cmd, parents in new]
+        if made:
+            self.refresh(np.array(made))
+        self.rules_created += len(made)
+
+    def _new_pairs(self, cand: np.ndarray, score: np.ndarray, bound: float, room: int) -> list:
+        """The first ``room`` compositions w1 ⊕ w2 of pairs of ``cand`` scoring below
+        ``bound``, by score (then by position), that are consistent and not yet in C."""
+        t = self.table
         ia, ib = np.triu_indices(len(cand), 1)
-        po = np.lexsort((ib, ia, score[ia] + score[ib]))
+        total = score[ia] + score[ib]
+        keep = total < bound
+        ia, ib, total = ia[keep], ib[keep], total[keep]
+        po = np.lexsort((ib, ia, total))
         a, b = cand[ia[po]], cand[ib[po]]
         pos, neg = t.pos[a] | t.pos[b], t.neg[a] | t.neg[b]
         ca, cb = t.cmd[a], t.cmd[b]
@@ -385,18 +469,16 @@ class PartialRuleLearner:
         # the syntactic keys of all candidates at once (the bytes RuleTable.key makes)
         keys = np.concatenate([pos.view(np.uint8), neg.view(np.uint8),
                                cmd.astype(np.int16).view(np.uint8)], axis=1)
-        made = []
-        for k in np.flatnonzero(ok):
-            if t.size >= cfg.mu or len(made) >= cfg.tau:
-                break
-            key = keys[k].tobytes()
-            if key in t.keys:                    # no syntactic duplicates
+        new, seen = [], set()
+        for j in np.flatnonzero(ok):
+            key = keys[j].tobytes()
+            if key in t.keys or key in seen:     # no syntactic duplicates
                 continue
-            made.append(t.insert_encoded(pos[k], neg[k], cmd[k], creation_error=err,
-                                         parents=(int(a[k]), int(b[k])), key=key))
-        if made:
-            self.refresh(np.array(made))
-        self.rules_created += len(made)
+            seen.add(key)
+            new.append((key, pos[j], neg[j], cmd[j], (int(a[j]), int(b[j]))))
+            if len(new) == room:
+                break
+        return new
 
     # -- introspection ----------------------------------------------------------------
     def rules(self) -> list[PartialRule]:
