@@ -113,3 +113,18 @@ def test_command_line_json(capsys):
                      "--late-first", "2", "--json", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["experiment"] == "landmarks" and len(out["curve"]) == 3
+
+
+def test_default_windows_follow_the_run_length(capsys):
+    """With no --final / --late-first the windows scale with --slices / --trials (the
+    dissertation's 3000-4000 of 4000 slices, trials 40-50 of 50), so a short run needs
+    no matching option."""
+    assert cli.main(["experiment", "gait-incompatible", "--runs", "1", "--slices", "40",
+                     "--algorithms", "qlearning", "--json", "--quiet"]) == 0
+    p = json.loads(capsys.readouterr().out)["parameters"]
+    assert (p["final"], p["falls_after"]) == (10, 20)
+    assert cli.main(["experiment", "landmarks", "--runs", "1", "--trials", "5",
+                     "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["parameters"]["late_first"] == 4
+    assert cli.main(["experiment", "gait-incompatible", "--slices", "40", "--final", "41"]) == 2
+    assert "final must be in 1..slices (40)" in capsys.readouterr().err

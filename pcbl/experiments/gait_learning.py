@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -53,12 +53,14 @@ class GaitLearningParameters:
     """Seed of the experiment (postures, irrelevant detectors, headings, learners)."""
     smooth: int = 100
     """The curve is the mean reward over blocks of this many slices."""
-    final: int = 1000
-    """The final window: the last this-many slices (slices 3000-4000 of 4000)."""
-    falls_after: int = 2000
-    """Falls are counted as a fraction of the slices after this one."""
-    restep: int = 0
-    """1: a step command lifts a leg already in the air again (it can hover); 0: only
+    final: int = 0
+    """The final window: the last this-many slices; 0 = the last quarter (slices
+    3000-4000 of 4000)."""
+    falls_after: int = -1
+    """Falls are counted as a fraction of the slices after this one; -1 = half the
+    slices (slice 2000 of 4000)."""
+    restep: bool = False
+    """true: a step command lifts a leg already in the air again (it can hover); false: only
     legs on the ground step (see sim2d.gait_learning, option restep)."""
 
 
@@ -150,8 +152,8 @@ class QExplorationParameters(GaitLearningParameters):
     """Time slices of each run ("for a longer time": not given; our choice)."""
     smooth: int = 500
     """The curve is the mean reward over blocks of this many slices."""
-    final: int = 10000
-    """The final window: the last this-many slices."""
+    final: int = 0
+    """The final window: the last this-many slices; 0 = the last quarter."""
     explorations: str = "0.1,0.01"
     """Comma-separated exploration probabilities (Figure 6.11: 0.1 and 0.01)."""
     q_alpha: float = 0.5
@@ -181,16 +183,25 @@ def _explorations(text: str) -> list[float]:
     return values
 
 
+def _with_window(params):
+    """``params`` with ``final = 0`` made the last quarter of the slices and
+    ``falls_after = -1`` half of them (so any ``--slices`` works alone)."""
+    if params.final == 0:
+        params = replace(params, final=max(1, params.slices // 4))
+    if params.falls_after == -1:
+        params = replace(params, falls_after=params.slices // 2)
+    return params
+
+
 def check(params: GaitLearningParameters) -> None:
     """ValueError for parameters out of range, before anything runs."""
     if params.runs < 1 or params.slices < 1 or params.smooth < 1:
         raise ValueError("runs, slices and smooth must be at least 1")
+    params = _with_window(params)
     if not 1 <= params.final <= params.slices:
         raise ValueError(f"final must be in 1..slices ({params.slices}), got {params.final}")
     if not 0 <= params.falls_after < params.slices:
         raise ValueError(f"falls_after must be in 0..slices-1, got {params.falls_after}")
-    if params.restep not in (0, 1):
-        raise ValueError(f"restep is 0 or 1, got {params.restep}")
     if isinstance(params, PartialRuleParameters):
         _names(params.algorithms, ALGORITHMS)
         if params.evaluation not in ("brute", "tree"):
@@ -306,6 +317,7 @@ def _run(name: str, params, env_config, algorithms: list[tuple[str, str, float |
     from sim2d.gait_learning import OPTIMUM, GaitLearning
 
     check(params)
+    params = _with_window(params)
     env = GaitLearning(env_config)
     began = time.perf_counter()
     results: dict[str, Any] = {}
@@ -328,7 +340,7 @@ def _learning_run(name: str, actions: str):
         from sim2d.gait_learning import GaitLearningConfig
 
         check(params)
-        config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=bool(params.restep),
+        config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
                                     heading_every=getattr(params, "heading_every", 0))
         algorithms = [(a, a, None) for a in _names(params.algorithms, ALGORITHMS)]
         return _run(name, params, config, algorithms, progress)
@@ -341,7 +353,7 @@ def run_q_exploration(params: QExplorationParameters, progress: Progress | None 
 
     check(params)
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
-    return _run("q-exploration", params, GaitLearningConfig(restep=bool(params.restep)), algorithms, progress)
+    return _run("q-exploration", params, GaitLearningConfig(restep=params.restep), algorithms, progress)
 
 
 # -- reporting ---------------------------------------------------------------------------

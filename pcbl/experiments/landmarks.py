@@ -19,7 +19,7 @@ is "seeds 0-19".
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,8 +41,9 @@ class LandmarksParameters:
     """Learning trials per run (Figure 6.7, Table 6.1: 50)."""
     seed: int = 0
     """Run k uses learner seed seed+k and environment seed 1000+seed+k."""
-    late_first: int = 40
-    """First trial (1-based) of the window whose mean steps are reported (40: trials 40-50)."""
+    late_first: int = 0
+    """First trial (1-based) of the window whose mean steps are reported; 0 = the last
+    fifth of the trials, from trial 4/5 of them on (40: trials 40-50 of 50)."""
     evaluation: str = "brute"
     """Action evaluation: brute (Algorithm 6.2, one guess per combination) or tree (6.6, one per rule)."""
     algorithm: str = "6.1"
@@ -51,10 +52,18 @@ class LandmarksParameters:
     """Combinations shown per time slice in the trace (highest guesses first)."""
 
 
+def _with_window(params: LandmarksParameters) -> LandmarksParameters:
+    """``params`` with ``late_first = 0`` made trial 4/5 of the trials (40 of 50)."""
+    if params.late_first == 0:
+        params = replace(params, late_first=max(1, params.trials * 4 // 5))
+    return params
+
+
 def check(params: LandmarksParameters) -> None:
     """ValueError for no run or trial, a window outside the trials, or unknown options."""
     if params.runs < 1 or params.trials < 1:
         raise ValueError("landmarks needs at least 1 run and 1 trial")
+    params = _with_window(params)
     if not 1 <= params.late_first <= params.trials:
         raise ValueError(f"--late-first must be in 1..{params.trials} (the trials)")
     if params.evaluation not in ("brute", "tree"):
@@ -103,6 +112,7 @@ def run(params: LandmarksParameters, progress: Progress | None = None) -> dict[s
     from sim2d.landmarks import LandmarkNavigation, run_trials, shortest_steps
 
     check(params)
+    params = _with_window(params)
     began = time.perf_counter()
     runs, rules, trace = [], [], []
     for k in range(params.runs):
