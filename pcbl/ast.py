@@ -578,7 +578,8 @@ class PartialRuleDecl:
 
 @dataclass(frozen=True)
 class Frozen:
-    """``frozen``: no learning; the rules are the whole controller, used greedily."""
+    """``frozen``: no learning; the rules are the whole controller (chosen among as the
+    learner did, or by q alone with ``greedy = true``: :mod:`pcbl.arbiter`)."""
 
     span: Span = _span()
 

@@ -1,7 +1,8 @@
 """``pcbl learn FILE --sim NAME --slices N --seed S --out LEARNED.pcbl`` (PCBL.md
 section 6): run a program with its learner blocks learning, then write the learned
 controller as PCBL (:mod:`pcbl.learner_export`): the learner's file with the learned
-rules, marked ``frozen``, so that ``pcbl run LEARNED.pcbl`` uses them greedily.
+rules, marked ``frozen``, so that ``pcbl run LEARNED.pcbl`` follows the learned policy
+(the same Action Evaluation, guesses included; :mod:`pcbl.arbiter`).
 
 :func:`learn` raises ValueError for a mistake in how it was called; ``pcbl.cli``
 turns that into a usage error."""

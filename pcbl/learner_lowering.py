@@ -115,8 +115,7 @@ class _Lowering:
     def __init__(self, checker, decl: ast.Learner):
         self.c, self.decl = checker, decl
         self.members = _members(decl)
-        taken = {m.name for m in self.members if hasattr(m, "name")}
-        self.taken = set(taken)
+        self.taken = {m.name for m in self.members if hasattr(m, "name")}
         self.features: list[tuple[str, ast.Expr]] = []     # (display name, expression)
         self.feature_bases: dict[str, tuple] = {}           # base -> replication values or None
         self.motors: list[tuple[str, list[str], list[list]]] = []   # name, actions, sends
@@ -153,8 +152,7 @@ class _Lowering:
         rules = self._rules()
         spec = LearnerSpec(self.decl.name, tuple(n for n, _ in self.features),
                            tuple((n, tuple(a)) for n, a, _ in self.motors), params,
-                           tuple(rules), frozen is not None, self.decl.span,
-                           frozen.span if frozen is not None else None, arbiter)
+                           tuple(rules), frozen is not None, self.decl.span, arbiter)
         return self._behavior(single), self.wires, spec
 
     def _singles(self) -> dict:

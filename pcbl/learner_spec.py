@@ -74,7 +74,6 @@ class LearnerSpec:
     frozen: bool
     span: Span = field(default=NO_SPAN, compare=False)
     """The whole ``learner`` block (the exporter replaces its rules)."""
-    frozen_span: Span | None = field(default=None, compare=False)
     arbiter: dict = field(default_factory=dict)
     """The :data:`ARBITER_PARAMETERS` given in the block."""
 

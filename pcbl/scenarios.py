@@ -4,7 +4,7 @@ controller must get through, each a run with a check (``pcbl run FILE --sim geng
 
 A :class:`Scenario` is the simulator's options, the layers to run (``upto``, as the
 dissertation tests each level with the ones above it switched off), the slices and
-seeds, the commands given from outside at given slices (``inject``: a driver's
+seeds, the commands given from outside at given slices (``commands``: a driver's
 heading command), and the criteria that say whether the run went well.  A criterion
 reads the recorded run: the sensors of every slice, as the controller saw them, and
 the simulator's ground truth, which the controller never sees (where the body is,
@@ -411,6 +411,8 @@ class Report:
     runs: list[Run]
     options: dict[str, Any]
     slices: int
+    upto: str | None
+    """The last layer run (the scenario's, or the one ``run`` was given)."""
     results: list[dict[str, Any]] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -429,7 +431,7 @@ class Report:
     def to_json(self) -> dict[str, Any]:
         return {"scenario": self.scenario.name, "summary": self.scenario.summary,
                 "sim": self.scenario.sim, "passed": self.passed, "slices": self.slices,
-                "options": self.options, "upto": self.scenario.upto,
+                "options": self.options, "upto": self.upto,
                 "seeds": [run.seed for run in self.runs], "criteria": self.results,
                 "runs": [{"seed": run.seed, "falls": run.summary["falls"],
                           "distance": round(run.summary["distance"], 3),
@@ -472,7 +474,7 @@ def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
             session.step()
             frames.append(_frame(session))
         runs.append(Run(seed, frames, session.summary(), session, given[0] if given else None))
-    return Report(scenario, runs, options, slices)
+    return Report(scenario, runs, options, slices, layer)
 
 
 def format_report(report: Report) -> str:
@@ -480,7 +482,7 @@ def format_report(report: Report) -> str:
     s = report.scenario
     lines = [f"scenario {s.name}: {s.summary}",
              f"  {len(report.runs)} run{'s' * (len(report.runs) != 1)} x {report.slices} "
-             f"slices" + (f", layers up to {s.upto}" if s.upto else "")]
+             f"slices" + (f", layers up to {report.upto}" if report.upto else "")]
     for r in report.results:
         values = list(r["values"].values())
         shown = values[0] if len(values) == 1 else r["values"]

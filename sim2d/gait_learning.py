@@ -9,8 +9,10 @@ Gymnasium-style environment like :mod:`sim2d.landmarks`:
 truncated, info)``.  The task never terminates: a fall is followed by the recovery of
 the simulator (the robot is set down again) and the run goes on.
 
-This module is the one place that defines the task for every user (the experiments
-of :mod:`pcbl.experiments.gait_learning`, learner blocks in PCBL):
+This module is the one place that defines the task in Python (the experiments of
+:mod:`pcbl.experiments.gait_learning`, the Gymnasium wrapper :mod:`pcbl.learning.gym`;
+``controllers/genghis/learned_gait.pcbl`` writes the same detectors and actions in
+PCBL):
 
 * :data:`FEATURES` -- the 12 feature detectors ``In_the_air(x)`` and ``Advanced(x)``
   (section 6.4.1), plus ``Random(k)`` irrelevant detectors (:func:`feature_names`);

@@ -18,14 +18,26 @@ def test_update_follows_algorithm_4_1():
     L = QLearner(fd, space, QLearningConfig(alpha=0.5, gamma=0.9, epsilon=0.0), rng=np.random.default_rng(0))
     assert isinstance(L, Learner)
     s0, s1 = np.array([False]), np.array([True])
+    L.q[L.state(s0)] = [1.0, 0.0]
     L.q[L.state(s1)] = [2.0, 4.0]
     a = L.act(s0)
-    assert tuple(a) == (0,)                          # greedy, ties to the first
+    assert tuple(a) == (0,)                          # greedy
     L.learn(1.0, s1, terminated=False)
-    assert L.values(s0)[0] == pytest.approx(0.5 * 0.0 + 0.5 * (1.0 + 0.9 * 4.0))
+    assert L.values(s0)[0] == pytest.approx(0.5 * 1.0 + 0.5 * (1.0 + 0.9 * 4.0))
     L.act(s1)
     L.learn(10.0, s0, terminated=True)               # terminal: no bootstrap
     assert L.values(s1)[1] == pytest.approx(0.5 * 4.0 + 0.5 * 10.0)
+
+
+def test_greedy_ties_are_broken_at_random():
+    """A state seen for the first time (all Q equal) must not always repeat the first
+    combination: the greedy choice among equal values is uniform."""
+    L = QLearner(FD, SPACE, QLearningConfig(epsilon=0.0), rng=np.random.default_rng(2))
+    obs = np.zeros(10, dtype=bool)
+    L.q[L.state(obs), [2, 5]] = 1.0
+    picks = np.array([SPACE.index_of(L.act(obs)) for _ in range(2000)])
+    assert set(picks) == {2, 5}
+    assert np.mean(picks == 2) == pytest.approx(0.5, abs=0.05)
 
 
 def test_epsilon_greedy_explores_at_the_given_rate():

@@ -54,6 +54,8 @@ def test_the_step_is_one_leg_length_and_the_robot_goes_up_and_down_it():
 def test_without_the_walking_layers_the_step_is_not_climbed():
     report = scenarios.run(program(), scenarios.get("step-climb"), upto="posture")
     assert set(failed(report)) == {"highest underside", "final x"}
+    assert report.to_json()["upto"] == "posture"          # what ran, not the scenario's
+    assert "layers up to posture" in scenarios.format_report(report)
 
 
 def test_released_on_a_block_the_leg_layer_alone_leaves_a_foot_at_its_limit():

@@ -4,13 +4,13 @@ The partial rule learner, with the section 6.3 parameters (:class:`PartialRuleCo
 defaults), learns to walk from the den to the food of :mod:`sim2d.landmarks`.  Each
 run is ``trials`` learning trials from the den; the report gives the steps of every
 trial, their mean over the runs (the learning curve of Figure 6.7, "average over 10
-runs"), the mean over trials ``late_first``..``trials`` (the figure the issue's target
-is about; optimum 3), and a Table 6.1-style trace of one more learning trial of the
-first run: at each time slice the position, the goodness V of the situation, the
-combinations with the highest guesses, the winner rule of each (q_w, e_w, guess), the
-action executed and the reward.  (With Algorithm 6.5 the decision is made before the
-previous slice's update, so the rule text and e_w, read from the table when the step
-is traced, are the updated ones; q_w, V and the guesses are the evaluation's own.)
+runs"), the mean over trials ``late_first``..``trials`` (optimum 3), and a Table
+6.1-style trace of one more learning trial of the first run: at each time slice the
+position, the goodness V of the situation, the combinations with the highest
+guesses, the winner rule of each (q_w, e_w, guess), the action executed and the
+reward.  (With Algorithm 6.5 the decision is made before the previous slice's
+update, so the rule text and e_w, read from the table when the step is traced, are
+the updated ones; q_w, V and the guesses are the evaluation's own.)
 
 Run ``k`` (0-based) uses learner seed ``seed + k`` and environment seed
 ``1000 + seed + k`` (the seeds of tests/test_landmarks.py), so ``--seed 0 --runs 20``

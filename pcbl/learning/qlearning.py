@@ -83,9 +83,22 @@ class QLearner:
     def act(self, observation: np.ndarray) -> np.ndarray:
         s = self.state(observation)
         coin, pick = self._draw()
-        a = int(pick) if coin < self.config.epsilon else int(self.q[s].argmax())
+        eps = self.config.epsilon
+        if coin < eps:
+            a = int(pick)
+        else:
+            a = self._greedy(self.q[s], (coin - eps) / (1.0 - eps))
         self._s, self._a = s, a
         return self.space.combinations[a]
+
+    @staticmethod
+    def _greedy(row: np.ndarray, u: float) -> int:
+        """The combination of largest Q, ties broken uniformly at random (Algorithm 4.1
+        leaves ties open; taking the first would make a new state always repeat the
+        first combination).  ``u`` is uniform on [0, 1): the exploration coin rescaled,
+        so no extra draw is needed and saved learners replay exactly."""
+        ties = np.flatnonzero(row == row.max())
+        return int(ties[int(u * len(ties))])
 
     def learn(self, reward: float, next_observation: np.ndarray,
               terminated: bool, truncated: bool = False) -> None:
