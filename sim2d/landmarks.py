@@ -56,16 +56,14 @@ import numpy as np
 
 DETECTORS = ("rock", "boat", "flower", "tree", "bush", "water", "bird", "cow", "sun", "cloud")
 """The ten landmark detectors in the order of section 6.3 (lines 4380-4455)."""
-RELEVANT = DETECTORS[:5]
 RANDOM = ("bird", "cow", "sun", "cloud")
 MOTORS = {"we": ("W", "-", "E"), "ns": ("N", "-", "S")}
 """Two motors of three elementary actions each: 9 combinations (line 4477)."""
 
-AREAS = ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
-#: (column west->east, row south->north) of each area; lake cells are not areas.
+#: (column west->east, row south->north) of each area; the lake fills (1, 1) and
+#: (2, 1), which are not areas.
 CELLS = {"A1": (0, 0), "A2": (1, 0), "A3": (2, 0), "A4": (0, 1),
          "A5": (0, 2), "A6": (1, 2), "A7": (2, 2)}
-LAKE = ((1, 1), (2, 1))
 VISIBLE = {
     "A1": {"rock", "tree"},
     "A2": {"rock"},

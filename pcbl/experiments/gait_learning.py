@@ -339,7 +339,6 @@ def _learning_run(name: str, actions: str):
     def run(params: PartialRuleParameters, progress: Progress | None = None) -> dict[str, Any]:
         from sim2d.gait_learning import GaitLearningConfig
 
-        check(params)
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
                                     heading_every=getattr(params, "heading_every", 0))
         algorithms = [(a, a, None) for a in _names(params.algorithms, ALGORITHMS)]
@@ -351,7 +350,6 @@ def run_q_exploration(params: QExplorationParameters, progress: Progress | None 
     """Figure 6.11: Q-learning with each exploration probability."""
     from sim2d.gait_learning import GaitLearningConfig
 
-    check(params)
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
     return _run("q-exploration", params, GaitLearningConfig(restep=params.restep), algorithms, progress)
 

@@ -97,7 +97,7 @@ def compare_evaluators(space, params: TreeVsBruteParameters, seed: int) -> dict[
 
     learner = make_learner("brute", "6.1", seed, space)
     tree, rng = Tree(space), np.random.default_rng(seed + 7)
-    tally = {"decisions": 0, "mismatches": 0, "brute_s": 0.0, "tree_s": 0.0, "rules_used": 0, "leaves": 0}
+    tally = _tally()
 
     def decision(_trial, _info, _action, _reward) -> None:
         t, order = learner.table, learner.last_order
@@ -122,6 +122,12 @@ def compare_evaluators(space, params: TreeVsBruteParameters, seed: int) -> dict[
     return tally
 
 
+def _tally() -> dict[str, float]:
+    """Zeroed counters of :func:`compare_evaluators` (one run, or summed over runs)."""
+    return {"decisions": 0, "mismatches": 0, "brute_s": 0.0, "tree_s": 0.0, "rules_used": 0,
+            "leaves": 0}
+
+
 def learning_time(space, evaluation: str, params: TreeVsBruteParameters, seed: int) -> tuple[float, list[int]]:
     """Wall seconds and steps per trial of one learning run."""
     from sim2d.landmarks import LandmarkNavigation, run_trials
@@ -142,7 +148,7 @@ def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict
     rows = []
     for void in range(params.void_motors + 1):
         space = ActionSpace.of(dict(MOTORS) | {f"void{k}": ("0", "1") for k in range(void)})
-        total = {"decisions": 0, "mismatches": 0, "brute_s": 0.0, "tree_s": 0.0, "rules_used": 0, "leaves": 0}
+        total = _tally()
         seconds = {"brute": 0.0, "tree": 0.0}
         steps: dict[str, list[int]] = {"brute": [], "tree": []}
         for k in range(params.runs):
