@@ -41,6 +41,22 @@ Detectors:
 Reward: -50 when the robot falls in the slice, else the distance the body advanced
 (odometry along its heading).
 
+Falls.  The learning simulator "is able to detect when the robot is in an unstable
+position" (section 6.4.1), and the text takes rule 3.1 as "a necessary and sufficient
+condition for stability" for a six-legged robot with its lower layers active (line
+1379): two neighbouring legs stepping together make the robot fall "independent of
+any sensor value" (line 3790), a leg lifted next to one in the air is worth -50 "with
+confidence 1" (the hand-made rules of section 6.4.4), and rules of order 2 and 3
+predict those falls as highly relevant (lines 4836-4858).  So with ``falls="rule"``
+(the default) a slice that leaves two neighbours in the air -- a leg stepping next to
+one in the air (still descending) or to another stepping leg -- is a fall at once:
+reward -50, then the terrain layer's leg descent sets the lifted legs down before the
+next action ("After a fall down we wait for the behaviors of the terrain adaptation
+layer to recover the stability of the robot", section 6.4.1).  The simulator's own
+test (the centre of gravity over the support polygon, ``falls="physics"``) holds 11 %
+of the lifts of two neighbours from random postures and topples 8 % one slice late,
+so the -50 went to the next action and gaits could use the lifts that stand.
+
 Lower layers.  "Only this layer is replaced by a learning system, and the rest of
 layers are implemented without modifications" (section 6.4).  The PCBL controller of
 ``controllers/genghis`` cannot be driven as it is: one message hop costs a slice, so
@@ -57,10 +73,9 @@ therefore written here in Python, with the controller's constants (``body.pcbl``
   and swings to the AEP (25, scaled per side by the heading command) in one slice;
   only legs on the ground step (option ``restep``);
 * Leg descent (terrain layer, ground accommodation): a leg in the air that does not
-  step descends until it touches the ground; the simulator runs with
-  ``descent_speed`` 50 and its ``touchdown_stop`` servo reflex, so a foot lands in
-  the slice after its step (the dissertation's profile; the simulator's default of 8
-  would take 5 slices);
+  step descends to the ground expected from the grounded feet; the simulator runs
+  with ``descent_speed`` 50, so a foot lands in the slice after its step (the
+  dissertation's profile; the simulator's default of 8 would take 5 slices);
 * the x balance (posture layer, section 3.4.1 "adapted for the case of Genghis"):
   the legs on the ground move backward so that the mean advance of all six feet
   returns to the reference (0) in one slice, the shift shared equally by the grounded
@@ -72,9 +87,8 @@ therefore written here in Python, with the controller's constants (``body.pcbl``
   slice for opposite strokes) is added, opposite on the two sides.
 
 With these reflexes a lift that keeps rule 3.1 (no two neighbouring legs in the air)
-never falls, every lift of two neighbours from the neutral posture falls and, from
-random postures, about 83 % of them do (the rest find the centre of gravity inside the
-remaining feet); the tripod gait earns 0, 50, 0, 50, ...: 25 per slice.
+never falls in the simulator either, and the tripod gait earns 0, 50, 0, 50, ...: 25
+per slice.
 
 Free gait (section 6.4.4): with ``heading_every`` > 0 a new heading command (left,
 right) -- stroke fractions drawn uniformly in [``heading_min``, 1] per side -- is
@@ -125,6 +139,7 @@ Z_TOP = -5.0                   # body.pcbl
 Z_REF = -80.0                  # body.pcbl: a foot on the ground at the reference posture
 STEP_HEIGHT = 40.0             # terrain.pcbl: Step lifts this far above the foot
 TURN = 4.0                     # heading.pcbl: yaw gesture per slice for opposite strokes
+RECOVERY_SLICES = 10           # most slices of leg descent after a fall (flat ground: 1)
 SIMULATOR = {"descent_speed": 50.0}
 """Genghis options giving the dissertation's two-slice step (see the module docstring)."""
 
@@ -209,6 +224,9 @@ class GaitLearningConfig:
     """Smallest stroke fraction of a side in a random heading command."""
     terrain: str = "flat"
     """Ground of the simulator (the dissertation's experiments: flat)."""
+    falls: str = "rule"
+    """rule: two neighbouring legs in the air is a fall at once (rule 3.1, see the module
+    docstring); physics: only the simulator's centre-of-gravity test."""
     restep: bool = False
     """False: only legs on the ground step -- a step "leaves the ground and moves to an
     advanced position" (section 6.4.1), and the gait layer triggers only grounded legs
@@ -228,6 +246,8 @@ class GaitLearning:
         self.config = config = config or GaitLearningConfig()
         if config.actions not in ACTION_SETS:
             raise ValueError(f"unknown action set {config.actions!r}; sets: {', '.join(ACTION_SETS)}")
+        if config.falls not in ("rule", "physics"):
+            raise ValueError(f"falls is rule or physics, got {config.falls!r}")
         if config.irrelevant < 0 or config.heading_every < 0 or not 0.0 <= config.heading_min <= 1.0:
             raise ValueError("irrelevant and heading_every must be >= 0, heading_min in [0, 1]")
         self.detectors = feature_names(config.irrelevant)
@@ -255,6 +275,7 @@ class GaitLearning:
         self.sensors = self.robot.reset(self._sim_seed)
         self.t = 0
         self.falls = 0
+        self.fallen = False
         self.heading = (1.0, 1.0)
         self.heading_changed = False
         self._next_heading()
@@ -266,16 +287,43 @@ class GaitLearning:
 
     def step_legs(self, legs: frozenset[int]) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One slice in which ``legs`` step (the hand-coded gaits call this directly)."""
+        down = [bool(self.sensors[k]) for k in self._keys["contact"]]
         if not self.config.restep:
-            legs = frozenset(leg for leg, k in zip(LEGS, self._keys["contact"]) if leg in legs and self.sensors[k])
+            legs = frozenset(leg for leg, d in zip(LEGS, down) if leg in legs and d)
+        raised = legs | {leg for leg, d in zip(LEGS, down) if not d}
         before = self.robot.odometry
         self.sensors = self.robot.step(self._commands(legs))
         self.t += 1
         fallen = bool(self.sensors["fallen"])
+        # rule 3.1 as the test of stability (line 1379; "Falls" in the module docstring)
+        if not fallen and self.config.falls == "rule" and not gaits.rule_3_1_holds(raised):
+            fallen = True
+            self._recover()
+        self.fallen = fallen
         self.falls += fallen
         reward = FALL_REWARD if fallen else self.robot.odometry - before
         self._next_heading()
         return self._observe(), reward, False, False, self._info()
+
+    def _recover(self) -> None:
+        """After a fall by rule 3.1: the legs in the air descend (no step, no balance)
+        until every foot is down or the simulator sets the robot down itself."""
+        for _ in range(RECOVERY_SLICES):
+            down = [self.sensors[k] for k in self._keys["contact"]]
+            if all(down) or self.sensors["fallen"]:
+                return
+            self.sensors = self.robot.step(self._descend())
+
+    def _descend(self) -> dict[str, Vec]:
+        """Leg descent alone: feet in the air to the ground expected from the grounded
+        ones, grounded feet held where they are."""
+        s = self.sensors
+        zs = [s[k] for k in self._keys["z"]]
+        down = [s[k] for k in self._keys["contact"]]
+        grounded = [z for z, d in zip(zs, down) if d]
+        ground = sum(grounded) / len(grounded) if grounded else Z_REF
+        return {target: Vec(s[key], zs[i] if down[i] else ground)
+                for i, (target, key) in enumerate(zip(self._targets, self._keys["x"]))}
 
     def _next_heading(self) -> None:
         """Every ``heading_every`` slices (from slice 0) a random heading command for
@@ -332,7 +380,7 @@ class GaitLearning:
         s = self.sensors
         return {"x": {leg: s[k] for leg, k in zip(LEGS, self._keys["x"])},
                 "down": {leg: bool(s[k]) for leg, k in zip(LEGS, self._keys["contact"])},
-                "fallen": bool(s["fallen"]), "heading": self.heading,
+                "fallen": self.fallen, "heading": self.heading,
                 "heading_changed": self.heading_changed, "distance": self.robot.odometry}
 
 

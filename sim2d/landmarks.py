@@ -30,10 +30,13 @@ and is an assumption where the text is silent):
   it leads to A5, two steps from the goal.  Diagonal moves go one cell diagonally.
 * The den is in A2 (trial start, Table 6.1 t = 1); the goal is reaching A7.
 * Visible landmarks per area (Figure 6.6 is lost).  Constraints from Table 6.1: A2 sees
-  rock and not boat; A4 sees boat and tree but not rock; A6 does not see the bush;
-  areas are defined by distinct sets of visible relevant landmarks (line 4463).  The
-  rest is our choice: A1 {rock, tree}, A2 {rock}, A3 {rock, flower}, A4 {boat, tree},
-  A5 {tree, bush}, A6 {boat, flower}, A7 {flower, bush}.
+  rock and not boat; A4 sees boat and tree but not rock, and the bush; A6 does not
+  see the bush; areas are defined by distinct sets of visible relevant landmarks
+  (line 4463).  The bush in A4: at t = 3 w6 = (v(¬Bush), c(E,-)) has e_w = 0.0 at the
+  top confidence β (lines 4513, 4588-4591), relevance 0.99, so had A4 no bush, w6
+  would win (E,-) there; at t = 2 w5 (e_w = 4.58, relevance at most 0.99/5.58) wins it
+  (line 4511).  The rest is our choice: A1 {rock, tree}, A2 {rock}, A3 {rock, flower},
+  A4 {boat, tree, bush}, A5 {tree, bush}, A6 {boat, flower}, A7 {flower, bush}.
 * Random detectors are on with probability 1/2 each, independently at every step,
   drawn from the environment's seeded generator.
 * A trial that has not reached the goal after ``max_steps`` steps is truncated
@@ -68,7 +71,7 @@ VISIBLE = {
     "A1": {"rock", "tree"},
     "A2": {"rock"},
     "A3": {"rock", "flower"},
-    "A4": {"boat", "tree"},
+    "A4": {"boat", "tree", "bush"},     # bush: Table 6.1, t = 2 and 3 (see above)
     "A5": {"tree", "bush"},
     "A6": {"boat", "flower"},
     "A7": {"flower", "bush"},

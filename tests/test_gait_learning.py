@@ -38,17 +38,45 @@ def test_detectors_and_action_sets_have_the_dissertations_sizes():
     assert stepping_legs("safe", safe, (k,)) == {2, 3, 6}
 
 
-def test_lifts_that_keep_rule_3_1_stand_and_most_others_fall():
+def test_lifts_that_keep_rule_3_1_stand_and_all_others_fall_at_once():
+    # rule 3.1 is necessary and sufficient for stability (line 1379): every lift of two
+    # neighbours is -50 in its own slice, and the robot is down again before the next action
     env = GaitLearning()
-    falls = {True: 0, False: 0}
     for seed in range(4):
         for legs in lift_sets("incompatible"):
             env.reset(seed=seed)
             _, reward, terminated, _, info = env.step_legs(legs)
+            assert info["fallen"] == (not rule_3_1_holds(legs)) and not terminated
+            assert (reward == -50.0) == info["fallen"]
+            assert all(info["down"].values()) or not info["fallen"]
+    assert env.falls == 1          # the last lift: all six legs
+
+
+def test_stepping_next_to_a_leg_in_the_air_is_a_fall():
+    # the premise of section 6.4.4's hand-made rules: -50 "with confidence 1"
+    env = GaitLearning()
+    for seed in range(6):
+        for lifted, neighbour in ((1, 2), (4, 6), (5, 3)):
+            env.reset(seed=seed)
+            _, _, _, _, info = env.step_legs(frozenset([lifted]))
+            assert not info["fallen"] and not info["down"][lifted]
+            _, reward, _, _, info = env.step_legs(frozenset([neighbour]))
+            assert info["fallen"] and reward == -50.0 and all(info["down"].values())
+
+
+def test_the_simulators_own_stability_test_holds_some_lifts_of_two_neighbours():
+    env = GaitLearning(GaitLearningConfig(falls="physics"))
+    falls = {True: 0, False: 0}
+    for seed in range(4):
+        for legs in lift_sets("incompatible"):
+            env.reset(seed=seed)
+            _, reward, _, _, info = env.step_legs(legs)
             falls[rule_3_1_holds(legs)] += info["fallen"]
-            assert (reward == -50.0) == info["fallen"] and not terminated
+            assert (reward == -50.0) == info["fallen"]
     assert falls[True] == 0
-    assert falls[False] > 0.7 * 4 * 46          # 46 of the 64 lift two neighbours
+    assert 0.7 * 4 * 46 < falls[False] < 4 * 46          # 46 of the 64 lift two neighbours
+    with pytest.raises(ValueError, match="falls"):
+        GaitLearning(GaitLearningConfig(falls="sometimes"))
 
 
 def test_the_token_gait_with_ccn_adjustment_reaches_the_tripod_optimum():
@@ -145,6 +173,10 @@ def test_gait_experiments_run_and_report_per_algorithm():
     assert "partial_rule" in exp.format(report)
     again = exp.run(params)
     assert again["algorithms"]["partial_rule"]["curve"] == algos["partial_rule"]["curve"]
+    assert report["task"]["falls"] == "rule"
+    q = experiments.get("q-exploration")
+    physics = q.run(q.parameters(runs=1, slices=80, smooth=40, falls="physics", explorations="1"))
+    assert physics["task"]["falls"] == "physics"
 
 
 def test_gait_experiment_parameters_are_checked():
@@ -153,6 +185,8 @@ def test_gait_experiment_parameters_are_checked():
         exp.check(exp.parameters(algorithms="sarsa"))
     with pytest.raises(ValueError, match="final"):
         exp.check(exp.parameters(slices=100, final=200))
+    with pytest.raises(ValueError, match="falls"):
+        exp.check(exp.parameters(falls="sometimes"))
     q = experiments.get("q-exploration")
     with pytest.raises(ValueError, match="explorations"):
         q.check(q.parameters(explorations="0.1,lots"))

@@ -222,6 +222,23 @@ def test_upto_terrain_accommodates_a_foot_over_a_hole():
     assert abs(s.summary()["distance"]) < 30
 
 
+def test_a_foot_without_ground_descends_at_one_speed_the_servos():
+    """Released over a hole, leg 1's foot descends to the bottom of its workspace
+    at the servo's descent speed, one speed all the way (the dissertation's
+    simulated step descends "until it touches the ground" in 5 slices: 40 at 8 a
+    slice, section 3.7.2)."""
+    s = program("genghis.pcbl").upto("terrain").bind(
+        seed=0, log=None, terrain="hole", posture="released", feature_at=100.0,
+        hole_length=150.0, hole_depth=80.0)
+    zs = []
+    for _ in range(7):
+        s.step()
+        zs.append(s.sensors["leg[1].z"])
+    speed = s.robot.options.descent_speed
+    assert [b - a for a, b in itertools.pairwise(zs[1:6])] == [-speed] * 4
+    assert zs[-1] == -118.0                      # Z_BOTTOM
+
+
 @pytest.mark.parametrize("layer", ["gait", "heading", "path"])
 def test_upto_gait_and_above_walk(layer):
     s = run("genghis.pcbl", 200, 1, upto=layer)
@@ -277,12 +294,14 @@ def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped():
 
 
 def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs():
-    """Abrupt ground of gait-speed seed 2, posture 97: leg 2's foothold search used
-    to re-step it in the slice it found the ground, while its neighbours 1 and 4
-    stepped too, and the robot fell (slice 355)."""
+    """Abrupt ground of gait-speed seed 2: leg 2 is asked to step again (a foothold
+    search or a retract) in a slice its foot is on the ground; the re-step is
+    dropped.  (Before re-steps were dropped, posture 97, with the leg descent at 4
+    a slice then, re-stepped leg 2 as its neighbours 1 and 4 stepped, and the robot
+    fell at slice 355; with one descent speed posture 34 meets the situation.)"""
     from pcbl.experiments.gait_speed import posture_seed
 
-    seed = posture_seed(2, 97)
+    seed = posture_seed(2, 34)
     s = run("genghis.pcbl", 360, seed, terrain="abrupt", hole_fraction=0.0)
     assert s.register("Step[2]", "dropped") >= 1
     assert s.summary()["falls"] == 0

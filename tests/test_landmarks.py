@@ -5,6 +5,7 @@ import pytest
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.features import FeatureDetectors
 from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
+from pcbl.learning.rules import PartialCommand, PartialRule, PartialView
 from sim2d import landmarks as lm
 from sim2d.landmarks import (
     DETECTORS,
@@ -58,13 +59,33 @@ def test_detectors_follow_section_6_3_and_table_6_1():
     assert len(sets) == 7                               # areas differ in visible landmarks
     assert {"rock"} <= lm.VISIBLE["A2"] and "boat" not in lm.VISIBLE["A2"]
     assert {"boat", "tree"} <= lm.VISIBLE["A4"] and "rock" not in lm.VISIBLE["A4"]
-    assert "bush" not in lm.VISIBLE["A6"]
+    assert "bush" not in lm.VISIBLE["A6"] and "bush" in lm.VISIBLE["A4"]
     env = LandmarkNavigation()
     obs = np.array([env.reset(seed=k)[0] for k in range(400)])
     idx = {n: k for k, n in enumerate(DETECTORS)}
     assert obs[:, idx["water"]].all()
     for name in lm.RANDOM:
         assert 0.4 < obs[:, idx[name]].mean() < 0.6
+
+
+def test_table_6_1_winners_at_a4():
+    """Table 6.1 (lines 4505-4513, 4588-4591): with w6 = (v(¬Bush), c(E,-)) at q 100, e 0
+    and confidence β, the winner of (E,-) in A4 is still w5 = (v(¬Rock,Boat), c(E)), of
+    error 4.58: A4 sees the bush.  In A6 w6 wins (E,-), and in A4 w4 wins (E,N)."""
+    fd, space = FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS)
+
+    def rule(view, q, e, **command):                    # confidence β: i = η = 5
+        return PartialRule(PartialView.of(fd, *view), PartialCommand.of(space, **command), q=q, e=e, i=5)
+
+    w4 = rule(["tree"], 90.0, 0.0, we="E", ns="N")
+    w5 = rule(["¬rock", "boat"], 86.71, 4.58, we="E")
+    w6 = rule(["¬bush"], 100.0, 0.0, we="E", ns="-")
+    L = PartialRuleLearner(fd, space, PartialRuleConfig(), rng=np.random.default_rng(0), rules=[w4, w5, w6])
+    env = LandmarkNavigation()
+    for area, combination, winner in (("A4", "(E, -)", w5), ("A4", "(E, N)", w4), ("A6", "(E, -)", w6)):
+        obs, _ = env.reset(seed=0, options={"area": area})
+        rows = {row["combination"]: row["rule"] for row in L.explain(obs)}
+        assert rows[combination] == winner.describe(fd, space), (area, combination)
 
 
 def _landmark_runs(seeds, trials=50):
@@ -79,10 +100,10 @@ def _landmark_runs(seeds, trials=50):
 def test_partial_rule_learner_learns_the_landmark_task():
     """Section 6.3 parameters (gamma 0.9, beta 0.99, eta 5, alpha 0.1, tau 5, mu 200,
     lambda 0.95), Algorithm 6.1.  Measured (``pcbl experiment landmarks --runs 20``):
-    trials 40-50 average 4.41 steps over seeds 0-19 (median of runs 4.18) and 8.54 over
-    seeds 20-39 (median 3.91: one run locked in a loop, 84.9); optimum 3, the issue's
-    target <= 4 is missed (see docs/learning.md, "The landmark task").  Here seeds 0-4
-    (4.68), with bounds that check learning without claiming the target."""
+    trials 40-50 average 5.01 steps over seeds 0-19 (median of runs 3.86), 8.39 over
+    seeds 20-39 (median 4.27: one run locked in a loop, 85.2) and 7.00 over seeds 40-59
+    (median 3.73); optimum 3, the issue's target <= 4 is missed (see docs/results.md).
+    Here seeds 0-4 (4.53), with bounds that check learning without claiming the target."""
     runs = _landmark_runs(range(5))
     late = runs[:, 39:50].mean()
     assert late < 6.0

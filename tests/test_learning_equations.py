@@ -57,3 +57,12 @@ def test_similarity_of_intervals():
     # degenerate intervals: the same point or not
     assert eq.similarity_of_intervals(3.0, 0.0, 3.0, 0.0) == 1.0
     assert eq.similarity_of_intervals(3.0, 0.0, 4.0, 0.0) == 0.0
+
+
+def test_confidence_is_s_shaped():
+    """"sigmoid-like" (line 3951): convex then concave on [0, eta], flat where it meets beta."""
+    x = np.linspace(0, 10, 201)
+    c = eq.confidence(x, beta=0.99, eta=10)
+    curvature = np.diff(c, 2)
+    assert (curvature[:95] > 0).all() and (curvature[105:] < 0).all()
+    assert eq.confidence(9.99, 0.99, 10) == pytest.approx(0.99, abs=1e-5)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import Tree, brute_force, rank, rank_prefix
+from pcbl.learning.evaluation import Tree, brute_force, first_accordant, rank, rank_prefix
 from pcbl.learning.features import FeatureDetectors
 from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
 from pcbl.learning.rules import PartialCommand, PartialRule, PartialView
@@ -61,7 +61,7 @@ def test_table_6_2_tree():
     sizes = sorted(bin(leaf.mask).count("1") for leaf in tree.leaves)
     assert sizes == [1, 1, 2, 2, 2]              # five leaves: three of two combinations, two of one
     best_leaf = [leaf for leaf in tree.leaves if leaf.rule == 1][0]
-    assert best_leaf.command == {0: 1, 1: 0}
+    assert dict(best_leaf.command) == {0: 1, 1: 0}
 
 
 def test_table_6_2_brute_force_agrees():
@@ -130,6 +130,52 @@ def test_tree_and_brute_force_identical_on_random_rule_sets():
 def test_tree_and_brute_force_identical_hypothesis(seed):
     space, rows, q, ga = _random_case(np.random.default_rng(seed))
     _same(Tree(space).evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga))
+
+
+def test_first_accordant_is_the_first_row_in_accordance():
+    """Brute force gives, per column, the first True row or -1, with few combinations
+    (argmax) and many (multiply-and-max, also past 255 rows: wider keys), and with no
+    row at all."""
+    rng = np.random.default_rng(3)
+    for n, nc, density in ((0, 97, 0.5), (1, 97, 0.5), (7, 5, 0.2), (7, 300, 0.2), (255, 300, 0.01),
+                           (256, 300, 0.01), (700, 300, 0.002), (40, 20, 0.01)):
+        acc = rng.random((n, nc)) < density
+        want = np.array([np.flatnonzero(col)[0] if col.any() else -1 for col in acc.T], dtype=np.int64)
+        assert np.array_equal(first_accordant(acc), want)
+
+
+def test_one_tree_reused_agrees_with_brute_force():
+    """A Tree keeps the masks of the commands it has seen; reused over many rule sets
+    (as the learner does) it still agrees with brute force, and its lazily unpacked
+    per-combination arrays equal brute force's."""
+    rng = np.random.default_rng(99)
+    space = ActionSpace.of({"m0": ["a", "b", "c"], "m1": ["a", "b"], "m2": ["a", "b"]})
+    tree = Tree(space)
+    for _ in range(200):
+        n = int(rng.integers(1, 30))
+        rows = np.where(rng.random((n, 3)) < 0.5, -1, rng.integers(0, 2, (n, 3)))
+        rows = np.vstack([rows, np.full((1, 3), -1)])
+        q = rng.integers(0, 4, len(rows)).astype(float)
+        ga = q + rng.integers(-2, 3, len(rows))
+        by_tree, by_brute = tree.evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga)
+        _same(by_tree, by_brute)
+        assert np.array_equal(by_tree.values, by_brute.values)
+        assert np.array_equal(by_tree.guesses, by_brute.guesses)
+
+
+def test_brute_force_with_the_trees_guesses_makes_the_same_decisions():
+    """Figure 6.18's paired runs: the learner with brute force given the tree's guesses
+    (one per active rule) takes the tree learner's steps and ends with its statistics."""
+    from pcbl.experiments import tree_vs_brute as tvb
+    from sim2d.landmarks import MOTORS
+
+    space = ActionSpace.of(dict(MOTORS) | {"void0": ("0", "1"), "void1": ("0", "1")})
+    params = tvb.TreeVsBruteParameters(trials=3)
+    _, tree_steps, by_tree = tvb.learning_run("tree", params, 4, space)
+    _, brute_steps, by_brute = tvb.learning_run("same-draws", params, 4, space)
+    assert tree_steps == brute_steps and tvb._same_run(by_tree, by_brute)
+    _, _, compared = tvb.learning_run("compare", params, 4, space)
+    assert compared.tally["decisions"] == sum(tree_steps) and compared.tally["mismatches"] == 0
 
 
 def test_rank_prefix_is_a_prefix_of_rank():

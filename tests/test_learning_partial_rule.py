@@ -67,6 +67,41 @@ def test_statistics_update_of_one_step_follows_algorithm_6_3():
     assert L.e_bar == pytest.approx(0.0 * c0 + 0.0 * (1 - c0))
 
 
+def test_q_in_interval_is_tested_after_the_update():
+    """Algorithm 6.3 tests q ∈ I_w with the updated q_w, e_w (lines 4136-4146).  Here the
+    prediction before the update, [0 - 2ε, 0 + 2ε] with ε = ē (1 - c(1)) = 8.97, misses
+    q = 30; the updated interval, around q_w = 15 with e_w = 7.5, holds it: i_w 1 -> 2."""
+    fd = FeatureDetectors(("a",))
+    space = ActionSpace.of({"m": ["0", "1"]})
+    rule = PartialRule(PartialView.of(fd, "a"), PartialCommand.of(space, m="1"), q=0.0, e=0.0, i=1)
+    cfg = PartialRuleConfig(initial_rules="empty", eta=5, beta=0.99, alpha=0.1)
+    L = PartialRuleLearner(fd, space, cfg, rng=np.random.default_rng(1), rules=[rule])
+    L.act(np.array([True]))
+    L.last_action = space.index_of((1,))
+    L.e_bar = 10.0
+    L.learn(30.0, np.array([False]), terminated=True)
+    s = L.table.slot_of(rule)
+    assert (L.table.q[s], L.table.e[s]) == (15.0, 7.5)
+    c = eq.confidence(1, 0.99, 5)
+    assert abs(30.0 - 0.0) > 2 * eq.epsilon(0.0, c, 10.0)        # the old prediction misses
+    assert L.table.i[s] == 2
+
+
+def test_first_update_always_confirms():
+    """At i_w = 0, m_w = 1: q_w = q, e_w = 0, q ∈ I_w whatever the initial q_w, e_w and ē
+    (lines 4159-4161), so a miss needs i_w >= 1 and min(η-1, i_w-1) stays >= 0."""
+    fd = FeatureDetectors(("a",))
+    space = ActionSpace.of({"m": ["0", "1"]})
+    rule = PartialRule(PartialView.of(fd, "a"), PartialCommand.of(space, m="1"), q=-500.0, e=80.0, i=0)
+    L = PartialRuleLearner(fd, space, PartialRuleConfig(initial_rules="empty"), rng=np.random.default_rng(1),
+                           rules=[rule])
+    L.act(np.array([True]))
+    L.last_action = space.index_of((1,))
+    L.learn(123.0, np.array([False]), terminated=True)
+    s = L.table.slot_of(rule)
+    assert (L.table.q[s], L.table.e[s], L.table.i[s]) == (123.0, 0.0, 1)
+
+
 def test_confidence_index_never_negative():
     fd = FeatureDetectors(("a",))
     space = ActionSpace.of({"m": ["0", "1"]})

@@ -80,6 +80,30 @@ def test_released_over_a_hole_one_foot_hangs_and_ends_at_its_bottom():
     assert last.height < 80.0 - 20.0               # the body went down to let it reach
 
 
+@pytest.mark.parametrize("length", [150.0, 175.0, 200.0])
+@pytest.mark.parametrize("at", [80.0, 90.0, 100.0, 110.0])
+def test_over_any_hole_too_wide_to_step_out_of_the_foot_ends_at_its_bottom(at, length):
+    """Leg 1's foot (world x 150) over holes from ``at`` to ``at + length``: its
+    foothold searches (36 at most either way) cannot step out of them, and the
+    settling works wherever the hole's edges lie, not in the scenario's geometry
+    alone.  (With the hole from 120 the searches find its near edge: another case.)"""
+    report = scenarios.run(program(), scenarios.get("settle-hole"),
+                           options={"feature_at": at, "hole_length": length})
+    assert report.passed, failed(report)
+
+
+def test_over_a_hole_the_whiskers_touch_the_ground_ahead_and_the_body_stays_down():
+    """The body lowered and pitched for the foot in the hole brings the whiskers to
+    the ground ahead; ObstacleClimbing does not raise the body then (it would take
+    the foot off the bottom it reached, and the descent would start again)."""
+    run = scenarios.run(program(), scenarios.get("settle-hole")).runs[0]
+    touching = [k for k, f in enumerate(run.frames)
+                if f.sensors["whisker[1]"] or f.sensors["whisker[2]"]]
+    assert len(touching) > 100
+    assert run.session.register("ObstacleClimbing", "was") == 0.0
+    assert max(f.height for f in run.frames[touching[0]:]) < 80.0 - 20.0
+
+
 def test_the_tripod_controller_cannot_take_a_direction_inversion():
     with pytest.raises(ValueError, match="HeadingControl.command"):
         scenarios.run(program("tripod.pcbl"), scenarios.get("inversion"))

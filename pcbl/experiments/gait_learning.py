@@ -62,6 +62,9 @@ class GaitLearningParameters:
     restep: bool = False
     """true: a step command lifts a leg already in the air again (it can hover); false: only
     legs on the ground step (see sim2d.gait_learning, option restep)."""
+    falls: str = "rule"
+    """rule: two neighbouring legs in the air is a fall at once (rule 3.1, line 1379);
+    physics: only the simulator's centre-of-gravity test (see sim2d.gait_learning)."""
 
 
 @dataclass
@@ -202,6 +205,8 @@ def check(params: GaitLearningParameters) -> None:
         raise ValueError(f"final must be in 1..slices ({params.slices}), got {params.final}")
     if not 0 <= params.falls_after < params.slices:
         raise ValueError(f"falls_after must be in 0..slices-1, got {params.falls_after}")
+    if params.falls not in ("rule", "physics"):
+        raise ValueError(f"falls is rule or physics, got {params.falls!r}")
     if isinstance(params, PartialRuleParameters):
         _names(params.algorithms, ALGORITHMS)
         if params.evaluation not in ("brute", "tree"):
@@ -340,7 +345,7 @@ def _learning_run(name: str, actions: str):
         from sim2d.gait_learning import GaitLearningConfig
 
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
-                                    heading_every=getattr(params, "heading_every", 0))
+                                    falls=params.falls, heading_every=getattr(params, "heading_every", 0))
         algorithms = [(a, a, None) for a in _names(params.algorithms, ALGORITHMS)]
         return _run(name, params, config, algorithms, progress)
     return run
@@ -351,7 +356,8 @@ def run_q_exploration(params: QExplorationParameters, progress: Progress | None 
     from sim2d.gait_learning import GaitLearningConfig
 
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
-    return _run("q-exploration", params, GaitLearningConfig(restep=params.restep), algorithms, progress)
+    return _run("q-exploration", params, GaitLearningConfig(restep=params.restep, falls=params.falls),
+                algorithms, progress)
 
 
 # -- reporting ---------------------------------------------------------------------------

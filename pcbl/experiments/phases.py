@@ -28,7 +28,8 @@ from ..gait import DIAGRAM_ORDER, LEGS, Phase
 
 MOVED = 0.5
 """Smallest change of a foot coordinate in one slice (units) that counts as a move:
-well below the slowest servo motion (the controller's slow descent, 4 per slice)."""
+well below the slowest servo motion of a foot in the air (the controller's leg descent,
+8 per slice)."""
 LIFT = 10.0
 """Smallest rise of a foot in one slice (units) that starts a step or a retract: a
 step lifts 40 and a retract 25 at once (lift speed 100 per slice), while the posture

@@ -1,30 +1,37 @@
-"""Tree-based vs brute-force action evaluation as void motors are added (section
-6.5.1, Figure 6.18).
+"""Tree-based vs brute-force action evaluation as void motors are added (section 6.5.1,
+Figure 6.18).
 
-The landmark task of section 6.3 gets ``n`` void motors: two-valued motors whose
-actions have no effect on the world, so the learner evaluates 9 x 2^n combinations.
-For every ``n`` from 0 to ``void_motors``:
+Figure 6.18 shows "the time taken in the execution of 10 repetitions of 50 learning
+trials in the toy example described in section 6.3" with "some void motors or motors
+whose actions have no effect in the environment" (lines 5305-5310): the whole learning,
+not the evaluation alone.  Here the landmark task of section 6.3 gets ``n`` void
+motors (two values each, never reaching the world), so the learner evaluates 9 x 2^n
+combinations, under Algorithm 6.5 (section 6.5.1 assumes it, line 4990: one action
+evaluation per slice).  For every ``n`` from 0 to ``void_motors`` and every run:
 
-* **evaluator time per decision**: one learning run with brute force and Algorithm 6.1
-  (whose decision is made right before the step, so the rule table seen after the step
-  is still the one the decision used); at every decision both evaluators get the same
-  input -- the learner's ranked active rules (``last_order``) with one guess per rule
-  drawn here -- and each is timed alone, the fastest of ``repeat`` runs:
-  :func:`~pcbl.learning.evaluation.brute_force` with the gather of the rules'
-  accordance rows, :class:`~pcbl.learning.evaluation.Tree` with the gather of their
-  command rows.  Their results (winners, value, best guess,
-  candidate combinations) are compared: ``mismatches`` counts decisions where any
-  differs;
-* **learning time** (Figure 6.18 times "10 repetitions of 50 learning trials"): the
-  same runs with ``evaluation="brute"`` and with ``"tree"``, wall time of the whole
-  learning per learning step.  The runs are not step-for-step the same: brute force
-  draws one random guess per combination (Algorithm 6.2), the tree one per active
-  rule (Algorithm 6.6), so the choices agree only in distribution; the time per step
-  is compared.  The learner's tree path still gathers the accordance rows to check
-  that its prefix of ranked rules covers every combination, and Algorithm 6.1
-  computes v by brute force, so this ratio stays below the evaluator's.
+* **learning time, same decisions**: the learning run with the tree (Algorithms
+  6.6-6.7, one random guess per active rule) and the same run with brute force given
+  the same guesses (:class:`SameDraws`: the winner of every combination by
+  :func:`~pcbl.learning.evaluation.first_accordant`).  Both evaluators give the same
+  winners, v, best rule and candidate combinations, so with the same seeds the two
+  runs make the same decisions and end with the same statistics (``identical_runs``
+  checks the steps of every trial and the rules' q, e, i); their CPU times are the
+  whole learning (act + learn + the environment), so their ratio is Figure 6.18's;
+* **learning time, Algorithm 6.2**: the learner's own brute force, one guess per
+  *combination* as Algorithm 6.2 draws them (lines 4016-4019); its runs make other
+  choices, so it is compared per learning step;
+* **evaluator time on identical inputs**: a further run of :class:`SameDraws` that, at
+  every evaluation, gives both evaluators the same ranked active rules and guesses,
+  times each alone (the fastest of ``repeat`` calls: the brute force with the gather
+  of the rules' accordance rows, the tree with the gather of their command rows; the
+  tree's per-combination winners are unpacked only afterwards, for the comparison, as
+  the learner never reads them) and counts the evaluations whose value, best guess,
+  best rule, candidates or winners differ (``mismatches``).
 
-Run ``k`` uses learner seed ``seed + k`` and environment seed ``1000 + seed + k``.
+Times are CPU seconds of this process (``time.process_time``; the machine may be
+shared), the fastest of ``repeat`` repetitions of each learning run (interleaved);
+evaluator calls are timed with ``time.perf_counter``, the fastest of ``repeat``.  Run ``k`` uses
+learner seed ``seed + k`` and environment seed ``1000 + seed + k``.
 """
 from __future__ import annotations
 
@@ -35,6 +42,9 @@ from typing import Any
 
 import numpy as np
 
+from ..learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
+from ..learning import confidence as eq
+from ..learning.evaluation import Evaluation, Tree, brute_force, from_winners
 from . import Experiment, Progress, register
 from .landmarks import ALGORITHMS, make_learner
 
@@ -46,17 +56,18 @@ class TreeVsBruteParameters:
     void_motors: int = 9
     """Largest number of void motors; 9 gives 9 x 2^9 = 4608 combinations, the first count past 4096."""
     runs: int = 1
-    """Learning runs per number of void motors (Figure 6.18: 10)."""
+    """Learning runs per number of void motors (Figure 6.18: 10, ``--runs 10``)."""
     trials: int = 10
-    """Learning trials per run (Figure 6.18: 50)."""
+    """Learning trials per run (Figure 6.18: 50, ``--trials 50``)."""
     seed: int = 0
     """Run k uses learner seed seed+k and environment seed 1000+seed+k."""
     algorithm: str = "6.5"
     """6.5 (section 6.5.1 assumes it: one evaluation per slice) or 6.1 (a second,
-    brute-force evaluation gives v)."""
+    brute-force evaluation gives v, for the tree too)."""
     repeat: int = 3
-    """Times each evaluator runs on each decision's input; the fastest counts (less noise
-    from other processes)."""
+    """Times each learning run is repeated and each evaluator runs on each evaluation's
+    input; the fastest counts (less noise from other processes, and the first runs of
+    a process pay the memory allocator's page faults)."""
 
 
 def check(params: TreeVsBruteParameters) -> None:
@@ -83,34 +94,45 @@ class VoidMotors:
         return self.env.step(action[:2])
 
 
-def _same(a, b) -> bool:
-    return (a.value == b.value and a.guess == b.guess and a.best == b.best
-            and np.array_equal(a.candidates, b.candidates) and np.array_equal(a.winners, b.winners))
+class SameDraws(PartialRuleLearner):
+    """The learner with the tree's random guesses (Algorithm 6.6: one uniform number per
+    active rule, the j-th ranked rule getting the j-th, drawn before the ranking as the
+    tree path of :meth:`PartialRuleLearner._evaluate` draws them) and brute force finding
+    the winners (the learner's ranked prefix, widened until every combination has a
+    rule in accordance).  With the same seed it makes the tree learner's decisions.
 
+    ``compare``: at every evaluation also build the tree on the same ranked rules and
+    guesses, time both evaluators alone and tally the differences in :attr:`tally`."""
 
-def compare_evaluators(space, params: TreeVsBruteParameters, seed: int) -> dict[str, Any]:
-    """Evaluator-only timing and agreement over the decisions of one learning run."""
-    from sim2d.landmarks import LandmarkNavigation, run_trials
+    def __init__(self, *args, compare: bool = False, repeat: int = 1, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.compare, self.repeat = compare, repeat
+        self.tally = _tally()
+        self._timed_tree = Tree(self.space)
 
-    from ..learning import confidence as eq
-    from ..learning.evaluation import Tree, brute_force
+    def _evaluate(self, ac: np.ndarray) -> Evaluation:
+        t = self.table
+        u = self.rng.uniform(-1.0, 1.0, len(ac))
+        r, order, winners = self._ranked(ac)
+        qo = t.q[order]
+        ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
+        ev = from_winners(winners, qo, ga)
+        if self.compare:
+            self._compare(order, qo, ga)
+        self.last_evaluation, self.last_order = ev, order
+        return ev
 
-    learner = make_learner("brute", "6.1", seed, space)
-    tree, rng = Tree(space), np.random.default_rng(seed + 7)
-    tally = _tally()
-
-    def decision(_trial, _info, _action, _reward) -> None:
-        t, order = learner.table, learner.last_order
-        q = t.q[order]
-        ga = eq.guess(q, eq.epsilon(t.e[order], t.c[order], learner.e_bar), rng.uniform(-1.0, 1.0, len(order)))
+    def _compare(self, order: np.ndarray, q: np.ndarray, ga: np.ndarray) -> None:
+        t, tree, tally = self.table, self._timed_tree, self.tally
         brute_s = tree_s = np.inf
-        for _ in range(params.repeat):
-            t0 = time.perf_counter()
+        for _ in range(self.repeat):              # each evaluator's calls in a row: neither
+            t0 = time.perf_counter()              # runs in the caches the other left
             by_brute = brute_force(t.acc[order], q, ga)
-            t1 = time.perf_counter()
+            brute_s = min(brute_s, time.perf_counter() - t0)
+        for _ in range(self.repeat):
+            t0 = time.perf_counter()
             by_tree = tree.evaluate(t.cmd[order], q, ga)
-            t2 = time.perf_counter()
-            brute_s, tree_s = min(brute_s, t1 - t0), min(tree_s, t2 - t1)
+            tree_s = min(tree_s, time.perf_counter() - t0)
         tally["brute_s"] += brute_s
         tally["tree_s"] += tree_s
         tally["decisions"] += 1
@@ -118,24 +140,54 @@ def compare_evaluators(space, params: TreeVsBruteParameters, seed: int) -> dict[
         tally["rules_used"] += tree.rules_used
         tally["leaves"] += len(tree.leaves)
 
-    run_trials(VoidMotors(LandmarkNavigation()), learner, params.trials, seed=1000 + seed, on_step=decision)
-    return tally
+
+def _same(a: Evaluation, b: Evaluation) -> bool:
+    return (a.value == b.value and a.guess == b.guess and a.best == b.best
+            and np.array_equal(a.candidates, b.candidates) and np.array_equal(a.winners, b.winners))
 
 
 def _tally() -> dict[str, float]:
-    """Zeroed counters of :func:`compare_evaluators` (one run, or summed over runs)."""
+    """Zeroed counters of the evaluator comparison (one run, or summed over runs)."""
     return {"decisions": 0, "mismatches": 0, "brute_s": 0.0, "tree_s": 0.0, "rules_used": 0,
             "leaves": 0}
 
 
-def learning_time(space, evaluation: str, params: TreeVsBruteParameters, seed: int) -> tuple[float, list[int]]:
-    """Wall seconds and steps per trial of one learning run."""
+def _learner(kind: str, params: TreeVsBruteParameters, seed: int, space) -> PartialRuleLearner:
+    """"tree", "brute" (Algorithm 6.2) or "same-draws" (:class:`SameDraws`; "compare":
+    timing both evaluators), with the landmark task's parameters."""
+    from sim2d.landmarks import DETECTORS
+
+    if kind in ("tree", "brute"):
+        return make_learner(kind, params.algorithm, seed, space)
+    config = PartialRuleConfig(evaluation="tree", restructured=ALGORITHMS[params.algorithm])
+    return SameDraws(FeatureDetectors(DETECTORS), space, config, rng=np.random.default_rng(seed),
+                     compare=kind == "compare", repeat=params.repeat)
+
+
+def learning_run(kind: str, params: TreeVsBruteParameters, seed: int, space):
+    """One learning run: (CPU seconds, steps per trial, learner)."""
     from sim2d.landmarks import LandmarkNavigation, run_trials
 
-    learner = make_learner(evaluation, params.algorithm, seed, space)
-    t0 = time.perf_counter()
+    learner = _learner(kind, params, seed, space)
+    t0 = time.process_time()
     steps = run_trials(VoidMotors(LandmarkNavigation()), learner, params.trials, seed=1000 + seed)
-    return time.perf_counter() - t0, steps
+    return time.process_time() - t0, steps, learner
+
+
+def _same_run(a: PartialRuleLearner, b: PartialRuleLearner) -> bool:
+    """The two learners ended with the same rules and statistics."""
+    ta, tb = a.table, b.table
+    return (a.steps == b.steps and np.array_equal(ta.live_slots(), tb.live_slots())
+            and all(np.array_equal(getattr(ta, k), getattr(tb, k)) for k in ("q", "e", "i", "cmd")))
+
+
+def _warm_allocator() -> None:
+    """Free one 16 MiB block.  glibc's malloc gives blocks above its mmap threshold (128
+    KiB at start) back to the system when freed and raises the threshold only once a
+    block that large is freed: until then brute force's temporaries (rules x
+    combinations, about 1 MiB at 4608 combinations) page-fault on every evaluation,
+    which made it several times slower depending on what the process had run before."""
+    np.ones(16 << 20, dtype=np.uint8)
 
 
 def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict[str, Any]:
@@ -145,19 +197,29 @@ def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict
     from ..learning import ActionSpace
 
     check(params)
+    _warm_allocator()
     rows = []
     for void in range(params.void_motors + 1):
         space = ActionSpace.of(dict(MOTORS) | {f"void{k}": ("0", "1") for k in range(void)})
         total = _tally()
-        seconds = {"brute": 0.0, "tree": 0.0}
-        steps: dict[str, list[int]] = {"brute": [], "tree": []}
+        seconds = dict.fromkeys(("tree", "same-draws", "brute"), 0.0)
+        steps = dict.fromkeys(seconds, 0)
+        identical_runs = True
         for k in range(params.runs):
-            for key, value in compare_evaluators(space, params, params.seed + k).items():
+            seed = params.seed + k
+            best, learners, trial_steps = dict.fromkeys(seconds, np.inf), {}, {}
+            for _ in range(params.repeat):        # interleaved, so that load drifts hit all alike
+                for kind in seconds:
+                    s, trial_steps[kind], learners[kind] = learning_run(kind, params, seed, space)
+                    best[kind] = min(best[kind], s)
+            for kind in seconds:
+                seconds[kind] += best[kind]
+                steps[kind] += sum(trial_steps[kind])
+            identical_runs &= (trial_steps["same-draws"] == trial_steps["tree"]
+                               and _same_run(learners["tree"], learners["same-draws"]))
+            _, _, compared = learning_run("compare", params, seed, space)
+            for key, value in compared.tally.items():
                 total[key] += value
-            for evaluation in ("brute", "tree"):
-                s, n = learning_time(space, evaluation, params, params.seed + k)
-                seconds[evaluation] += s
-                steps[evaluation] += n
         d = total["decisions"]
         rows.append({
             "void_motors": void, "combinations": space.n_combinations, "decisions": d,
@@ -167,14 +229,18 @@ def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict
             "speedup": round(total["brute_s"] / total["tree_s"], 2),
             "tree_rules_used": round(total["rules_used"] / d, 2),
             "tree_leaves": round(total["leaves"] / d, 2),
-            "learning_brute_s": round(seconds["brute"], 3), "learning_tree_s": round(seconds["tree"], 3),
-            "learning_brute_steps": sum(steps["brute"]), "learning_tree_steps": sum(steps["tree"]),
-            "learning_speedup": round((seconds["brute"] / sum(steps["brute"]))
-                                      / (seconds["tree"] / sum(steps["tree"])), 2)})
+            "learning_tree_s": round(seconds["tree"], 3),
+            "learning_brute_s": round(seconds["same-draws"], 3),
+            "learning_tree_steps": steps["tree"], "learning_brute_steps": steps["same-draws"],
+            "identical_runs": identical_runs,
+            "learning_speedup": round(seconds["same-draws"] / seconds["tree"], 2),
+            "learning_brute62_s": round(seconds["brute"], 3), "learning_brute62_steps": steps["brute"],
+            "learning_speedup62": round((seconds["brute"] / steps["brute"])
+                                        / (seconds["tree"] / steps["tree"]), 2)})
         if progress is not None:
             progress(f"tree-vs-brute: void motors {void + 1}/{params.void_motors + 1}")
     return {"experiment": "tree-vs-brute", "parameters": asdict(params), "rows": rows,
-            "identical": all(r["mismatches"] == 0 for r in rows)}
+            "identical": all(r["mismatches"] == 0 and r["identical_runs"] for r in rows)}
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -182,42 +248,46 @@ def format_report(report: dict[str, Any]) -> str:
     lines = [(f"tree-vs-brute: landmark task + void motors, {p['runs']} runs x {p['trials']} "
               f"trials, seed {p['seed']}, Algorithm {p['algorithm']}"),
              (f"  {'void':>4} {'combos':>6} {'decisions':>9} {'brute us':>9} {'tree us':>8} "
-              f"{'speedup':>7} {'rules':>5} {'leaves':>6} {'learn brute s':>13} {'tree s':>7} "
-              f"{'speedup':>7}  identical")]
+              f"{'speedup':>7} {'rules':>5} {'leaves':>6} {'steps':>6} {'brute s':>8} {'tree s':>7} "
+              f"{'speedup':>7} {'6.2 s/step':>10}  identical")]
     for r in report["rows"]:
-        same = "yes" if r["mismatches"] == 0 else f"NO ({r['mismatches']} decisions)"
+        same = "yes" if r["mismatches"] == 0 and r["identical_runs"] else (
+            f"NO ({r['mismatches']} evaluations, runs {'same' if r['identical_runs'] else 'differ'})")
         lines.append(f"  {r['void_motors']:>4} {r['combinations']:>6} {r['decisions']:>9} "
                      f"{r['brute_us_per_decision']:>9.1f} {r['tree_us_per_decision']:>8.1f} "
                      f"{r['speedup']:>7.2f} {r['tree_rules_used']:>5.1f} {r['tree_leaves']:>6.1f} "
-                     f"{r['learning_brute_s']:>13.2f} {r['learning_tree_s']:>7.2f} "
-                     f"{r['learning_speedup']:>7.2f}  {same}")
-    lines.append("  (us: evaluator alone per decision on identical inputs; rules, leaves: the "
-                 "tree's means; learn: wall time of the whole learning runs, speedup per "
-                 "learning step; identical: the evaluators' results on identical inputs)")
+                     f"{r['learning_tree_steps']:>6} {r['learning_brute_s']:>8.2f} "
+                     f"{r['learning_tree_s']:>7.2f} {r['learning_speedup']:>7.2f} "
+                     f"{r['learning_speedup62']:>10.2f}  {same}")
+    lines.append("  (us: evaluator alone per evaluation on identical inputs; rules, leaves: the "
+                 "tree's means; steps, brute s, tree s: the whole learning runs (CPU seconds), "
+                 "brute force given the tree's guesses, so both make the same decisions; 6.2 "
+                 "s/step: the speedup per step over brute force with Algorithm 6.2's guesses; "
+                 "identical: the evaluators on identical inputs and the paired runs)")
     return "\n".join(lines)
 
 
 def plot(report: dict[str, Any], path: str) -> Path:
-    """Figure 6.18: time per decision of both evaluators against the combinations."""
+    """Figure 6.18: CPU time of the whole learning with each evaluator against the combinations."""
     from ..gaitplot import _figure, _save
 
     rows = report["rows"]
     figure = _figure(7.0, 4.0)
     axes = figure.add_subplot()
     combos = [r["combinations"] for r in rows]
-    axes.plot(combos, [r["brute_us_per_decision"] for r in rows], "o-", color="black", label="brute force")
-    axes.plot(combos, [r["tree_us_per_decision"] for r in rows], "s--", color="0.4", label="tree")
+    axes.plot(combos, [r["learning_brute_s"] for r in rows], "o-", color="black", label="brute force")
+    axes.plot(combos, [r["learning_tree_s"] for r in rows], "s--", color="0.4", label="tree")
     axes.set_xscale("log")
-    axes.set_yscale("log")
     axes.set_xlabel("combinations of elementary actions")
-    axes.set_ylabel("evaluation time per decision (us)")
-    axes.set_title("Tree-based vs brute-force action evaluation (void motors)")
+    axes.set_ylabel("learning time (CPU s)")
+    p = report["parameters"]
+    axes.set_title(f"Brute force vs tree-based evaluation: {p['runs']} runs x {p['trials']} trials")
     axes.legend()
     return _save(figure, path)
 
 
 EXPERIMENT = register(Experiment(
     name="tree-vs-brute",
-    summary="tree-based vs brute-force action evaluation time as void motors are added "
-            "(Figure 6.18)",
+    summary="time of the whole learning with tree-based and brute-force action evaluation "
+            "as void motors are added (Figure 6.18)",
     parameters=TreeVsBruteParameters, run=run, format=format_report, plot=plot, check=check))

@@ -12,7 +12,9 @@ def confidence(i, beta: float, eta: float):
     "increases slowly for low values of i_w" and reaches beta at i_w = eta (lines
     3943-3954); the figure itself is lost, so we use the smoothstep
     beta * (3x^2 - 2x^3), x = clip(i/eta, 0, 1): 0 at i = 0, zero slope at both ends,
-    exactly beta from i = eta on.
+    exactly beta from i = eta on.  It is the simplest polynomial that is S-shaped on
+    [0, eta]: a straight line does not start slowly, and beta x^2 starts slowly but
+    reaches beta at its steepest, not "sigmoid-like" (line 3951).
     """
     x = np.clip(np.asarray(i, dtype=np.float64) / float(eta), 0.0, 1.0)
     c = beta * x * x * (3.0 - 2.0 * x)

@@ -9,9 +9,11 @@ return an :class:`Evaluation`:
   ``order`` in accordance with a' (= argmax relevance over AC(a')); vectorised with
   numpy over a (rules x combinations) boolean accordance matrix (or, for a space of
   one motor, over the rules' motor values: :func:`first_by_value`);
-* :func:`tree` -- Algorithms 6.6-6.7: rules are inserted from the most to the least
+* :class:`Tree` -- Algorithms 6.6-6.7: rules are inserted from the most to the least
   relevant into a tree that splits the combinations by motor value, until every node
-  is closed.
+  is closed.  It yields v, the best guess and the best leaf's combinations; the
+  per-combination arrays of its :class:`Evaluation` are unpacked from the leaves only
+  when read.
 
 Given the same per-rule guesses they agree exactly, because a combination lands in the
 leaf of the first rule of ``order`` in accordance with it in both.  The guess of a
@@ -26,6 +28,7 @@ per *rule*.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -52,6 +55,46 @@ class Evaluation:
     """Guess of the winner of every valid combination."""
 
 
+class RuleEvaluation(Evaluation):
+    """An :class:`Evaluation` with one guess per rule (Algorithm 6.6; brute force given
+    the same guesses): the per-combination ``values`` and ``guesses`` are the winners'
+    q and guess, gathered only when read.  The learner reads v, the guess and the
+    candidates, which are found among the winner rules without them."""
+
+    def __init__(self, value: float, guess: float, best: int, candidates: np.ndarray,
+                 q: np.ndarray, ga: np.ndarray, winners: np.ndarray | None = None):
+        self.value, self.guess, self.best, self.candidates = value, guess, best, candidates
+        self._q, self._ga = q, ga
+        if winners is not None:
+            self.winners = winners
+
+    @cached_property
+    def values(self) -> np.ndarray:
+        return self._q[self.winners]
+
+    @cached_property
+    def guesses(self) -> np.ndarray:
+        return self._ga[self.winners]
+
+
+class TreeEvaluation(RuleEvaluation):
+    """The tree's evaluation; the winners are unpacked from its leaves only when read:
+    Algorithm 6.6 itself yields v, the guess and a (the best leaf), lines 5180-5196."""
+
+    def __init__(self, value: float, guess: float, best: int, candidates: np.ndarray,
+                 q: np.ndarray, ga: np.ndarray, leaves: list[Node], n_combinations: int):
+        super().__init__(value, guess, best, candidates, q, ga)
+        self._leaves, self._n = leaves, n_combinations
+
+    @cached_property
+    def winners(self) -> np.ndarray:
+        nbytes = (self._n + 7) // 8
+        raw = np.frombuffer(b"".join(leaf.mask.to_bytes(nbytes, "little") for leaf in self._leaves),
+                            dtype=np.uint8).reshape(len(self._leaves), nbytes)
+        bits = np.unpackbits(raw, axis=1, count=self._n, bitorder="little")
+        return np.array([leaf.rule for leaf in self._leaves], dtype=np.int64)[bits.argmax(axis=0)]
+
+
 def rank(slots: np.ndarray, relevance: np.ndarray) -> np.ndarray:
     """Positions that sort ``slots`` by decreasing relevance, ties by slot."""
     return np.lexsort((slots, -relevance))
@@ -76,20 +119,38 @@ def brute_force(acc: np.ndarray, q: np.ndarray, ga: np.ndarray) -> Evaluation:
     ``acc`` is the accordance matrix of the sorted active rules (rules x combinations),
     ``q``/``ga`` their values and guesses in the same order.
     """
-    if acc.shape[0] == 0 or not acc.any(axis=0).all():
+    winners = first_accordant(acc)
+    if (winners < 0).any():
         raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
-    winners = acc.argmax(axis=0)
-    return from_winners(winners, q[winners], ga[winners])
+    return from_winners(winners, q, ga)
 
 
 def first_accordant(acc: np.ndarray) -> np.ndarray:
-    """For every combination, the first row of ``acc`` in accordance with it, or -1."""
-    winners = acc.argmax(axis=0)
-    if len(acc):
-        winners[~acc[winners, np.arange(acc.shape[1])]] = -1
-    else:
-        winners[:] = -1
+    """For every combination, the first row of ``acc`` in accordance with it, or -1.
+
+    Brute force (section 6.5.1: every combination against every rule, O(n_r n_c)).
+    From a few hundred combinations on, the first row of a column is found as n minus
+    the largest of (n - row) over the rows in accordance, a row-by-row multiply and
+    maximum that numpy runs in SIMD; ``acc.argmax(axis=0)`` copies the matrix
+    transposed first (6x as long at 4608 combinations) but has less overhead for a
+    few columns.  Both give the same rows."""
+    n, nc = acc.shape
+    if n == 0:
+        return np.full(nc, -1, dtype=np.int64)
+    if nc < _FEW_COMBINATIONS:
+        winners = acc.argmax(axis=0)
+        winners[~acc[winners, np.arange(nc)]] = -1
+        return winners
+    dtype = np.uint8 if n < 1 << 8 else np.uint16 if n < 1 << 16 else np.uint32
+    top = (acc.view(np.uint8) * np.arange(n, 0, -1, dtype=dtype)[:, None]).max(axis=0)
+    winners = n - top.astype(np.int64)
+    winners[top == 0] = -1
     return winners
+
+
+_FEW_COMBINATIONS = 256
+"""Below this many combinations :func:`first_accordant` uses ``argmax`` (measured
+crossover: 144-576 combinations for 16-240 rules)."""
 
 
 def first_by_value(values: np.ndarray, combination_values: np.ndarray) -> np.ndarray:
@@ -107,13 +168,15 @@ def first_by_value(values: np.ndarray, combination_values: np.ndarray) -> np.nda
     return winners
 
 
-def from_winners(winners: np.ndarray, values: np.ndarray, guesses: np.ndarray) -> Evaluation:
+def from_winners(winners: np.ndarray, q: np.ndarray, ga: np.ndarray) -> Evaluation:
     """The evaluation given the winner (position in the sorted rules) of every
-    combination and that winner's q (``values``) and guess (``guesses``), per combination."""
-    top = guesses.max()
-    best = int(winners[guesses == top].min())
-    return Evaluation(float(values.max()), float(top), best, np.flatnonzero(winners == best), winners,
-                      values, guesses)
+    combination and the sorted rules' values ``q`` and guesses ``ga`` (one per rule)."""
+    won = np.zeros(len(q), dtype=bool)
+    won[winners] = True
+    g = np.where(won, ga, -np.inf)
+    best = int(np.argmax(g))                  # the first on ties: the strict > of Algorithm 6.7
+    return RuleEvaluation(float(q[won].max()), float(g[best]), best, np.flatnonzero(winners == best),
+                          q, ga, winners)
 
 
 def per_combination(winners: np.ndarray, values: np.ndarray, guesses: np.ndarray) -> Evaluation:
@@ -130,15 +193,18 @@ class Node:
 
     Internal nodes have a ``motor`` and one subtree per value; open nodes have
     ``motor is None`` and no subtrees; leaves have ``rule`` set.  ``command`` is the
-    partial command fixed on the path from the root (motor -> value), ``mask`` the
-    bitmask of valid combinations classified under the node and ``open`` the part of it
-    still under open nodes (so that subtrees with nothing left to decide are skipped).
+    partial command fixed on the path from the root ((motor, value) pairs, root first),
+    ``fixed`` the bitmask of its motors, ``mask`` the bitmask of valid combinations
+    classified under the node and ``open`` the part of it still under open nodes (so
+    that subtrees with nothing left to decide are skipped).  Masks are Python integers:
+    one AND tests a whole subtree, where a per-node numpy call would cost more than the
+    node's work (section 6.5.1 counts the cost in nodes visited, lines 5270-5290).
     """
 
-    __slots__ = ("command", "guess", "mask", "motor", "open", "rule", "subtrees", "value")
+    __slots__ = ("command", "fixed", "guess", "mask", "motor", "open", "rule", "subtrees", "value")
 
-    def __init__(self, command: dict[int, int], mask: int):
-        self.command, self.mask, self.open = command, mask, mask
+    def __init__(self, command: tuple[tuple[int, int], ...], fixed: int, mask: int):
+        self.command, self.fixed, self.mask, self.open = command, fixed, mask, mask
         self.motor: int | None = None
         self.subtrees: list[Node] = []
         self.rule: int | None = None
@@ -152,9 +218,25 @@ class Tree:
         self.space = space
         combos = space.combinations
         # value_masks[m][v]: bitmask of valid combinations giving motor m value v
-        self.value_masks = [[sum(1 << int(k) for k in np.flatnonzero(combos[:, m] == v))
-                             for v in range(len(mo.values))] for m, mo in enumerate(space.motors)]
+        self.value_masks = [[_mask(combos[:, m] == v) for v in range(len(mo.values))]
+                            for m, mo in enumerate(space.motors)]
         self.all_mask = (1 << space.n_combinations) - 1
+        self._rules: dict[bytes, tuple[list[int], int, int]] = {}
+
+    def _rule(self, key: bytes, row: np.ndarray) -> tuple[list[int], int, int]:
+        """A command's values per motor, the bitmask of its motors and the bitmask of the
+        combinations in accordance with it (cached by the command row's bytes: rules
+        share commands)."""
+        values = row.tolist()
+        accord, motors = self.all_mask, 0
+        for m, v in enumerate(values):
+            if v >= 0:
+                accord &= self.value_masks[m][v]
+                motors |= 1 << m
+        if len(self._rules) >= _CACHE:
+            self._rules.clear()
+        self._rules[key] = hit = (values, motors, accord)
+        return hit
 
     def evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray,
                  prefix: bool = False) -> Evaluation | None:
@@ -162,67 +244,89 @@ class Tree:
 
         ``prefix``: the rules are only the first ones of the ranking; None when some
         node is still open after them (the caller takes a longer prefix)."""
-        self.root = root = Node({}, self.all_mask)
-        self.value, self.guess, self.best = -np.inf, -np.inf, -1
+        self.root = root = Node((), 0, self.all_mask)
+        self.value, self.guess, self.best, self.cand = -np.inf, -np.inf, -1, 0
         self.leaves: list[Node] = []
         self.rules_used = 0
-        for pos in range(len(commands)):          # Algorithm 6.6
-            self.rules_used = pos + 1
-            cow = {m: int(v) for m, v in enumerate(commands[pos]) if v >= 0}
-            accord = self.all_mask
-            for m, v in cow.items():
-                accord &= self.value_masks[m][v]
-            self._include(root, cow, accord, pos, float(q[pos]), float(ga[pos]))
-            if root.open == 0:                    # every node closed: stop early
-                break
-        if root.open and prefix:
+        rules, width = self._rules, commands.shape[1] * commands.itemsize
+        for start in range(0, len(commands), _CHUNK):    # Algorithm 6.6
+            raw = commands[start:start + _CHUNK].tobytes()
+            for pos in range(start, start + len(raw) // width):
+                key = raw[(pos - start) * width:(pos - start + 1) * width]
+                row, motors, accord = rules.get(key) or self._rule(key, commands[pos])
+                if root.open & accord:
+                    self._include(root, row, motors, accord, pos, float(q[pos]), float(ga[pos]))
+                    if not root.open:             # every node closed: stop early
+                        self.rules_used = pos + 1
+                        return TreeEvaluation(float(self.value), float(self.guess), self.best, _bits(self.cand),
+                                              q, ga, self.leaves, self.space.n_combinations)
+        self.rules_used = len(commands)
+        if prefix:
             return None
-        if root.open:
-            raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
-        winners = np.empty(self.space.n_combinations, dtype=np.int64)
-        cand = 0
-        for leaf in self.leaves:
-            winners[_bits(leaf.mask)] = leaf.rule
-            if leaf.rule == self.best:
-                cand |= leaf.mask
-        return Evaluation(float(self.value), float(self.guess), int(self.best),
-                          np.array(_bits(cand), dtype=np.int64), winners, q[winners], ga[winners])
+        raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
 
-    def _include(self, n: Node, cow: dict[int, int], accord: int, pos: int, qw: float, gw: float) -> int:
-        """Algorithm 6.7 (Include Rule); returns the combinations it turned into leaves.
+    def _include(self, n: Node, row: list[int], motors: int, accord: int, pos: int,
+                 qw: float, gw: float) -> int:
+        """Algorithm 6.7 (Include Rule) for a node with open combinations in accordance
+        with the rule; returns the combinations it turned into leaves.
 
-        ``accord`` is the bitmask of the combinations in accordance with the rule: a
-        subtree whose open combinations are all outside it holds no compatible open node."""
-        if not n.open & accord:
-            return 0
-        if n.motor is not None:                   # closed node: compatible subtrees
-            v = cow.get(n.motor)
-            if v is not None:
-                closed = self._include(n.subtrees[v], cow, accord, pos, qw, gw)
-            else:
-                closed = 0
-                for sub in n.subtrees:
-                    closed |= self._include(sub, cow, accord, pos, qw, gw)
-            n.open &= ~closed
-            return closed
-        rest = [m for m in cow if m not in n.command]
-        if rest:                                  # open node: extend it
-            m = min(rest)
-            n.motor = m
-            n.subtrees = [Node({**n.command, m: v}, n.mask & vmask)
-                          for v, vmask in enumerate(self.value_masks[m])]
-            return self._include(n, cow, accord, pos, qw, gw)
-        n.rule, n.value, n.guess = pos, qw, gw    # transform into a leaf
-        n.open = 0
-        self.leaves.append(n)
-        if gw > self.guess:
-            self.guess, self.best = gw, pos
-        self.value = max(self.value, qw)
-        return n.mask
+        ``row`` is the rule's command (value per motor, -1 = free), ``motors`` the
+        bitmask of its motors and ``accord`` the bitmask of the combinations in accordance
+        with it: a subtree whose open combinations are all outside it holds no compatible
+        open node, so it is not entered.  Below a node on a motor of the rule the one
+        compatible subtree holds all of the node's open combinations in accordance, so
+        the descent there is a loop (``path``) rather than a call."""
+        path = []
+        while True:
+            if n.motor is None:
+                rest = motors & ~n.fixed
+                if not rest:                      # transform into a leaf
+                    n.rule, n.value, n.guess = pos, qw, gw
+                    n.open = 0
+                    self.leaves.append(n)
+                    if gw > self.guess:           # the strict > of Algorithm 6.7
+                        self.guess, self.best, self.cand = gw, pos, n.mask
+                    elif pos == self.best:        # another leaf of the best rule
+                        self.cand |= n.mask
+                    self.value = max(self.value, qw)
+                    closed = n.mask
+                    break
+                m = (rest & -rest).bit_length() - 1   # open node: extend it by its first motor
+                n.motor = m
+                fixed = n.fixed | 1 << m
+                n.subtrees = [Node(n.command + ((m, v),), fixed, n.mask & vmask)
+                              for v, vmask in enumerate(self.value_masks[m])]
+            v = row[n.motor]                      # closed node: compatible subtrees
+            if v >= 0:
+                path.append(n)
+                n = n.subtrees[v]
+                continue
+            closed = 0
+            for sub in n.subtrees:
+                if sub.open & accord:
+                    closed |= self._include(sub, row, motors, accord, pos, qw, gw)
+            n.open ^= closed                      # closed is a part of n.open
+            break
+        for p in path:
+            p.open ^= closed
+        return closed
+
+
+_CHUNK = 32
+"""Rules whose command rows are read at once (the tree usually closes within them)."""
+
+_CACHE = 4096
+"""Commands whose masks a tree keeps at most (a mask takes 576 bytes at 4608
+combinations); when full it starts again from none."""
+
+
+def _mask(flags: np.ndarray) -> int:
+    """The bitmask (bit k = ``flags[k]``) of a boolean array."""
+    return int.from_bytes(np.packbits(flags, bitorder="little").tobytes(), "little")
 
 
 def _bits(mask: int) -> np.ndarray:
     """Indices of the set bits of ``mask``, ascending.  Unpacked by numpy: a Python loop
     over the bits costs O(n_c^2 / 64) per leaf and made the tree slower than brute force."""
     raw = np.frombuffer(mask.to_bytes((mask.bit_length() + 7) // 8, "little"), dtype=np.uint8)
-    return np.flatnonzero(np.unpackbits(raw, bitorder="little"))
+    return np.unpackbits(raw, bitorder="little").view(bool).nonzero()[0]

@@ -16,20 +16,39 @@ Call pattern (see :mod:`pcbl.learning.protocol`)::
 
 Interpretations of the text (each also noted where it is coded):
 
-* the pseudocode of Algorithm 6.3 is executed in the order written: e_w uses the
-  already updated q_w (as line 4160 requires: with m_w = 1 at first, "the initial
-  values of q_w and e_w have no influence on the future values"), and ``q ∈ I_w`` is
-  tested with the updated q_w and e_w (and the confidence of the old i_w); after a
-  miss i_w is kept >= 0 (``min(η-1, i_w-1)`` could reach -1 and make 1/(i_w+1)
-  undefined);
-* Algorithm 6.4 is executed after 6.3, so winner(AC_ant, a) and e are the updated ones;
+* the pseudocode of Algorithm 6.3 is executed in the order written (lines 4136-4146):
+  e_w uses the already updated q_w, and ``q ∈ I_w`` is tested with the updated q_w
+  and e_w (and the confidence of the old i_w), the interval "current" at the test
+  (line 4164).  It is the one reading under which the text holds together: at i_w = 0
+  the MAM rate is 1 (line 3960), so the update gives q_w = q, e_w = 0 and q ∈ I_w
+  whatever the initial values, as lines 4159-4161 say ("the initial values of q_w and
+  e_w have no influence on the future values").  e_w from the old q_w would keep the
+  initial q_w in e_w, and testing the prediction before the update could miss at
+  i_w = 0, where min(η-1, i_w-1) = -1 leaves 1/(i_w+1) undefined; as written, a miss
+  needs i_w >= 1, so i_w never goes below 0;
+* ē uses q_min, q_max over the observed q, as Algorithm 6.3 writes it (lines
+  4150-4152; "the extreme values of q_w effectively observed", line 4027, are the
+  observed samples of q_w), from ē = 0, q_max = -inf, q_min = +inf (Algorithm 6.1);
+* a rule whose returns were all equal has e_w = 0 and, from i_w = η on, relevance
+  β/(1+0) = β, the most any rule can have: it wins every combination it is in
+  accordance with until that combination is executed while its view is observed.  The
+  text means it so: ρ(0, 1) = 1 (line 3421), "we discourage the execution of clearly
+  non-optimal actions: actions for which we know for sure that they provide a low
+  average reward" (lines 3526-3528), and Table 6.1's w4 and w6 are such rules (e_w = 0.0
+  at confidence β, lines 4510-4513, 4588-4591); the exploration left to them is
+  ±2ē(1-β) (line 3948).  Before the first reward every q is 0 and ē = 0, so rules are
+  confirmed at q_w = e_w = 0 as well; nothing in the text prevents that;
+* Algorithm 6.4 is executed after 6.3, in Algorithm 6.1's order and with "the value
+  of q ... calculated in the Statistics Update procedure" (line 4272), so
+  winner(AC_ant, a), its q_w and ē are the updated ones;
 * the guesses follow the evaluator: brute force is Algorithm 6.2, "For each
   combination ... guess(a') <- q_w + 2 random(-eps_w, eps_w)" (lines 4016-4019), one
   draw per combination, so combinations won by the same rule get independent
   guesses; the tree is Algorithm 6.6, one draw per active rule (line 5075), so
   all the combinations of a leaf share one guess.  The two evaluators give the same
   winners and the same v; their choices agree only in distribution;
-* ties in relevance are broken by slot (older rules first); a ← arg max guess(a')
+* ties in relevance are broken by slot (lower first: the initial rules, then the
+  generated ones in the slots they got; a freed slot is reused); a ← arg max guess(a')
   picks at random among exactly tied combinations (brute force; "we can choose it at
   random", line 5010) and, in the tree, among the best leaf's combinations after
   the strict ``>`` of Algorithm 6.7;
@@ -350,9 +369,9 @@ class PartialRuleLearner:
         ew = t.e[ant] * (1.0 - m) + np.abs(qw - q) * m       # uses the updated q_w, as written
         c = t.c[ant]                                          # confidence of the old i_w
         eps = eq.epsilon(ew, c, self.e_bar)
-        inside = np.abs(q - qw) <= 2.0 * eps                  # q ∈ I_w
-        # i_w <- min(η - 1, i_w - 1) on a miss; kept >= 0 so that 1/(i_w + 1) stays defined
-        t.i[ant] = i = np.where(inside, i + 1, np.maximum(0, np.minimum(cfg.eta - 1, i - 1)))
+        inside = np.abs(q - qw) <= 2.0 * eps                  # q ∈ I_w, tested after the update
+        # a miss needs i_w >= 1 (at i_w = 0, m_w = 1 gives q_w = q): i_w stays >= 0
+        t.i[ant] = i = np.where(inside, i + 1, np.minimum(cfg.eta - 1, i - 1))
         t.q[ant], t.e[ant] = qw, ew
         t.c[ant] = c = self._c(i)
         t.rho[ant] = eq.relevance(ew, c)
