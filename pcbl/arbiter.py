@@ -51,9 +51,11 @@ class Arbiter:
         self.spec = spec
         self.learner = PartialRuleLearner(spec.detectors(), spec.space(), spec.config(),
                                           rng=rng, rules=spec.partial_rules())
-        if spec.e_bar() is not None:
-            self.learner.e_bar = spec.e_bar()
+        e_bar = spec.e_bar()
+        if e_bar is not None:
+            self.learner.e_bar = e_bar
         self.frozen = spec.frozen
+        self._greedy = spec.frozen and spec.greedy()
         self._idle = (-1,) * self.learner.space.n_motors
         self._reward = 0.0
         self._acted = False
@@ -71,7 +73,7 @@ class Arbiter:
         obs = np.array(features, dtype=bool)
         if self._acted and not self.frozen:
             self.learner.learn(self._reward, obs, False)
-        if self.frozen and self.spec.greedy():
+        if self._greedy:
             k = greedy(self.learner, obs)
         else:
             self.learner.act(obs)
@@ -82,8 +84,3 @@ class Arbiter:
         if self.decisions is not None:
             self.decisions.append((obs, k))
         return tuple(int(v) for v in self.learner.space.combinations[k])
-
-    def policy(self, observation: np.ndarray) -> int:
-        """The combination the current rules choose without noise in ``observation``
-        (:func:`greedy`)."""
-        return greedy(self.learner, np.asarray(observation, dtype=bool))

@@ -358,17 +358,16 @@ class _Recorder:
         return self.robot.summary()
 
 
-def record(slices: int, terrain: str = "flat", seed: int = 0,
-           controller: str | Path | None = None) -> tuple[_Recorder, dict[str, Any]]:
-    """Run the controller (default the full Genghis II controller) on the Genghis
-    simulator for ``slices`` slices, keeping every slice's motor commands and sensors:
-    (the recorder, the simulator's summary)."""
-    from sim2d import genghis as simulator
+def record(slices: int, terrain: str = "flat", seed: int = 0) -> tuple[_Recorder, dict[str, Any]]:
+    """Run the full Genghis II controller on the Genghis simulator for ``slices``
+    slices, keeping every slice's motor commands and sensors: (the recorder, the
+    simulator's summary)."""
+    from sim2d import genghis as sim
 
     from . import api
 
-    program = api.load(Path(controller) if controller is not None else GENGHIS_CONTROLLER)
-    recorder = _Recorder(simulator.create(terrain=terrain, seed=seed))
+    program = api.load(GENGHIS_CONTROLLER)
+    recorder = _Recorder(sim.create(terrain=terrain, seed=seed))
     api.Session(program, recorder, seed=seed, log=None).run(slices)
     return recorder, recorder.summary()
 

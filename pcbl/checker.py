@@ -105,6 +105,7 @@ class Checker:
         self.learner_decls: list = []
         """(ast.Learner, layer, BehaviorInfo) of each learner block (pcbl.learner_lowering)."""
         self.learners: list = []
+        """The LearnerSpec of each learner block (LinkedProgram.learners)."""
         self.robot: RobotSpec | None = None
         self.robot_decl: ast.RobotDecl | None = None
         self.env = ConstEnv(self.consts, self.defs)

@@ -8,7 +8,7 @@ sends to (wired there at priority 0) and, first of its rules, the arbiter rule::
 
     whenever true {
       let choice = __arbiter(<decide>, <reward>, <feature 1>, ..., <feature n>)
-      if choice[0] == 1 { <sends of action 1 of motor 0> } elif choice[0] == 2 { .. }
+      if choice[0] == 0 { <sends of action 0 of motor 0> } elif choice[0] == 1 { .. }
       ...
     }
 
@@ -28,6 +28,7 @@ import re
 from dataclasses import fields, is_dataclass, replace
 
 from . import ast
+from .checker import where
 from .learner_spec import (
     ARBITER_CALL,
     ARBITER_PARAMETERS,
@@ -70,6 +71,12 @@ def _number(v) -> bool:
 
 def _integer(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
+
+
+#: a rule's statistics -> (name, check, what the value must be)
+_STATISTICS = (("q", _number, "a number"),
+               ("e", lambda v: _number(v) and v >= 0, "a number >= 0"),
+               ("i", lambda v: _integer(v) and v >= 0, "an integer >= 0"))
 
 
 def declare(checker, decl: ast.Learner, layer) -> None:
@@ -162,7 +169,6 @@ class _Lowering:
             if kind not in _SINGLE:
                 continue
             if kind in found:
-                from .checker import where
                 self.c.error(item.span, f"a learner has one `{_SINGLE[kind]}` (first "
                                         f"written here: {where(found[kind].span, item.span)})")
             else:
@@ -216,14 +222,14 @@ class _Lowering:
                 self.c.error(a.span, f"motor `{m.name}` already has an action `{a.name}`")
             elif not self.c.reserved(a.name, a.span):
                 names.append(a.name)
+        kept = [next(a for a in m.actions if a.name == n) for n in names]   # first of each name
+        var = None if m.replicate is None else m.replicate.var
         for v in values or ():
             sends = []
-            for a in m.actions:
-                if a.name not in names or a.name in {s[0] for s in sends}:
-                    continue
-                out = [self._send(s, None if v is None else m.replicate.var, v) for s in a.sends]
-                sends.append((a.name, [s for s in out if s is not None]))
-            self.motors.append((_display(m.name, v), [s[0] for s in sends], [s[1] for s in sends]))
+            for a in kept:
+                out = [self._send(s, var, v) for s in a.sends]
+                sends.append([s for s in out if s is not None])
+            self.motors.append((_display(m.name, v), list(names), sends))
 
     def _send(self, s: ast.ActionSend, var, value):
         """An action's send: the generated output it goes through (wired once)."""
@@ -272,7 +278,7 @@ class _Lowering:
         return name
 
     def _combinations(self) -> None:
-        count = math.prod(len(a) for _, a, _ in self.motors) if self.motors else 0
+        count = math.prod(len(a) for _, a, _ in self.motors)
         if count > MAX_COMBINATIONS:
             self.c.error(self.decl.span, f"learner `{self.decl.name}` has {count} action "
                                          f"combinations (the limit is {MAX_COMBINATIONS})",
@@ -305,7 +311,7 @@ class _Lowering:
             else:
                 out[PARAMETER_FIELDS.get(p.name, p.name)] = \
                     float(value) if what.startswith("a number") else value
-        if "tau" in out and "mu" in out and out["tau"] >= out["mu"] and block:
+        if "tau" in out and "mu" in out and out["tau"] >= out["mu"]:
             self.c.error(block.span, f"`tau` ({out['tau']}) must be smaller than `mu` ({out['mu']})",
                          "tau is the room kept free among the mu rules (Algorithm 6.4)")
         return out
@@ -328,7 +334,6 @@ class _Lowering:
                 continue
             key = (frozenset(lits), frozenset(acts))
             if key in seen:
-                from .checker import where
                 self.c.error(r.span, f"this rule repeats the rule at {where(seen[key], r.span)}")
                 continue
             seen[key] = r.span
@@ -382,7 +387,6 @@ class _Lowering:
 
     def _ref(self, e, index: dict, bases: dict, what: str) -> str | None:
         """``f`` or ``f[i]`` naming one feature (or motor) of this learner."""
-        shown = ", ".join(f"`{n}`" for n in index) or "none"
         if isinstance(e, ast.Name):
             base, value, span = e.id, None, e.span
         elif isinstance(e, ast.Index) and isinstance(e.obj, ast.Name):
@@ -399,6 +403,7 @@ class _Lowering:
             return None
         if base not in bases:
             near = nearest_name(base, list(bases))
+            shown = ", ".join(f"`{n}`" for n in index) or "none"
             self.c.error(span, f"learner `{self.decl.name}` has no {what} `{base}`",
                          f"did you mean `{near}`?" if near else f"its {what}s: {shown}")
             return None
@@ -419,12 +424,9 @@ class _Lowering:
         if r.stats is None:
             return (0.0, 0.0, 0)
         values = []
-        for e, what, check in zip(r.stats, ("q", "e", "i"),
-                                  (_number, lambda v: _number(v) and v >= 0,
-                                   lambda v: _integer(v) and v >= 0)):
+        for e, (what, check, need) in zip(r.stats, _STATISTICS):
             ok, v = self.c.try_constant(e)
             if not ok or not check(v):
-                need = {"q": "a number", "e": "a number >= 0", "i": "an integer >= 0"}[what]
                 self.c.error(e.span, f"`{what}` of a rule must be {need}"
                                      + ("" if ok else ", known at compile time"))
                 return None

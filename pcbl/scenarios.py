@@ -28,9 +28,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import groupby
 from typing import Any
 
-from .experiments.phases import LIFT, leg_phases
+from .experiments.phases import LIFT, MOVED, leg_phases
 from .gait import LEGS, Phase
 from .values import Vec
 
@@ -128,19 +129,13 @@ def foot_on(leg: int, ground: float) -> Criterion:
 
 def foothold_tilt(frame: Frame, hip_u: list[float], hip_v: list[float]) -> tuple[float, float]:
     """Pitch and roll (radians) of the plane fitted (least squares) to the ground
-    heights under the feet: how tilted a body parallel to its footholds is."""
-    n = len(hip_u)
-    us = [hip_u[k] + frame.sensors[f"leg[{k + 1}].x"] for k in range(n)]
-    mu, mv, mg = sum(us) / n, sum(hip_v) / n, sum(frame.ground) / n
-    suu = sum((u - mu) ** 2 for u in us)
-    svv = sum((v - mv) ** 2 for v in hip_v)
-    suv = sum((u - mu) * (v - mv) for u, v in zip(us, hip_v))
-    sug = sum((u - mu) * (g - mg) for u, g in zip(us, frame.ground))
-    svg = sum((v - mv) * (g - mg) for v, g in zip(hip_v, frame.ground))
-    det = suu * svv - suv * suv
-    b = (sug * svv - svg * suv) / det
-    c = (svg * suu - sug * suv) / det
-    return math.atan(b), math.atan(c)
+    heights under the feet: how tilted a body parallel to its footholds is (the
+    simulator's support plane with no sag is that fit)."""
+    from sim2d.stability import support_plane
+
+    us = [u + frame.sensors[f"leg[{k + 1}].x"] for k, u in enumerate(hip_u)]
+    _, p, q = support_plane(range(len(us)), us, hip_v, frame.ground, 0.0)
+    return math.atan(p), math.atan(q)
 
 
 def level(margin: float = 0.02) -> Criterion:
@@ -182,8 +177,8 @@ def at_rest(slices: int = 20) -> Criterion:
         tail = run.frames[-slices - 1:]
         moved = max(abs(f.sensors[f"leg[{leg}].{axis}"] - tail[0].sensors[f"leg[{leg}].{axis}"])
                     for f in tail for leg in LEGS for axis in ("x", "z"))
-        return round(moved, 2), moved < 0.5
-    return Criterion(f"foot motion over the last {slices} slices", "< 0.5", measure)
+        return round(moved, 2), moved < MOVED
+    return Criterion(f"foot motion over the last {slices} slices", f"< {MOVED:g}", measure)
 
 
 def retract_events(run: Run) -> dict[int, int]:
@@ -193,21 +188,15 @@ def retract_events(run: Run) -> dict[int, int]:
     going down again."""
     history = [f.sensors for f in run.frames]
     phases = leg_phases(history)
-    events = {leg: 0 for leg in LEGS}
+    events = {}
     for leg in LEGS:
-        k = 0
-        while k < len(phases):
-            if phases[k][leg] is Phase.RETRACT and (k == 0 or phases[k - 1][leg] is not Phase.RETRACT):
-                z0 = history[k + 1][f"leg[{leg}].z"]
-                end = k
-                while end + 1 < len(phases) and phases[end + 1][leg] is Phase.RETRACT:
-                    end += 1
-                peak = max(history[j + 1][f"leg[{leg}].z"] for j in range(k, end + 2)
-                           if j + 1 < len(history))
-                events[leg] += peak > z0 + LIFT
-                k = end + 1
-            else:
-                k += 1
+        zs = [sensors[f"leg[{leg}].z"] for sensors in history[1:]]   # after each slice
+        events[leg] = k = 0
+        for retract, group in groupby(phase[leg] is Phase.RETRACT for phase in phases):
+            n = len(list(group))
+            if retract:     # the retract's slices and the one after: did it rise?
+                events[leg] += max(zs[k:k + n + 1]) > zs[k] + LIFT
+            k += n
     return events
 
 

@@ -258,7 +258,6 @@ class GaitLearning:
         self.robot = genghis.create(terrain=config.terrain, **SIMULATOR)
         self._keys = {f: [signal_key("leg", leg, f) for leg in LEGS] for f in ("x", "z", "contact")}
         self._targets = [signal_key("leg", leg, "target") for leg in LEGS]
-        self.rng = np.random.default_rng(0)
         self.reset(seed=0)
 
     # -- Gymnasium-style interface ----------------------------------------------------
@@ -317,13 +316,9 @@ class GaitLearning:
     def _descend(self) -> dict[str, Vec]:
         """Leg descent alone: feet in the air to the ground expected from the grounded
         ones, grounded feet held where they are."""
-        s = self.sensors
-        zs = [s[k] for k in self._keys["z"]]
-        down = [s[k] for k in self._keys["contact"]]
-        grounded = [z for z, d in zip(zs, down) if d]
-        ground = sum(grounded) / len(grounded) if grounded else Z_REF
-        return {target: Vec(s[key], zs[i] if down[i] else ground)
-                for i, (target, key) in enumerate(zip(self._targets, self._keys["x"]))}
+        xs, zs, down = self._feet()
+        ground = _expected_ground(zs, down)
+        return {target: Vec(xs[i], zs[i] if down[i] else ground) for i, target in enumerate(self._targets)}
 
     def _next_heading(self) -> None:
         """Every ``heading_every`` slices (from slice 0) a random heading command for
@@ -335,17 +330,19 @@ class GaitLearning:
             self.heading = (float(self.rng.uniform(lo, 1.0)), float(self.rng.uniform(lo, 1.0)))
 
     # -- the lower-layer reflexes ---------------------------------------------------------
-    def _commands(self, legs: frozenset[int]) -> dict[str, Vec]:
+    def _feet(self) -> tuple[list[float], list[float], list[bool]]:
+        """Advance, height and contact of each foot, in the order of LEGS."""
         s = self.sensors
-        xs = [s[k] for k in self._keys["x"]]
-        zs = [s[k] for k in self._keys["z"]]
-        down = [s[k] for k in self._keys["contact"]]
+        return ([s[k] for k in self._keys["x"]], [s[k] for k in self._keys["z"]],
+                [s[k] for k in self._keys["contact"]])
+
+    def _commands(self, legs: frozenset[int]) -> dict[str, Vec]:
+        xs, zs, down = self._feet()
         left, right = self.heading
         commands = {}
         support = [i for i in range(6) if down[i] and LEGS[i] not in legs]
         dx = dy = 0.0
-        grounded = [zs[i] for i in range(6) if down[i]]
-        ground = sum(grounded) / len(grounded) if grounded else Z_REF
+        ground = _expected_ground(zs, down)
         if support:
             lo = min(xs[i] for i in support)
             hi = max(xs[i] for i in support)
@@ -384,6 +381,12 @@ class GaitLearning:
                 "heading_changed": self.heading_changed, "distance": self.robot.odometry}
 
 
+def _expected_ground(zs: list[float], down: list[bool]) -> float:
+    """Leg descent's target: the mean height of the grounded feet (Z_REF when none is)."""
+    grounded = [z for z, d in zip(zs, down) if d]
+    return sum(grounded) / len(grounded) if grounded else Z_REF
+
+
 class TokenGait:
     """The hand-coded gait of section 3.6.1 as a policy over :class:`GaitLearning`.
 
@@ -413,6 +416,6 @@ class TokenGait:
         return ready
 
 
-__all__ = ["ACTION_SETS", "ADVANCED", "FEATURES", "IN_THE_AIR", "GaitLearning", "GaitLearningConfig",
-           "TokenGait", "action_space", "feature_names", "lift_name", "lift_sets", "lifted_by", "safety_rules",
-           "stepping_legs"]
+__all__ = ["ACTION_SETS", "ADVANCED", "FALL_REWARD", "FEATURES", "IN_THE_AIR", "NEXT", "OPTIMUM", "GaitLearning",
+           "GaitLearningConfig", "TokenGait", "action_space", "feature_names", "lift_name", "lift_sets", "lifted_by",
+           "safety_rules", "stepping_legs"]

@@ -1,6 +1,6 @@
 """The landmark (Figure 6.7, Table 6.1) and tree-vs-brute (Figure 6.18) experiments on
 tiny sizes: report fields, determinism, the trace, agreement of the evaluators, the
-command line.  No timing assertions."""
+command line (with the default windows of gait-incompatible too).  No timing assertions."""
 from __future__ import annotations
 
 import dataclasses

@@ -193,17 +193,6 @@ def test_gait_experiment_parameters_are_checked():
     assert experiments.field_docs(exp.parameters)["runs"].startswith("Runs")   # inherited docs
 
 
-def test_one_motor_winners_equal_the_accordance_matrix_winners():
-    from pcbl.learning.evaluation import first_accordant, first_by_value
-
-    rng = np.random.default_rng(4)
-    combos = np.arange(18)
-    for _ in range(50):
-        values = rng.integers(-1, 18, size=rng.integers(1, 60))   # -1: an empty command
-        acc = (values[:, None] < 0) | (values[:, None] == combos[None, :])
-        assert np.array_equal(first_by_value(values, combos), first_accordant(acc))
-
-
 def test_reset_with_a_seed_repeats_the_posture_and_without_one_draws_another():
     env = GaitLearning()
     first = env.reset(seed=1)[1]["x"]

@@ -260,7 +260,6 @@ def test_upto_drops_a_top_level_switch_of_a_dropped_layer():
         "legs", "posture2dof", "posture")
 
 
-
 def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped():
     """A foothold search (or a retract) re-steps a leg in the air; once its foot is
     on the ground the re-step is dropped, as its neighbours may be lifting now

@@ -37,8 +37,7 @@ learner Drive {
 def learn(tmp_path, slices=300, seed=3):
     src = tmp_path / "drive.pcbl"
     src.write_text(CART)
-    session = api.Session(api.load(str(src)), api.make_robot(api.load(str(src)), "cart", {}),
-                          seed=seed, log=None)
+    session = api.load(str(src)).bind("cart", seed=seed, log=None)
     session.run(slices)
     out = tmp_path / "out" / "learned.pcbl"
     out.parent.mkdir()
@@ -117,7 +116,7 @@ def test_frozen_run_makes_the_learners_action_evaluation(tmp_path):
     final = session.learners["Drive"].learner
     program = api.load(str(out))
     assert program.linked.learners[0].e_bar() == final.e_bar > 0     # written exactly
-    frozen = api.Session(program, api.make_robot(program, "cart", {}), seed=11, log=None)
+    frozen = program.bind("cart", seed=11, log=None)
     arb = frozen.learners["Drive"]
     reference = copy.deepcopy(final)
     reference.rng = copy.deepcopy(arb.learner.rng)
@@ -138,13 +137,13 @@ def test_greedy_frozen_learner_chooses_by_the_winners_q(tmp_path):
     out.write_text(out.read_text().replace("; e_bar =", "; greedy = true; e_bar ="))
     program = api.load(str(out))
     assert program.linked.learners[0].greedy()
-    frozen = api.Session(program, api.make_robot(program, "cart", {}), seed=11, log=None)
+    frozen = program.bind("cart", seed=11, log=None)
     arb = frozen.learners["Drive"]
     arb.decisions = []
     frozen.run(120)
     assert [k for _, k in arb.decisions] == [greedy(final, obs) for obs, _ in arb.decisions]
     every = [np.array([(k >> b) & 1 for b in range(3)], dtype=bool) for k in range(8)]
-    assert [arb.policy(obs) for obs in every] == [greedy(final, obs) for obs in every]
+    assert [greedy(arb.learner, obs) for obs in every] == [greedy(final, obs) for obs in every]
 
 
 def test_greedy_needs_a_frozen_learner():

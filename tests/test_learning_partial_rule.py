@@ -263,7 +263,7 @@ def test_one_motor_winners_without_ranking_equal_the_ranked_winners():
         L.refresh(live)
         ac = t.active(fd.pack(rng.random(6) < 0.5), fd.mask())
         order, winners = L._winners(ac)
-        _, ranked, ranked_winners = L._ranked(ac)
+        ranked, ranked_winners = L._ranked(ac)
         assert np.array_equal(order[winners], ranked[ranked_winners])
         assert (np.diff(t.rho[order]) <= 0).all()               # by decreasing relevance
 

@@ -99,5 +99,6 @@ def main() -> None:
             copy.learn(reward, seen[k], terminated=False)
     print(f"loaded learner continues identically: {same}")
 
+
 if __name__ == "__main__":
     main()

@@ -20,7 +20,8 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any, Callable
 
-MODULES = ("pcbl.experiments.gait_speed", "pcbl.experiments.gait_learning", "pcbl.experiments.landmarks", "pcbl.experiments.tree_vs_brute")
+MODULES = ("pcbl.experiments.gait_speed", "pcbl.experiments.gait_learning", "pcbl.experiments.landmarks",
+           "pcbl.experiments.tree_vs_brute")
 """Modules that register experiments (imported lazily by :func:`experiments`)."""
 
 Progress = Callable[[str], None]

@@ -107,7 +107,6 @@ class GaitIrrelevantParameters(PartialRuleParameters):
     """Figure 6.12: section 6.4.2's set-up with six irrelevant detectors."""
 
     irrelevant: int = 6
-    """Irrelevant random detectors added to the 12 (Figure 6.12: 6)."""
 
 
 @dataclass
@@ -115,7 +114,6 @@ class GaitCompatibleParameters(PartialRuleParameters):
     """Section 6.4.3 (Figure 6.13): 12 compatible elementary actions."""
 
     algorithms: str = "partial_rule"
-    """Comma-separated algorithms: partial_rule, no_generation, qlearning, tokens, tokens_no_ccn."""
     eta: int = 22
     """Confidence index η reaching β (6.4.3: 22)."""
     alpha: float = 0.1
@@ -129,7 +127,6 @@ class GaitNoGenerationParameters(GaitCompatibleParameters):
     """Figure 6.14: section 6.4.3 with and without rule generation."""
 
     algorithms: str = "partial_rule,no_generation"
-    """Comma-separated algorithms: partial_rule, no_generation, qlearning, tokens, tokens_no_ccn."""
 
 
 @dataclass
@@ -138,7 +135,6 @@ class FreeGaitParameters(PartialRuleParameters):
     changes every 10 slices."""
 
     algorithms: str = "partial_rule,tokens,tokens_no_ccn"
-    """Comma-separated algorithms: partial_rule, no_generation, qlearning, tokens, tokens_no_ccn."""
     alpha: float = 0.1
     """Floor α of the MAM learning rate (6.4.4: 0.1)."""
     tau: int = 150
@@ -167,12 +163,12 @@ class QExplorationParameters(GaitLearningParameters):
 
 # -- running -----------------------------------------------------------------------------
 
-def _names(text: str, known) -> list[str]:
+def _algorithms(text: str) -> list[str]:
     names = [s.strip() for s in text.split(",") if s.strip()]
-    unknown = [s for s in names if s not in known]
+    unknown = [s for s in names if s not in ALGORITHMS]
     if unknown or not names:
         raise ValueError(f"unknown algorithm {unknown[0] if unknown else '(none)'!r}; "
-                         "algorithms: " + ", ".join(known))
+                         "algorithms: " + ", ".join(ALGORITHMS))
     return names
 
 
@@ -208,7 +204,7 @@ def check(params: GaitLearningParameters) -> None:
     if params.falls not in ("rule", "physics"):
         raise ValueError(f"falls is rule or physics, got {params.falls!r}")
     if isinstance(params, PartialRuleParameters):
-        _names(params.algorithms, ALGORITHMS)
+        _algorithms(params.algorithms)
         if params.evaluation not in ("brute", "tree"):
             raise ValueError(f"evaluation is brute or tree, got {params.evaluation!r}")
         if params.structure not in ("6.1", "6.5"):
@@ -346,7 +342,7 @@ def _learning_run(name: str, actions: str):
 
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
                                     falls=params.falls, heading_every=getattr(params, "heading_every", 0))
-        algorithms = [(a, a, None) for a in _names(params.algorithms, ALGORITHMS)]
+        algorithms = [(a, a, None) for a in _algorithms(params.algorithms)]
         return _run(name, params, config, algorithms, progress)
     return run
 

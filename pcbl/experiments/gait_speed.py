@@ -113,8 +113,8 @@ def run_one(program, terrain: str, sim_seed: int, slices: int,
 
     from .. import api
 
-    options = {"hole_fraction": holes} if terrain == "abrupt" else {}
-    robot = registry.create("genghis", terrain=terrain, seed=sim_seed, **options)
+    # (hole_fraction shapes abrupt terrain only)
+    robot = registry.create("genghis", terrain=terrain, seed=sim_seed, hole_fraction=holes)
     session = api.Session(program, robot, seed=sim_seed, log=None)
     start = session.sensors
     session.run(min(slices, ASSIGNED_BY))

@@ -74,9 +74,10 @@ def check(params: LandmarksParameters) -> None:
         raise ValueError("--trace-rows must be at least 1")
 
 
-def make_learner(evaluation: str, algorithm: str, seed: int, space=None):
+def make_learner(evaluation: str, algorithm: str, seed: int, space=None, learner=None, **options):
     """A fresh partial rule learner for the landmark task (section 6.3 parameters);
-    ``space``: the task's two motors unless given (tree-vs-brute adds void motors)."""
+    ``space``: the task's two motors unless given (tree-vs-brute adds void motors);
+    ``learner``: a subclass of PartialRuleLearner taking keyword ``options``."""
     from sim2d.landmarks import DETECTORS, MOTORS
 
     from ..learning import (
@@ -87,15 +88,15 @@ def make_learner(evaluation: str, algorithm: str, seed: int, space=None):
     )
 
     config = PartialRuleConfig(evaluation=evaluation, restructured=ALGORITHMS[algorithm])
-    return PartialRuleLearner(FeatureDetectors(DETECTORS), space or ActionSpace.of(MOTORS), config,
-                              rng=np.random.default_rng(seed))
+    return (learner or PartialRuleLearner)(FeatureDetectors(DETECTORS), space or ActionSpace.of(MOTORS),
+                                           config, rng=np.random.default_rng(seed), **options)
 
 
 def trace_row(learner, area: str, action, reward: float, rows: int) -> dict[str, Any]:
     """One time slice of Table 6.1 from the evaluation that chose ``action``."""
     ev, order, table = learner.last_evaluation, learner.last_order, learner.table
     describe = learner.space.describe
-    top = np.lexsort((np.arange(len(ev.guesses)), -ev.guesses))[:rows]
+    top = np.argsort(-ev.guesses, kind="stable")[:rows]  # ties: lower combination first
     shown = []
     for k in top:
         slot = int(order[ev.winners[k]])

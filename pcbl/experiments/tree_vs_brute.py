@@ -42,8 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from ..learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
-from ..learning import confidence as eq
+from ..learning import PartialRuleLearner
 from ..learning.evaluation import Evaluation, Tree, brute_force, from_winners
 from . import Experiment, Progress, register
 from .landmarks import ALGORITHMS, make_learner
@@ -111,11 +110,9 @@ class SameDraws(PartialRuleLearner):
         self._timed_tree = Tree(self.space)
 
     def _evaluate(self, ac: np.ndarray) -> Evaluation:
-        t = self.table
         u = self.rng.uniform(-1.0, 1.0, len(ac))
-        r, order, winners = self._ranked(ac)
-        qo = t.q[order]
-        ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
+        order, winners = self._ranked(ac)
+        qo, ga = self._guesses(order, u[: len(order)])
         ev = from_winners(winners, qo, ga)
         if self.compare:
             self._compare(order, qo, ga)
@@ -155,13 +152,10 @@ def _tally() -> dict[str, float]:
 def _learner(kind: str, params: TreeVsBruteParameters, seed: int, space) -> PartialRuleLearner:
     """"tree", "brute" (Algorithm 6.2) or "same-draws" (:class:`SameDraws`; "compare":
     timing both evaluators), with the landmark task's parameters."""
-    from sim2d.landmarks import DETECTORS
-
     if kind in ("tree", "brute"):
         return make_learner(kind, params.algorithm, seed, space)
-    config = PartialRuleConfig(evaluation="tree", restructured=ALGORITHMS[params.algorithm])
-    return SameDraws(FeatureDetectors(DETECTORS), space, config, rng=np.random.default_rng(seed),
-                     compare=kind == "compare", repeat=params.repeat)
+    return make_learner("tree", params.algorithm, seed, space, learner=SameDraws,
+                        compare=kind == "compare", repeat=params.repeat)
 
 
 def learning_run(kind: str, params: TreeVsBruteParameters, seed: int, space):

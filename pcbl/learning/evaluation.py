@@ -7,8 +7,8 @@ return an :class:`Evaluation`:
 
 * :func:`brute_force` -- the winner of every valid combination a' is the first rule of
   ``order`` in accordance with a' (= argmax relevance over AC(a')); vectorised with
-  numpy over a (rules x combinations) boolean accordance matrix (or, for a space of
-  one motor, over the rules' motor values: :func:`first_by_value`);
+  numpy over a (rules x combinations) boolean accordance matrix (a space of one
+  motor needs no ranking: ``PartialRuleLearner._winners``);
 * :class:`Tree` -- Algorithms 6.6-6.7: rules are inserted from the most to the least
   relevant into a tree that splits the combinations by motor value, until every node
   is closed.  It yields v, the best guess and the best leaf's combinations; the
@@ -151,21 +151,6 @@ def first_accordant(acc: np.ndarray) -> np.ndarray:
 _FEW_COMBINATIONS = 256
 """Below this many combinations :func:`first_accordant` uses ``argmax`` (measured
 crossover: 144-576 combinations for 16-240 rules)."""
-
-
-def first_by_value(values: np.ndarray, combination_values: np.ndarray) -> np.ndarray:
-    """:func:`first_accordant` for a space of one motor, without the accordance matrix:
-    ``values`` is the value each sorted rule gives the motor (-1: none, as w∅), and
-    ``combination_values`` the motor value of each valid combination."""
-    uniq, first = np.unique(values, return_index=True)
-    by_value = np.full(int(combination_values.max()) + 2, -1, dtype=np.int64)
-    keep = (uniq >= 0) & (uniq < len(by_value) - 1)
-    by_value[uniq[keep]] = first[keep]
-    winners = by_value[combination_values]
-    if len(uniq) and uniq[0] == -1:          # a rule with an empty command wins where it is first
-        any_value = first[0]
-        winners = np.where((winners < 0) | (winners > any_value), any_value, winners)
-    return winners
 
 
 def from_winners(winners: np.ndarray, q: np.ndarray, ga: np.ndarray) -> Evaluation:

@@ -71,7 +71,6 @@ from .evaluation import (
     Evaluation,
     Tree,
     first_accordant,
-    first_by_value,
     per_combination,
     rank,
     rank_prefix,
@@ -255,9 +254,9 @@ class PartialRuleLearner:
         c = t.c[slots]
         return c, t.rho[slots], eq.epsilon(t.e[slots], c, self.e_bar)
 
-    def _ranked(self, ac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The first positions of AC ranked by relevance (``r``), their slots, and the
-        winner of every valid combination (its position among them): a prefix long
+    def _ranked(self, ac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The first slots of AC ranked by relevance and the winner of every valid
+        combination (its position among them): a prefix long
         enough to hold a rule in accordance with every valid combination (the winners
         of all combinations are among the first rules; Algorithm 6.6 stops as soon as
         every node is closed).  The prefix starts at the length that sufficed last time
@@ -269,17 +268,25 @@ class PartialRuleLearner:
         while True:
             r = rank_prefix(ac, rho, k)
             order = ac[r]
-            if self._values is not None:          # one motor: by the rules' motor values
-                winners = first_by_value(t.cmd[order, 0], self._values)
-            else:
-                winners = first_accordant(t.acc[order])
+            winners = first_accordant(t.acc[order])
             if len(r) == len(ac) or (winners >= 0).all():
                 break
             k *= 4
         if (winners < 0).any():
             raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
-        self._prefix = max(64, k if k > self._prefix else (self._prefix + len(r)) // 2)
-        return r, order, winners
+        self._adapt_prefix(k, len(r))
+        return order, winners
+
+    def _adapt_prefix(self, k: int, used: int) -> None:
+        """The prefix to start from next time: ``k`` if it had to be widened, else
+        halfway to the ``used`` length (at least 64)."""
+        self._prefix = max(64, k if k > self._prefix else (self._prefix + used) // 2)
+
+    def _guesses(self, slots: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q_w and guess q_w + 2 u ε_w of ``slots``, ``u`` uniform on [-1, 1] (one per slot)."""
+        t = self.table
+        q = t.q[slots]
+        return q, eq.guess(q, eq.epsilon(t.e[slots], t.c[slots], self.e_bar), u)
 
     def _winners(self, ac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The winner of every valid combination: ``order`` (the distinct winners by
@@ -289,8 +296,7 @@ class PartialRuleLearner:
         value or, if more relevant, the most relevant rule with no command (w∅ among
         them); ties go to the lower slot, and ``ac`` is sorted by slot."""
         if self._values is None:
-            _, order, winners = self._ranked(ac)
-            return order, winners
+            return self._ranked(ac)
         t = self.table
         rho = t.rho[ac]
         vals = t.cmd[ac, 0] + 1                   # 0: no command
@@ -327,19 +333,16 @@ class PartialRuleLearner:
             while True:                           # Algorithm 6.6 on a prefix of the ranking
                 r = rank_prefix(ac, rho, k)
                 order = ac[r]
-                qo = t.q[order]
-                ga = eq.guess(qo, eq.epsilon(t.e[order], t.c[order], self.e_bar), u[: len(r)])
+                qo, ga = self._guesses(order, u[: len(r)])
                 ev = self._tree.evaluate(t.cmd[order], qo, ga, prefix=len(r) < len(ac))
                 if ev is not None:
                     break
                 k *= 4                            # a node stayed open: a longer prefix
-            self._prefix = max(64, k if k > self._prefix else (self._prefix + self._tree.rules_used) // 2)
+            self._adapt_prefix(k, self._tree.rules_used)
         else:                                     # Algorithm 6.2: one guess per combination
             order, winners = self._winners(ac)
             u = self.rng.uniform(-1.0, 1.0, len(winners))
-            w = order[winners]
-            qw = t.q[w]
-            ev = per_combination(winners, qw, eq.guess(qw, eq.epsilon(t.e[w], t.c[w], self.e_bar), u))
+            ev = per_combination(winners, *self._guesses(order[winners], u))
         self.last_evaluation, self.last_order = ev, order
         return ev
 
