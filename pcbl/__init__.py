@@ -7,17 +7,17 @@ The embedding API (see ``docs/embedding.md``)::
     session = program.bind("cart")
     session.run(200)
 
-The pipeline, one module per phase: :mod:`pcbl.parser` -> :mod:`pcbl.checker` ->
-:mod:`pcbl.afsm` -> :mod:`pcbl.codegen` -> :mod:`pcbl.runtime`; :mod:`pcbl.cli` is
+The pipeline, one module per phase: :mod:`pcbl.lang.parser` -> :mod:`pcbl.lang.checker` ->
+:mod:`pcbl.compile.afsm` -> :mod:`pcbl.compile.codegen` -> :mod:`pcbl.runtime.scheduler`; :mod:`pcbl.cli` is
 the ``pcbl`` command.
 """
 from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .source import Diagnostic, PCBLError, RuntimeFault, Span  # noqa: E402
-from .api import DECLARED, JsonlTracer, Program, Session, load, loads, register_robot  # noqa: E402
-from .trace import ListTracer  # noqa: E402
+from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Span  # noqa: E402
+from pcbl.api import DECLARED, JsonlTracer, Program, Session, load, loads, register_robot  # noqa: E402
+from pcbl.runtime.trace import ListTracer  # noqa: E402
 
 __all__ = ["DECLARED", "Diagnostic", "JsonlTracer", "ListTracer", "PCBLError", "Program", "RuntimeFault",
            "Session", "Span", "__version__", "load", "loads", "register_robot"]

@@ -1,6 +1,6 @@
 """``python -m pcbl``: the same as the ``pcbl`` command."""
 import sys
 
-from .cli import main
+from pcbl.cli.commands import main
 
 sys.exit(main())

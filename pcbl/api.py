@@ -9,8 +9,8 @@ No command line involved::
     print(session.register("Cruise", "ticks"), session.faults)
 
 :func:`load` / :func:`loads` parse, check and compile (raising
-:class:`~pcbl.source.PCBLError` with all diagnostics of a program that has errors);
-:meth:`Program.bind` makes a :class:`Session` around :class:`pcbl.runtime.Runtime`.
+:class:`~pcbl.core.source.PCBLError` with all diagnostics of a program that has errors);
+:meth:`Program.bind` makes a :class:`Session` around :class:`pcbl.runtime.scheduler.Runtime`.
 See ``docs/embedding.md``.
 """
 from __future__ import annotations
@@ -22,9 +22,9 @@ from typing import Any, Callable, Iterable, Mapping
 from sim2d import registry
 from sim2d.robot import Robot, RobotSpec
 
-from .model import LinkedProgram
-from .source import Diagnostic, PCBLError, RuntimeFault, Source
-from .trace import JsonlTracer
+from pcbl.lang.model import LinkedProgram
+from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Source
+from pcbl.runtime.trace import JsonlTracer
 
 #: ``Program.bind(robot=DECLARED)``: the program's own ``robot`` line, else no robot.
 DECLARED = "<declared>"
@@ -39,7 +39,7 @@ def load(path: str | Path, natives: dict[str, Callable] | None = None,
     relative to it).  ``natives`` maps names to Python callables the program may call;
     ``robots`` adds robot specs (your own robots) that ``robot NAME`` may name, besides
     the simulators of :mod:`sim2d.registry`."""
-    from . import checker
+    from pcbl.lang import checker
 
     return _compile(checker.check_file(str(path), natives=dict(natives or {}),
                                        robots=_robot_specs(robots)))
@@ -48,7 +48,7 @@ def load(path: str | Path, natives: dict[str, Callable] | None = None,
 def loads(text: str, path: str = "<string>", natives: dict[str, Callable] | None = None,
           robots: Robots = None) -> "Program":
     """Like :func:`load` for program text; ``path`` names it in diagnostics."""
-    from . import checker
+    from pcbl.lang import checker
 
     return _compile(checker.check_text(text, path=path, natives=dict(natives or {}),
                                        robots=_robot_specs(robots)))
@@ -69,7 +69,8 @@ def register_robot(spec: RobotSpec, factory: Callable[..., Robot] | None = None)
 
 
 def _compile(linked: LinkedProgram) -> "Program":
-    from . import afsm, codegen
+    from pcbl.compile import afsm
+    from pcbl.compile import codegen
 
     machines = afsm.lower(linked)
     return Program(linked, machines, codegen.generate(machines))
@@ -82,9 +83,9 @@ class Program:
     linked: LinkedProgram
     """What the checker produced: instances, channels, sources."""
     afsm: Any
-    """The :class:`pcbl.afsm.AfsmProgram` (``pcbl compile --emit afsm``)."""
+    """The :class:`pcbl.compile.afsm.AfsmProgram` (``pcbl compile --emit afsm``)."""
     compiled: Any
-    """The :class:`pcbl.codegen.CompiledProgram` (``.python_source``)."""
+    """The :class:`pcbl.compile.codegen.CompiledProgram` (``.python_source``)."""
 
     @property
     def path(self) -> str:
@@ -111,10 +112,10 @@ class Program:
 
     def upto(self, layer: str) -> "Program":
         """This program with only the layers up to ``layer`` (in declaration order) and
-        the behaviors outside any layer, as :func:`pcbl.layers.upto` cuts it: a
+        the behaviors outside any layer, as :func:`pcbl.lang.layers.upto` cuts it: a
         subsumption controller runs with its lower competences alone.  ValueError
         for an unknown layer."""
-        from . import layers
+        from pcbl.lang import layers
 
         try:
             return layers.upto(self, layer)
@@ -172,14 +173,14 @@ def make_robot(program: Program, robot: str | Robot | None, options: dict) -> Ro
 class Session:
     """A program bound to a robot: step it, run it, look inside.
 
-    A thin wrapper around :class:`pcbl.runtime.Runtime` (available as
+    A thin wrapper around :class:`pcbl.runtime.scheduler.Runtime` (available as
     :attr:`runtime`) that also keeps the ``log`` lines it printed.
     """
 
     def __init__(self, program: Program, robot: Robot | None, *, seed: int = 0,
                  strict: bool = False, tracer: Any = None,
                  log: Callable[[str], None] | None = print):
-        from .runtime import Runtime
+        from pcbl.runtime.scheduler import Runtime
 
         self.program = program
         self.robot = robot
@@ -254,14 +255,14 @@ class Session:
 
     @property
     def learners(self) -> dict[str, Any]:
-        """The :class:`pcbl.arbiter.Arbiter` of each learner block, by name (its
+        """The :class:`pcbl.runtime.arbiter.Arbiter` of each learner block, by name (its
         ``learner`` attribute is the :class:`~pcbl.learning.PartialRuleLearner`)."""
         return dict(self.runtime.arbiters)
 
     def learned_program(self, out_path: str) -> str:
         """The program's learner file with the rules learned so far, frozen
-        (:func:`pcbl.learner_export.export`), its includes relative to ``out_path``."""
-        from .learner_export import export
+        (:func:`pcbl.learning.export.export`), its includes relative to ``out_path``."""
+        from pcbl.learning.export import export
 
         linked = self.program.linked
         specs = [s for s in linked.learners if s.name in self.runtime.arbiters]

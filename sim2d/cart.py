@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .robot import RobotSpec, Signal, signal_key
+from sim2d.robot import RobotSpec, Signal, signal_key
 
 WHEELS = (1, 2)
 SLICE_SECONDS = 0.1

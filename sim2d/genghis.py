@@ -66,12 +66,11 @@ from typing import Any
 
 import numpy as np
 
-from pcbl.values import Vec
 
-from . import terrain as terrains
-from .legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
-from .robot import RobotSpec, Signal, signal_key
-from .stability import NO_SUPPORT_MARGIN, equilibrium, stability_margin
+from sim2d import terrain as terrains
+from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
+from sim2d.robot import RobotSpec, Signal, bool_option, signal_key
+from sim2d.stability import NO_SUPPORT_MARGIN, equilibrium, stability_margin
 
 SLICE_SECONDS = 0.1
 WHISKERS = (1, 2)
@@ -468,15 +467,10 @@ class Genghis:
             if command is None or command is last[i] and isinstance(command, tuple):
                 continue                   # none, or the same immutable command: same target
             last[i] = command
-            if type(command) is Vec and len(command) == 2:    # a controller's: floats already
-                x, z = command
-                if x - x != 0.0 or z - z != 0.0:              # not finite
-                    continue
-            else:
-                target = parse_target(command)
-                if target is None:
-                    continue
-                x, z = target
+            target = parse_target(command)
+            if target is None:
+                continue
+            x, z = target
             tx[i] = clamp(x, o.x_min, o.x_max)
             tz[i] = clamp(z, o.z_min, o.z_max)
 
@@ -780,18 +774,6 @@ class Genghis:
         }
 
 
-def _flag(value: Any) -> bool:
-    """A boolean option: a bool, or true/false, yes/no, on/off, 1/0 as text."""
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in ("true", "yes", "on", "1"):
-        return True
-    if text in ("false", "no", "off", "0"):
-        return False
-    raise ValueError(value)
-
-
 def create(**options: Any) -> Genghis:
     """A new Genghis simulator; ``options`` are the fields of :class:`GenghisOptions`
     (strings from the command line are converted to the field's type)."""
@@ -802,11 +784,12 @@ def create(**options: Any) -> Genghis:
                          + ", ".join(known))
     values = {}
     for name, value in options.items():
-        kind = {"int": int, "float": float, "str": str, "bool": _flag}[str(known[name].type)]
+        type_name = str(known[name].type)
+        kind = {"int": int, "float": float, "str": str, "bool": bool_option}[type_name]
         try:
             values[name] = kind(value)
         except (TypeError, ValueError):
-            raise ValueError(f"genghis option {name!r} needs a {kind.__name__}, "
+            raise ValueError(f"genghis option {name!r} needs a {type_name}, "
                              f"got {value!r}") from None
     return Genghis(GenghisOptions(**values))
 
@@ -814,17 +797,17 @@ def create(**options: Any) -> Genghis:
 # -- a scripted gait, and replaying recorded commands (the benchmark) --------------
 
 def tripod_script(stroke: float = 25.0, lift: float = -40.0, ground: float = -80.0,
-                  descent_slices: int = 5) -> list[dict[str, Vec]]:
+                  descent_slices: int = 5) -> list[dict[str, tuple[float, float]]]:
     """One cycle of the dissertation's tripod controller as motor commands: tripod
     (1, 4, 5) lifts to +stroke while (2, 3, 6) strokes back to -stroke, then
     descends; then the other tripod.  ``1 + descent_slices`` slices per tripod."""
     cycle = []
     for swing, stance in (TRIPODS, TRIPODS[::-1]):
-        lifted = {signal_key("leg", i, "target"): Vec(stroke, lift) for i in swing}
-        lifted.update({signal_key("leg", i, "target"): Vec(-stroke, ground) for i in stance})
+        lifted = {signal_key("leg", i, "target"): (float(stroke), float(lift)) for i in swing}
+        lifted.update({signal_key("leg", i, "target"): (-float(stroke), float(ground)) for i in stance})
         cycle.append(lifted)
         lowered = dict(lifted)
-        lowered.update({signal_key("leg", i, "target"): Vec(stroke, ground) for i in swing})
+        lowered.update({signal_key("leg", i, "target"): (float(stroke), float(ground)) for i in swing})
         cycle.extend([lowered] * descent_slices)
     return cycle
 

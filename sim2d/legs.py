@@ -22,7 +22,8 @@ CIRCUIT = (1, 2, 4, 6, 5, 3)
 """Figure 3.4: the clockwise circuit around the body."""
 LEFT = (1, 3, 5)
 RIGHT = (2, 4, 6)
-TRIPODS = ((1, 4, 5), (2, 3, 6))
+TRIPODS = (frozenset({1, 4, 5}), frozenset({2, 3, 6}))
+"""The two tripods; neither holds two neighbours."""
 
 
 def neighbours(leg: int) -> tuple[int, int]:
@@ -50,7 +51,7 @@ def clamp(value: float, lo: float, hi: float) -> float:
 
 
 def parse_target(value: Any) -> tuple[float, float] | None:
-    """A ``vec2`` motor command (a :class:`pcbl.values.Vec` or any 2-sequence) as
+    """A ``vec2`` motor command (a :class:`pcbl.core.values.Vec` or any 2-sequence) as
     finite floats (x, z), or None when it is not one."""
     try:
         x, z = value

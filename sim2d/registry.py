@@ -8,7 +8,7 @@ from __future__ import annotations
 import importlib
 from typing import Any, Callable
 
-from .robot import Robot, RobotSpec
+from sim2d.robot import Robot, RobotSpec
 
 #: name -> (module, factory function, spec constant) inside the sim2d package.
 _SIMULATORS: dict[str, tuple[str, str, str]] = {

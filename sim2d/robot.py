@@ -17,6 +17,22 @@ def signal_key(name: str, index: Any = None, field: str | None = None) -> str:
     return key if field is None else f"{key}.{field}"
 
 
+_BOOL_WORDS = {"true": True, "yes": True, "on": True, "1": True,
+               "false": False, "no": False, "off": False, "0": False}
+
+
+def bool_option(value: Any) -> bool:
+    """A yes/no option of a robot or an experiment, as a bool or as a word: true/false,
+    yes/no, on/off, 1/0 in any case (``bool("false")`` would be True).  Anything else
+    raises ValueError."""
+    if isinstance(value, bool):
+        return value
+    word = str(value).strip().lower()
+    if word in _BOOL_WORDS:
+        return _BOOL_WORDS[word]
+    raise ValueError(f"not true or false: {value!r}")
+
+
 @dataclass(frozen=True)
 class Signal:
     """One sensor or motor (or a family of them, one per index)."""

@@ -11,7 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import afsm, ast, checker
+from pcbl.compile import afsm
+from pcbl.lang import ast
+from pcbl.lang import checker
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "afsm"
 FIXTURES = sorted(p for p in GOLDEN.glob("*.pcbl") if not p.name.startswith("_"))

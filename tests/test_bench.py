@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from pcbl import bench, cli
+from pcbl.cli import commands as cli
+from pcbl.experiments import benchmarks as bench
 
 
 def test_bench_program_has_51_instances():

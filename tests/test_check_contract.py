@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import cli
+from pcbl.cli import commands as cli
 from sim2d import registry
 
 from test_checker_golden import HEXAPOD

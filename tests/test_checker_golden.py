@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from pcbl.checker import check_file
-from pcbl.source import ERROR, PCBLError
+from pcbl.lang.checker import check_file
+from pcbl.core.source import ERROR, PCBLError
 from sim2d.robot import RobotSpec, Signal
 
 HERE = Path(__file__).parent / "golden" / "check"

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import ast
-from pcbl.checker import Checker, check_file, check_program, check_text
-from pcbl.model import InputEnd, MotorEnd
-from pcbl.source import PCBLError
-from pcbl.values import Vec
+from pcbl.lang import ast
+from pcbl.lang.checker import Checker, check_file, check_program, check_text
+from pcbl.lang.model import InputEnd, MotorEnd
+from pcbl.core.source import PCBLError
+from pcbl.core.values import Vec
 
 HERE = Path(__file__).parent / "golden" / "check"
 
@@ -165,9 +165,9 @@ def test_mangled_programs_never_raise_anything_but_pcbl_errors(seed):
 
 
 def test_include_limit(tmp_path, monkeypatch):
-    import pcbl.loader
+    import pcbl.lang.loader
 
-    monkeypatch.setattr(pcbl.loader, "MAX_INCLUDES", 2)
+    monkeypatch.setattr(pcbl.lang.loader, "MAX_INCLUDES", 2)
     for i in range(5):
         (tmp_path / f"f{i}.pcbl").write_text(f'include "f{i + 1}.pcbl"\nconst C{i} = {i}\n')
     (tmp_path / "f5.pcbl").write_text("const C5 = 5\n")
@@ -176,7 +176,7 @@ def test_include_limit(tmp_path, monkeypatch):
 
 
 def test_instance_and_channel_limits(monkeypatch):
-    import pcbl.wiring
+    import pcbl.lang.wiring
 
     text = """
 behavior B[i in 1..10] {
@@ -187,10 +187,10 @@ behavior B[i in 1..10] {
 connect B[i].o -> B[j].x for i in 1..10 for j in 1..10
 """
     assert len(check_text(text).channels) == 100
-    monkeypatch.setattr(pcbl.wiring, "MAX_CHANNELS", 50)
+    monkeypatch.setattr(pcbl.lang.wiring, "MAX_CHANNELS", 50)
     with pytest.raises(PCBLError, match="more than 50 channels"):
         check_text(text)
-    monkeypatch.setattr(pcbl.wiring, "MAX_INSTANCES", 5)
+    monkeypatch.setattr(pcbl.lang.wiring, "MAX_INSTANCES", 5)
     with pytest.raises(PCBLError, match="more than 5 behavior instances"):
         check_text(text)
 

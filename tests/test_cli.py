@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import cli
+from pcbl.cli import commands as cli
 
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import cli, gait
+from pcbl.cli import commands as cli
+from pcbl.genghis import gait
 
 ROOT = Path(__file__).resolve().parent.parent
 GENGHIS = str(ROOT / "controllers" / "genghis" / "genghis.pcbl")
@@ -33,7 +34,7 @@ def test_run_json_has_the_genghis_figures(capsys):
 
 def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch):
     pytest.importorskip("matplotlib")
-    from pcbl import gaitplot
+    from pcbl.genghis import gaitplot
 
     drawn = {}
     real = gaitplot.plot_gait_diagram
@@ -53,7 +54,7 @@ def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch):
 
 def test_the_tripod_controller_has_no_token_state(capsys):
     from pcbl import api
-    from pcbl.experiments.phases import token_state
+    from pcbl.genghis.phases import token_state
 
     session = api.load(str(ROOT / "controllers" / "genghis" / "tripod.pcbl")).bind(log=None)
     session.run(2)
@@ -137,7 +138,7 @@ def test_bench_text_and_bad_terrain(capsys):
 # -- scenarios (pcbl run --scenario, pcbl scenarios) ------------------------------------
 
 def test_scenarios_are_listed(capsys):
-    from pcbl import scenarios
+    from pcbl.genghis import scenarios
 
     assert cli.main(["scenarios"]) == 0
     names = [line.split(":")[0] for line in capsys.readouterr().out.splitlines()]

@@ -42,7 +42,7 @@ def test_there_are_complete_blocks():
 
 @pytest.mark.parametrize("label,text", BLOCKS, ids=[label for label, _ in BLOCKS])
 def test_complete_block_checks(label, text):
-    from pcbl.checker import check_text
+    from pcbl.lang.checker import check_text
 
     linked = check_text(text, path=label)
     assert [d.render(linked.sources) for d in linked.diagnostics] == []   # no warnings
@@ -106,7 +106,7 @@ def test_embed_example_runs():
 
 
 def test_reference_lists_every_builtin():
-    from pcbl.builtins import BUILTINS
+    from pcbl.core.builtins import BUILTINS
 
     reference = (DOCS / "language.md").read_text(encoding="utf-8")
     missing = [name for name in BUILTINS if f"`{name}`" not in reference]
@@ -114,7 +114,7 @@ def test_reference_lists_every_builtin():
 
 
 def test_reference_lists_every_limit():
-    from pcbl import limits
+    from pcbl.core import limits
 
     reference = (DOCS / "language.md").read_text(encoding="utf-8")
     for name in dir(limits):
@@ -167,7 +167,7 @@ def test_language_example_of_a_fault():
 
 
 def test_reference_lists_every_keyword():
-    from pcbl import parser
+    from pcbl.lang import parser
 
     _keyword_types = parser._keyword_types
     reference = (DOCS / "language.md").read_text(encoding="utf-8")

@@ -6,15 +6,16 @@ import dataclasses
 
 import pytest
 
-from pcbl import experiments, gait
+from pcbl import experiments
+from pcbl.genghis import gait
 from pcbl.experiments import gait_speed
-from pcbl.experiments.phases import (
+from pcbl.genghis.phases import (
     PhaseReader,
     initial_advance,
     leg_phases,
     text_diagram,
 )
-from pcbl.gait import Phase
+from pcbl.genghis.gait import Phase
 
 TINY = gait_speed.GaitSpeedParameters(postures=3, slices=60, seed=7)
 

@@ -8,7 +8,8 @@ import json
 
 import pytest
 
-from pcbl import cli, experiments
+from pcbl import experiments
+from pcbl.cli import commands as cli
 from pcbl.experiments import landmarks, tree_vs_brute
 
 TINY = landmarks.LandmarksParameters(runs=2, trials=8, late_first=5, seed=3)
@@ -44,12 +45,7 @@ def test_runs_use_the_seeds_of_the_tests(report):
     """Run k: learner seed seed+k, environment seed 1000+seed+k (tests/test_landmarks.py)."""
     import numpy as np
 
-    from pcbl.learning import (
-        ActionSpace,
-        FeatureDetectors,
-        PartialRuleConfig,
-        PartialRuleLearner,
-    )
+    from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleConfig, PartialRuleLearner
     from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation, run_trials
 
     learner = PartialRuleLearner(FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS),

@@ -3,7 +3,7 @@
 Random text and mutations of the golden fixtures (characters or tokens deleted,
 duplicated or swapped) go to ``parse``; the only exception allowed is PCBLError, and
 every diagnostic must point inside the text.  The second test runs the same inputs
-through the whole checker (``pcbl.checker.check_text``) once that exists.
+through the whole checker (``pcbl.lang.checker.check_text``) once that exists.
 """
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pcbl.parser import parse
-from pcbl.source import PCBLError
+from pcbl.lang.parser import parse
+from pcbl.core.source import PCBLError
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "parse"
 FIXTURES = [p.read_text(encoding="utf-8") for p in sorted(GOLDEN.glob("**/*.pcbl"))]
@@ -83,7 +83,7 @@ def test_parser_raises_only_pcbl_errors(text):
 # ---- the whole front end ------------------------------------------------------------
 
 def _check_text():
-    from pcbl import checker
+    from pcbl.lang import checker
 
     return checker.check_text
 

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pcbl import gait
-from pcbl.gait import CIRCUIT, LEGS
+from pcbl.genghis import gait
+from pcbl.genghis.gait import CIRCUIT, LEGS
 
 CCN3 = {"A": "<<<>>>", "B": "<<><>>", "C": "<<>><>", "D": "<><><>"}
 

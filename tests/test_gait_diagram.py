@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pcbl import gait
-from pcbl.gait import LEGS, Phase
+from pcbl.genghis import gait
+from pcbl.genghis.gait import LEGS, Phase
 
 
 def tripod_record():

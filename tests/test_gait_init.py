@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pcbl import gait
-from pcbl.gait import LEGS, TokenMove
+from pcbl.genghis import gait
+from pcbl.genghis.gait import LEGS, TokenMove
 
 positions = st.fixed_dictionaries({leg: st.integers(0, 3) for leg in LEGS})
 

@@ -1,4 +1,4 @@
-"""The gait-learning task of section 6.4 (sim2d.gait_learning) and its experiments."""
+"""The gait-learning task of section 6.4 (pcbl.genghis.gait_task) and its experiments."""
 from __future__ import annotations
 
 import json
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from pcbl import experiments
-from pcbl.gait import rule_3_1_holds
+from pcbl.genghis.gait import rule_3_1_holds
 from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
-from sim2d.gait_learning import (
+from pcbl.genghis.gait_task import (
     FEATURES,
     NEXT,
     OPTIMUM,

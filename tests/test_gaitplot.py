@@ -7,10 +7,10 @@ import sys
 
 import pytest
 
-from pcbl import gait
+from pcbl.genghis import gait
 
 pytest.importorskip("matplotlib")
-from pcbl import gaitplot  # noqa: E402
+from pcbl.genghis import gaitplot  # noqa: E402
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -49,7 +49,7 @@ def test_speed_by_strategy_png(tmp_path):
 
 
 def test_importing_gaitplot_does_not_import_matplotlib():
-    code = "import sys, pcbl.gaitplot; print('matplotlib' in sys.modules)"
+    code = "import sys, pcbl.genghis.gaitplot; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"

@@ -13,9 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import api, checker, gait, layers
-from pcbl.source import PCBLError
-from pcbl.values import Vec
+from pcbl import api
+from pcbl.lang import checker
+from pcbl.genghis import gait
+from pcbl.lang import layers
+from pcbl.core.source import PCBLError
+from pcbl.core.values import Vec
 
 HERE = Path(__file__).resolve().parent.parent / "controllers" / "genghis"
 FILES = sorted(p.name for p in HERE.glob("*.pcbl"))

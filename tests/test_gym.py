@@ -1,4 +1,4 @@
-"""The learning tasks as Gymnasium environments (pcbl.learning.gym, the ``gym`` extra)."""
+"""The learning tasks as Gymnasium environments (pcbl.experiments.gym, the ``gym`` extra)."""
 from __future__ import annotations
 
 import importlib
@@ -13,7 +13,7 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env
 
 from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleLearner
-from pcbl.learning.gym import TaskEnv, gait_env, landmarks_env, register
+from pcbl.experiments.gym import TaskEnv, gait_env, landmarks_env, register
 from sim2d.landmarks import DETECTORS, MOTORS, run_trials
 
 W, STAY, E, N = 0, 1, 2, 0
@@ -87,6 +87,6 @@ def test_register_and_make():
 
 def test_missing_gymnasium_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium", None)
-    monkeypatch.delitem(sys.modules, "pcbl.learning.gym")
+    monkeypatch.delitem(sys.modules, "pcbl.experiments.gym")
     with pytest.raises(ImportError, match=r"pip install 'pcbl\[gym\]'"):
-        importlib.import_module("pcbl.learning.gym")
+        importlib.import_module("pcbl.experiments.gym")

@@ -7,13 +7,14 @@ import copy
 import numpy as np
 import pytest
 
-from pcbl import api, ast
-from pcbl.afsm import dump, lower
-from pcbl.arbiter import greedy
-from pcbl.checker import check_text
-from pcbl.learner_export import rule_lines
-from pcbl.parser import parse
-from pcbl.source import PCBLError
+from pcbl import api
+from pcbl.lang import ast
+from pcbl.compile.afsm import dump, lower
+from pcbl.runtime.arbiter import greedy
+from pcbl.lang.checker import check_text
+from pcbl.learning.export import rule_lines
+from pcbl.lang.parser import parse
+from pcbl.core.source import PCBLError
 
 CART = """robot cart
 const WHEELS = 1..2
@@ -167,7 +168,7 @@ def test_export_writes_e_bar_into_any_parameters_block(tmp_path, params):
 
 
 def test_frozen_learner_cannot_learn_again(tmp_path):
-    from pcbl.learn_command import learn as learn_command
+    from pcbl.cli.learn import learn as learn_command
 
     _, out = learn(tmp_path)
     with pytest.raises(ValueError, match="frozen"):
@@ -177,7 +178,7 @@ def test_frozen_learner_cannot_learn_again(tmp_path):
 def test_cli_learn_writes_a_program_that_runs(tmp_path, capsys):
     import json
 
-    from pcbl.cli import main
+    from pcbl.cli.commands import main
 
     src = tmp_path / "drive.pcbl"
     src.write_text(CART)
@@ -214,8 +215,8 @@ def test_learned_genghis_gait_walks_when_exported(tmp_path):
     learner's `final` window: it walks about as far as the learner did at the end
     (here it has found the tripod gait), more than half as far as tripod.pcbl, and
     falls no more than while learning (never: the safe actions of section 6.4.4)."""
-    from pcbl.learn_command import FINAL_SLICES
-    from pcbl.learn_command import learn as learn_command
+    from pcbl.cli.learn import FINAL_SLICES
+    from pcbl.cli.learn import learn as learn_command
 
     program = api.load("controllers/genghis/learned_gait.pcbl")
     out = str(tmp_path / "learned.pcbl")

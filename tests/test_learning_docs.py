@@ -32,7 +32,7 @@ def test_python_snippets_run_in_order():
     assert len(blocks) >= 6
     namespace: dict = {}
     for block in blocks:
-        if "pcbl.learning.gym" in block and importlib.util.find_spec("gymnasium") is None:
+        if "pcbl.experiments.gym" in block and importlib.util.find_spec("gymnasium") is None:
             continue                                     # the optional `gym` extra
         exec(compile(block, str(DOC), "exec"), namespace)   # noqa: S102 - our own docs
 

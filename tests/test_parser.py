@@ -7,17 +7,17 @@ from __future__ import annotations
 
 import pytest
 
-from pcbl import ast
-from pcbl import limits
-from pcbl.ast import (Assign, Behavior, Binary, Call, Conditional, ConstDecl, Connect,
+from pcbl.lang import ast
+from pcbl.core import limits
+from pcbl.lang.ast import (Assign, Behavior, Binary, Call, Conditional, ConstDecl, Connect,
                       DefDecl, Every, Field, For, ForClause, If, Include, Index, Inhibit,
                       InputDecl, Layer, Let, ListLit, Literal, Log, MapLit, MonostableDecl,
                       MotorRef, Name, OnStart, OutputDecl, PortRef, Predicate, RangeLit,
                       RegisterDecl, RobotDecl, Send, SensorRef, SetLit, SharedDecl,
                       SliceNow, StartTimer, StopTimer, TimerDecl, Trigger, TypeRef, Unary,
                       Wait, WaitUntil, Whenever)
-from pcbl.parser import keywords, parse
-from pcbl.source import PCBLError
+from pcbl.lang.parser import keywords, parse
+from pcbl.core.source import PCBLError
 
 
 def expr(text: str):

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from pcbl.astdump import dump
-from pcbl.parser import parse
-from pcbl.source import PCBLError
+from pcbl.lang.astdump import dump
+from pcbl.lang.parser import parse
+from pcbl.core.source import PCBLError
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "parse"

@@ -13,9 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import afsm, bench, checker, codegen
-from pcbl.runtime import Runtime
-from pcbl.trace import JsonlTracer, ListTracer
+from pcbl.compile import afsm
+from pcbl.experiments import benchmarks as bench
+from pcbl.lang import checker
+from pcbl.compile import codegen
+from pcbl.runtime.scheduler import Runtime
+from pcbl.runtime.trace import JsonlTracer, ListTracer
 
 GOLDEN = Path(__file__).parent / "golden" / "trace"
 UPDATE = os.environ.get("PCBL_UPDATE_GOLDEN") == "1"
@@ -189,9 +192,11 @@ HASHY = """
 
 _SCRIPT = """
 import io, sys, textwrap
-from pcbl import afsm, checker, codegen
-from pcbl.runtime import Runtime
-from pcbl.trace import JsonlTracer
+from pcbl.compile import afsm
+from pcbl.lang import checker
+from pcbl.compile import codegen
+from pcbl.runtime.scheduler import Runtime
+from pcbl.runtime.trace import JsonlTracer
 buf = io.StringIO()
 compiled = codegen.generate(afsm.lower(checker.check_text(textwrap.dedent(sys.argv[1]), "h.pcbl")))
 Runtime(compiled, tracer=JsonlTracer(buf), log=lambda line: None).run(3)
@@ -263,7 +268,7 @@ def test_native_functions_are_called_through_the_table_and_can_fault():
 
 
 def test_without_a_tracer_the_plain_step_and_router_run():
-    from pcbl.channels import Router, TracedRouter
+    from pcbl.runtime.channels import Router, TracedRouter
 
     plain = Runtime(build(SIMPLE), log=lambda line: None)
     traced = Runtime(build(SIMPLE), tracer=ListTracer(), log=lambda line: None)

@@ -1,4 +1,4 @@
-"""The scenarios of pcbl/scenarios.py (issue 3, item 7): each one passes with the
+"""The scenarios of pcbl/genghis/scenarios.py (issue 3, item 7): each one passes with the
 complete Genghis controller, each check can fail (the layers that do the work
 switched off, or the wrong controller), and the criteria read the run correctly."""
 from __future__ import annotations
@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from pcbl import api, scenarios
-from pcbl.values import Vec
+from pcbl import api
+from pcbl.genghis import scenarios
+from pcbl.core.values import Vec
 
 HERE = Path(__file__).resolve().parent.parent / "controllers" / "genghis"
 

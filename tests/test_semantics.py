@@ -11,10 +11,12 @@ import textwrap
 
 import pytest
 
-from pcbl import afsm, checker, codegen
-from pcbl.runtime import Runtime
-from pcbl.source import RuntimeFault
-from pcbl.trace import JsonlTracer, ListTracer
+from pcbl.compile import afsm
+from pcbl.lang import checker
+from pcbl.compile import codegen
+from pcbl.runtime.scheduler import Runtime
+from pcbl.core.source import RuntimeFault
+from pcbl.runtime.trace import JsonlTracer, ListTracer
 from sim2d.robot import RobotSpec, Signal
 
 

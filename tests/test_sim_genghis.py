@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pcbl.values import Vec
+from pcbl.core.values import Vec
 from sim2d import genghis, registry
 from sim2d.legs import LEFT, LEGS, RIGHT, TRIPODS, neighbours
 from sim2d.robot import Robot

@@ -1,6 +1,6 @@
 """The gait-learning experiments of section 6.4 (Figures 6.10-6.15).
 
-Every experiment runs some algorithms on the task of :mod:`sim2d.gait_learning` for
+Every experiment runs some algorithms on the task of :mod:`pcbl.genghis.gait_task` for
 ``runs`` runs of ``slices`` time slices, each run from its own random initial
 posture (the same postures for every algorithm of the experiment):
 
@@ -11,7 +11,7 @@ posture (the same postures for every algorithm of the experiment):
   (section 6.4.2: learning rate 0.5, exploration 0.1); γ is not given for it, we use
   the partial rule learner's 0.2;
 * ``tokens`` / ``tokens_no_ccn`` -- the hand-coded token gait with / without the CCN
-  adjustment (:class:`sim2d.gait_learning.TokenGait`).
+  adjustment (:class:`pcbl.genghis.gait_task.TokenGait`).
 
 The report gives, per algorithm: the reward curve averaged over the runs and smoothed
 over blocks of ``smooth`` slices (the dissertation's figures are "the smoothed
@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from . import Experiment, Progress, register
+from pcbl.experiments import Experiment, Progress, register
 
 ALGORITHMS = ("partial_rule", "no_generation", "qlearning", "tokens", "tokens_no_ccn")
 
@@ -61,10 +61,10 @@ class GaitLearningParameters:
     slices (slice 2000 of 4000)."""
     restep: bool = False
     """true: a step command lifts a leg already in the air again (it can hover); false: only
-    legs on the ground step (see sim2d.gait_learning, option restep)."""
+    legs on the ground step (see pcbl.genghis.gait_task, option restep)."""
     falls: str = "rule"
     """rule: two neighbouring legs in the air is a fall at once (rule 3.1, line 1379);
-    physics: only the simulator's centre-of-gravity test (see sim2d.gait_learning)."""
+    physics: only the simulator's centre-of-gravity test (see pcbl.genghis.gait_task)."""
 
 
 @dataclass
@@ -221,14 +221,8 @@ def _seeds(seed: int, run: int) -> tuple[int, np.random.Generator]:
 
 
 def _learner(algorithm: str, params, env, rng: np.random.Generator, epsilon: float | None = None):
-    from pcbl.learning import (
-        FeatureDetectors,
-        PartialRuleConfig,
-        PartialRuleLearner,
-        QLearner,
-        QLearningConfig,
-    )
-    from sim2d.gait_learning import safety_rules
+    from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner, QLearner, QLearningConfig
+    from pcbl.genghis.gait_task import safety_rules
 
     features = FeatureDetectors(env.detectors)
     if algorithm == "qlearning":
@@ -245,7 +239,7 @@ def _learner(algorithm: str, params, env, rng: np.random.Generator, epsilon: flo
 def _run_one(algorithm: str, params, env, env_seed: int, rng: np.random.Generator,
              epsilon: float | None = None) -> dict[str, Any]:
     """One run: the rewards and falls of every slice, rules, memory and timing."""
-    from sim2d.gait_learning import TokenGait
+    from pcbl.genghis.gait_task import TokenGait
 
     obs, info = env.reset(seed=env_seed)
     rewards = np.zeros(params.slices)
@@ -315,7 +309,7 @@ def _summarize(params, runs: list[dict[str, Any]]) -> dict[str, Any]:
 def _run(name: str, params, env_config, algorithms: list[tuple[str, str, float | None]],
          progress: Progress | None) -> dict[str, Any]:
     """Run ``algorithms`` (label, algorithm, exploration) on the task ``env_config``."""
-    from sim2d.gait_learning import OPTIMUM, GaitLearning
+    from pcbl.genghis.gait_task import OPTIMUM, GaitLearning
 
     check(params)
     params = _with_window(params)
@@ -338,7 +332,7 @@ def _run(name: str, params, env_config, algorithms: list[tuple[str, str, float |
 
 def _learning_run(name: str, actions: str):
     def run(params: PartialRuleParameters, progress: Progress | None = None) -> dict[str, Any]:
-        from sim2d.gait_learning import GaitLearningConfig
+        from pcbl.genghis.gait_task import GaitLearningConfig
 
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
                                     falls=params.falls, heading_every=getattr(params, "heading_every", 0))
@@ -349,7 +343,7 @@ def _learning_run(name: str, actions: str):
 
 def run_q_exploration(params: QExplorationParameters, progress: Progress | None = None) -> dict[str, Any]:
     """Figure 6.11: Q-learning with each exploration probability."""
-    from sim2d.gait_learning import GaitLearningConfig
+    from pcbl.genghis.gait_task import GaitLearningConfig
 
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
     return _run("q-exploration", params, GaitLearningConfig(restep=params.restep, falls=params.falls),

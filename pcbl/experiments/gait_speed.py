@@ -27,10 +27,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .. import gait
-from ..resources import controller
-from . import Experiment, Progress, register
-from .phases import ASSIGNED_BY, initial_advance, token_state
+from pcbl.genghis import gait
+from pcbl.core.resources import controller
+from pcbl.experiments import Experiment, Progress, register
+from pcbl.genghis.phases import ASSIGNED_BY, initial_advance, token_state
 
 CONTROLLERS = controller("genghis")
 
@@ -111,7 +111,7 @@ def run_one(program, terrain: str, sim_seed: int, slices: int,
     """One strategy from one posture: a fresh robot and session of ``program``."""
     from sim2d import registry
 
-    from .. import api
+    from pcbl import api
 
     # (hole_fraction shapes abrupt terrain only)
     robot = registry.create("genghis", terrain=terrain, seed=sim_seed, hole_fraction=holes)
@@ -135,7 +135,7 @@ def run_one(program, terrain: str, sim_seed: int, slices: int,
 
 def run(params: GaitSpeedParameters, progress: Progress | None = None) -> dict[str, Any]:
     """Run the experiment; a JSON-ready report (see :func:`format_report`)."""
-    from .. import api
+    from pcbl import api
 
     check(params)
     names = _strategies(params)
@@ -275,7 +275,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 3.31 (flat) or 3.32 (abrupt): speed by strategy."""
-    from ..gaitplot import plot_speed_by_strategy
+    from pcbl.genghis.gaitplot import plot_speed_by_strategy
 
     p = report["parameters"]
     speeds = {name: [run[name]["speed"] for run in report["runs"]] for name in report["summary"]}

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from . import Experiment, Progress, register
+from pcbl.experiments import Experiment, Progress, register
 
 ALGORITHMS = {"6.1": False, "6.5": True}
 """Algorithm name -> ``PartialRuleConfig.restructured``."""
@@ -80,12 +80,7 @@ def make_learner(evaluation: str, algorithm: str, seed: int, space=None, learner
     ``learner``: a subclass of PartialRuleLearner taking keyword ``options``."""
     from sim2d.landmarks import DETECTORS, MOTORS
 
-    from ..learning import (
-        ActionSpace,
-        FeatureDetectors,
-        PartialRuleConfig,
-        PartialRuleLearner,
-    )
+    from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleConfig, PartialRuleLearner
 
     config = PartialRuleConfig(evaluation=evaluation, restructured=ALGORITHMS[algorithm])
     return (learner or PartialRuleLearner)(FeatureDetectors(DETECTORS), space or ActionSpace.of(MOTORS),
@@ -164,7 +159,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.7: mean steps per trial, with the optimum dotted."""
-    from ..gaitplot import _figure, _save
+    from pcbl.genghis.gaitplot import _figure, _save
 
     p = report["parameters"]
     figure = _figure(7.0, 4.0)

@@ -42,10 +42,10 @@ from typing import Any
 
 import numpy as np
 
-from ..learning import PartialRuleLearner
-from ..learning.evaluation import Evaluation, Tree, brute_force, from_winners
-from . import Experiment, Progress, register
-from .landmarks import ALGORITHMS, make_learner
+from pcbl.learning import PartialRuleLearner
+from pcbl.learning.evaluation import Evaluation, Tree, brute_force, from_winners
+from pcbl.experiments import Experiment, Progress, register
+from pcbl.experiments.landmarks import ALGORITHMS, make_learner
 
 
 @dataclass
@@ -188,7 +188,7 @@ def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict
     """Run the experiment; a JSON-ready report (see the module docstring)."""
     from sim2d.landmarks import MOTORS
 
-    from ..learning import ActionSpace
+    from pcbl.learning import ActionSpace
 
     check(params)
     _warm_allocator()
@@ -263,7 +263,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.18: CPU time of the whole learning with each evaluator against the combinations."""
-    from ..gaitplot import _figure, _save
+    from pcbl.genghis.gaitplot import _figure, _save
 
     rows = report["rows"]
     figure = _figure(7.0, 4.0)

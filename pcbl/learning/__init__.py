@@ -17,10 +17,10 @@ One concept per module:
 * :mod:`~pcbl.learning.rewards` -- several reward signals (section 6.5.2);
 * :mod:`~pcbl.learning.persistence` -- JSON save/load with an exact round trip;
 * :mod:`~pcbl.learning.protocol` -- the ``Learner`` protocol both learners follow;
-* :mod:`~pcbl.learning.bench` -- steps/s measurements;
-* :mod:`~pcbl.learning.gym` -- Gymnasium wrappers of the tasks (optional extra ``gym``).
+* :mod:`~pcbl.experiments.learning_bench` -- steps/s measurements;
+* :mod:`~pcbl.experiments.gym` -- Gymnasium wrappers of the tasks (optional extra ``gym``).
 
-The tasks are environments in :mod:`sim2d.landmarks` and :mod:`sim2d.gait_learning`;
+The tasks are environments in :mod:`sim2d.landmarks` and :mod:`pcbl.genghis.gait_task`;
 the experiments of chapter 6 are in :mod:`pcbl.experiments`.
 
 Example (the landmark task of section 6.3, :mod:`sim2d.landmarks`)::
@@ -35,13 +35,13 @@ Example (the landmark task of section 6.3, :mod:`sim2d.landmarks`)::
 """
 from __future__ import annotations
 
-from .actions import ActionSpace, ElementaryAction, Motor
-from .features import FeatureDetectors, Literal
-from .partial_rule import PartialRuleConfig, PartialRuleLearner
-from .protocol import Learner
-from .qlearning import QLearner, QLearningConfig
-from .rewards import MultiRewardLearner
-from .rules import PartialCommand, PartialRule, PartialView
+from pcbl.learning.actions import ActionSpace, ElementaryAction, Motor
+from pcbl.learning.features import FeatureDetectors, Literal
+from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
+from pcbl.learning.protocol import Learner
+from pcbl.learning.qlearning import QLearner, QLearningConfig
+from pcbl.learning.rewards import MultiRewardLearner
+from pcbl.learning.rules import PartialCommand, PartialRule, PartialView
 
 __all__ = [
     "ActionSpace", "ElementaryAction", "Motor", "FeatureDetectors", "Literal",

@@ -32,7 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .actions import ActionSpace
+from pcbl.learning.actions import ActionSpace
 
 
 @dataclass

@@ -65,9 +65,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import confidence as eq
-from .actions import ActionSpace
-from .evaluation import (
+from pcbl.learning import confidence as eq
+from pcbl.learning.actions import ActionSpace
+from pcbl.learning.evaluation import (
     Evaluation,
     Tree,
     first_accordant,
@@ -75,8 +75,8 @@ from .evaluation import (
     rank,
     rank_prefix,
 )
-from .features import FeatureDetectors, Literal
-from .rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
+from pcbl.learning.features import FeatureDetectors, Literal
+from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
 
 @dataclass

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from .actions import ActionSpace, Motor
-from .features import FeatureDetectors
-from .partial_rule import PartialRuleConfig, PartialRuleLearner
-from .qlearning import QLearner, QLearningConfig
-from .rules import RuleTable
+from pcbl.learning.actions import ActionSpace, Motor
+from pcbl.learning.features import FeatureDetectors
+from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
+from pcbl.learning.qlearning import QLearner, QLearningConfig
+from pcbl.learning.rules import RuleTable
 
 FORMAT_PARTIAL_RULE = "pcbl.learning.partial_rule/1"
 FORMAT_QLEARNING = "pcbl.learning.qlearning/1"

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actions import ActionSpace
-from .features import FeatureDetectors
+from pcbl.learning.actions import ActionSpace
+from pcbl.learning.features import FeatureDetectors
 
 _BLOCK = 4096
 

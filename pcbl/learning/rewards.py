@@ -24,10 +24,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .actions import ActionSpace
-from .features import FeatureDetectors
-from .partial_rule import PartialRuleConfig, PartialRuleLearner
-from .rules import PartialRule
+from pcbl.learning.actions import ActionSpace
+from pcbl.learning.features import FeatureDetectors
+from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
+from pcbl.learning.rules import PartialRule
 
 
 class MultiRewardLearner:

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actions import ActionSpace, ElementaryAction
-from .features import FeatureDetectors, Literal
+from pcbl.learning.actions import ActionSpace, ElementaryAction
+from pcbl.learning.features import FeatureDetectors, Literal
 
 
 @dataclass(frozen=True)

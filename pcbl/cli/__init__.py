@@ -1,0 +1,4 @@
+"""TODO"""
+from pcbl.cli.commands import main
+
+__all__ = ["main"]

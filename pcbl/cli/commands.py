@@ -1,0 +1,688 @@
+"""The ``pcbl`` command: check, compile, run and benchmark PCBL programs, and run the
+dissertation's experiments (``pcbl experiment --list``, :mod:`pcbl.experiments`).
+
+Exit codes (PCBL.md section 6): 0 success (warnings allowed), 1 errors in the
+program (diagnostics, or a run-time fault with ``--strict``), 2 bad usage (unknown
+option, missing file, unknown simulator or simulator option), 3 an internal error of
+PCBL itself (with ``--debug`` for the traceback).  A user's mistake is never shown as
+a Python traceback unless ``--debug`` is given.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+import traceback
+from typing import Any, Sequence
+
+from pcbl.cli import learn as learn_command
+from pcbl.core.source import PCBLError, RuntimeFault
+from sim2d.robot import bool_option
+
+OK, ERRORS, USAGE, INTERNAL = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """A mistake in how ``pcbl`` was called (exit code 2)."""
+
+
+# ----------------------------------------------------------------------------
+# Arguments
+# ----------------------------------------------------------------------------
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse would sys.exit(2); we return instead
+        raise UsageError(f"{message}\n{self.format_usage().strip()}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="pcbl", description="PCBL: a behavior language for robot "
+                     "controllers. Exit codes: 0 ok, 1 program errors, 2 bad usage, "
+                     "3 internal error.")
+    parser.add_argument("--debug", action="store_true",
+                        help="show Python tracebacks (for reporting bugs in PCBL)")
+    parser.add_argument("--version", action="store_true", help="print the version")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+
+    check = sub.add_parser("check", help="parse and check programs; print diagnostics")
+    check.add_argument("files", nargs="+", metavar="FILE")
+
+    comp = sub.add_parser("compile", help="print a program's AST, machines or Python")
+    comp.add_argument("file", metavar="FILE")
+    comp.add_argument("--emit", choices=("ast", "afsm", "python"), default="afsm",
+                      help="what to print (default: afsm)")
+
+    run = sub.add_parser("run", help="run a program on a simulator")
+    run.add_argument("file", metavar="FILE")
+    run.add_argument("--sim", metavar="NAME",
+                     help="simulator (default: the program's `robot`, else none)")
+    run.add_argument("--slices", type=_count, default=None, metavar="N",
+                     help="slices to run (default 100, or the scenario's)")
+    run.add_argument("--seed", type=int, default=None, metavar="S",
+                     help="seed (default 0, or the scenario's seeds)")
+    run.add_argument("--json", action="store_true",
+                     help="print one JSON summary on stdout (log lines go to stderr)")
+    run.add_argument("--trace", metavar="OUT.jsonl", help="write one JSON object per slice")
+    run.add_argument("--strict", action="store_true",
+                     help="stop at the first run-time fault, exit code 1")
+    run.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
+                     help="simulator option (repeatable), e.g. --option length=5")
+    run.add_argument("--upto", metavar="LAYER",
+                     help="run only the layers up to LAYER (see pcbl/lang/layers.py)")
+    run.add_argument("--plot", metavar="OUT.png",
+                     help="draw the run (needs matplotlib): the gait diagram of a six-legged "
+                          "robot such as genghis, else its numeric sensors over time")
+    run.add_argument("--plot-position", metavar="OUT.png",
+                     help="draw the position (odometry) against slice with the average "
+                          "speed dashed (Figures 3.28-3.30; needs matplotlib)")
+    run.add_argument("--terrain", metavar="NAME",
+                     help="the simulator's terrain (the same as --option terrain=NAME)")
+    run.add_argument("--scenario", metavar="NAME",
+                     help="run a scenario and check it (`pcbl scenarios`); exit code 1 "
+                          "when its check fails")
+
+    bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
+                           "Genghis simulator alone, or the Genghis controller on it")
+    bench.add_argument("what", choices=("scheduler", "sim", "genghis"),
+                       help="scheduler: 51 instances vs py_trees; sim: the Genghis "
+                            "simulator alone; genghis: the full controller on it")
+    bench.add_argument("--slices", type=_count, default=None, metavar="N",
+                       help="slices per run (default: scheduler 2000, sim 20000, "
+                            "genghis 2000)")
+    bench.add_argument("--repeat", type=_count, default=None, metavar="R",
+                       help="runs, best one reported (default: scheduler 5, others 3)")
+    bench.add_argument("--terrain", default="flat", metavar="NAME",
+                       help="sim, genghis: the terrain (default flat)")
+    bench.add_argument("--controller", metavar="FILE",
+                       help="genghis: the controller (default controllers/genghis/genghis.pcbl)")
+    bench.add_argument("--json", action="store_true")
+
+    learn_command.add_parser(sub, _count)
+    _add_experiment_parser(sub)
+
+    sub.add_parser("sims", help="list the simulators and their sensors and motors")
+    sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
+    return parser
+
+
+def _add_experiment_parser(sub) -> None:
+    """``pcbl experiment NAME [options]``: one sub-command per registered experiment,
+    its options made from the experiment's parameter dataclass."""
+    import dataclasses
+
+    from pcbl import experiments
+
+    parser = sub.add_parser("experiment", help="run an experiment of the dissertation "
+                            "(`pcbl experiment --list`)")
+    parser.add_argument("--list", action="store_true", help="list the experiments")
+    names = parser.add_subparsers(dest="experiment", parser_class=_Parser, metavar="NAME")
+    for name, experiment in experiments.experiments().items():
+        one = names.add_parser(name, help=experiment.summary, description=experiment.summary)
+        docs = experiments.field_docs(experiment.parameters)
+        for field in dataclasses.fields(experiment.parameters):
+            kind = _yes_no if isinstance(field.default, bool) else type(field.default)
+            one.add_argument(experiments.option_name(field.name), dest=f"param_{field.name}",
+                             type=kind, default=field.default,
+                             metavar=field.name.upper(),
+                             help=f"{docs.get(field.name, '')} (default {field.default})")
+        one.add_argument("--json", action="store_true",
+                         help="print the report as one JSON object on stdout")
+        if experiment.plot is not None:
+            one.add_argument("--plot", metavar="OUT.png", help="draw the report (matplotlib)")
+        one.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must not be negative: {text}")
+    return value
+
+
+def _yes_no(text: str) -> bool:
+    """An experiment's bool parameter, for argparse (its ``type=bool`` would take
+    "false" for True)."""
+    try:
+        return bool_option(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def parse_option(text: str) -> tuple[str, Any]:
+    """``key=value`` -> (key, value) with numbers and true/false converted."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key:
+        raise UsageError(f"--option needs KEY=VALUE, got {text!r}")
+    lowered = raw.strip().lower()
+    if lowered in ("true", "false"):
+        return key, lowered == "true"
+    for kind in (int, float):
+        try:
+            return key, kind(raw)
+        except ValueError:
+            pass
+    return key, raw
+
+
+# ----------------------------------------------------------------------------
+# Entry point
+# ----------------------------------------------------------------------------
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``pcbl`` command with ``argv`` (default: ``sys.argv[1:]``); returns the
+    exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv                # global: accepted anywhere on the line
+    argv = [a for a in argv if a != "--debug"]
+    try:
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exit_:          # --help
+            return int(exit_.code or 0)
+        if args.version:
+            from pcbl import __version__
+            print(f"pcbl {__version__}")
+            return OK
+        if args.command is None:
+            raise UsageError("missing command; try `pcbl --help`")
+        return COMMANDS[args.command](args)
+    except UsageError as exc:
+        _debug_traceback(debug)
+        print(f"pcbl: error: {exc}", file=sys.stderr)
+        return USAGE
+    except PCBLError as exc:
+        _debug_traceback(debug)
+        print(exc.render(), file=sys.stderr)
+        return ERRORS
+    except RuntimeFault as exc:              # --strict, a fault while setting up
+        _debug_traceback(debug)
+        print(str(exc), file=sys.stderr)
+        return ERRORS
+    except KeyboardInterrupt:
+        print("pcbl: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:                  # `pcbl ... | head`: the reader has gone
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return OK
+    except Exception as exc:  # a bug in PCBL itself
+        if debug:
+            traceback.print_exc()
+        print(f"pcbl: internal error: {type(exc).__name__}: {exc} "
+              "(run with --debug for the traceback)", file=sys.stderr)
+        return INTERNAL
+
+
+def _debug_traceback(debug: bool) -> None:
+    if debug:
+        traceback.print_exc()
+
+
+def _unreadable(path: str) -> str | None:
+    """Why ``path`` cannot be a program file, or None."""
+    if not os.path.exists(path):
+        return f"cannot read {path!r}: no such file"
+    if os.path.isdir(path):
+        return f"cannot read {path!r}: it is a directory"
+    return None
+
+
+def _readable(path: str) -> str:
+    problem = _unreadable(path)
+    if problem:
+        raise UsageError(problem)
+    return path
+
+
+# ----------------------------------------------------------------------------
+# Commands
+# ----------------------------------------------------------------------------
+
+def cmd_check(args) -> int:
+    code = OK
+    for path in args.files:
+        problem = _unreadable(path)
+        if problem:
+            print(f"pcbl: error: {problem}", file=sys.stderr)
+            code = USAGE
+            continue
+        from pcbl.lang import checker
+
+        try:
+            linked = checker.check_file(path)
+        except PCBLError as exc:
+            print(exc.render(), file=sys.stderr)
+            errors = sum(d.is_error for d in exc.diagnostics)
+            print(f"{path}: {errors} error{'s' * (errors != 1)}", file=sys.stderr)
+            code = max(code, ERRORS)
+            continue
+        warnings = [d for d in linked.diagnostics if not d.is_error]
+        for d in warnings:
+            print(d.render(linked.sources), file=sys.stderr)
+        tail = f" ({len(warnings)} warning{'s' * (len(warnings) != 1)})" if warnings else ""
+        print(f"{path}: ok{tail}")
+    return code
+
+
+def cmd_compile(args) -> int:
+    path = _readable(args.file)
+    if args.emit == "ast":
+        from pcbl.lang import astdump
+        from pcbl.lang import parser
+        from pcbl.core.source import Source, Span, error
+
+        try:
+            source = Source.from_path(path)
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = "not UTF-8 text" if isinstance(exc, UnicodeDecodeError) else exc.strerror
+            raise PCBLError([error(Span(path, 1, 1), f"cannot read {path}: {reason}")]) from None
+        print(astdump.dump(parser.parse(source.text, path)))
+        return OK
+    from pcbl import api
+
+    program = api.load(path)
+    _print_warnings(program)
+    if args.emit == "afsm":
+        from pcbl.compile import afsm
+        print(afsm.dump(program.afsm))
+    else:
+        print(program.compiled.python_source)
+    return OK
+
+
+def _print_warnings(program) -> None:
+    text = program.render_warnings()
+    if text:
+        print(text, file=sys.stderr)
+
+
+def cmd_run(args) -> int:
+    from pcbl import api
+
+    path = _readable(args.file)
+    options = dict(parse_option(o) for o in args.option)
+    if args.terrain is not None:
+        options["terrain"] = args.terrain
+    if args.scenario is not None:
+        return _run_scenario(args, path, options)
+    program = api.load(path)
+    _print_warnings(program)
+    args.slices = _given(args.slices, 100)
+    args.seed = _given(args.seed, 0)
+    if args.upto is not None:
+        try:
+            program = program.upto(args.upto)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    sim = args.sim or program.robot_name or "none"
+    if program.robot_name and sim != program.robot_name:
+        print(f"pcbl: warning: {path} is written for robot '{program.robot_name}' but runs "
+              f"on '{sim}'; the sensors and motors that robot lacks will fault", file=sys.stderr)
+    out = sys.stderr if args.json else sys.stdout
+    log = lambda line: print(line, file=out)  # noqa: E731
+    trace_file = _open_output(args.trace) if args.trace else None
+    try:
+        try:
+            robot = api.make_robot(program, sim, options)
+        except (ValueError, TypeError) as exc:   # unknown simulator or option
+            raise UsageError(str(exc)) from None
+        session = api.Session(program, robot, seed=args.seed, strict=args.strict, log=log,
+                              tracer=api.JsonlTracer(trace_file) if trace_file else None)
+        plotting = bool(args.plot or args.plot_position)
+        if plotting:
+            _check_matplotlib()
+        result = _run_session(session, args.slices, record=plotting)
+    finally:
+        if trace_file:
+            trace_file.close()
+    for fault in session.faults:
+        print(session.render_fault(fault), file=sys.stderr)
+    title = f"{os.path.basename(path)} on {sim}"
+    if args.plot:
+        if _has_six_legs(result["sensors"]):
+            _plot_gait(result["sensors"], args.plot, title, result["gait_state"])
+        else:
+            _plot_sensors(result["sensors"], args.plot, title)
+    if args.plot_position:
+        _plot_position(result["sensors"], args.plot_position, title)
+    if args.json:
+        print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
+    failed = result["fault"] is not None or (args.strict and session.faults)
+    return ERRORS if failed else OK
+
+
+def _run_scenario(args, path: str, options: dict) -> int:
+    """``pcbl run FILE --scenario NAME``: the scenario's runs and their check
+    (:mod:`pcbl.genghis.scenarios`); ``--slices``, ``--seed``, ``--option`` and ``--upto``
+    override the scenario's, ``--plot`` draws the gait diagram of the first run."""
+    from pcbl import api
+    from pcbl.genghis import scenarios
+
+    unsupported = [flag for flag, given in (("--trace", args.trace),
+                                            ("--plot-position", args.plot_position))
+                   if given]
+    if unsupported:
+        raise UsageError(f"{unsupported[0]} cannot be used with --scenario")
+    try:
+        scenario = scenarios.get(args.scenario)
+    except ValueError as exc:
+        raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+    if args.sim is not None and args.sim != scenario.sim:
+        raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, not {args.sim}")
+    if args.plot:
+        _check_matplotlib()
+    program = api.load(path)
+    _print_warnings(program)
+    try:
+        report = scenarios.run(program, scenario, slices=args.slices, options=options,
+                               seeds=None if args.seed is None else (args.seed,),
+                               upto=args.upto, strict=args.strict,
+                               log=lambda line: print(line, file=sys.stderr))
+    except (ValueError, TypeError) as exc:       # an unknown layer, option or input
+        raise UsageError(str(exc)) from None
+    for run in report.runs:
+        for fault in run.session.faults:
+            print(run.session.render_fault(fault), file=sys.stderr)
+    if args.plot:
+        first = report.runs[0]
+        _plot_gait([f.sensors for f in first.frames], args.plot,
+                   f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}")
+    print(json.dumps(report.to_json(), sort_keys=True) if args.json
+          else scenarios.format_report(report))
+    return OK if report.passed else ERRORS
+
+
+def cmd_scenarios(args) -> int:
+    from pcbl.genghis import scenarios
+
+    for name, scenario in scenarios.SCENARIOS.items():
+        print(f"{name}: {scenario.summary}")
+    return OK
+
+
+def cmd_learn(args) -> int:
+    """``pcbl learn``: see :mod:`pcbl.cli.learn`."""
+    from pcbl import api
+
+    path = _readable(args.file)
+    program = api.load(path)
+    _print_warnings(program)
+    out = sys.stderr if args.json else sys.stdout
+    sim = args.sim or program.robot_name or "none"
+    options = dict(parse_option(o) for o in args.option)
+    try:
+        session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
+                                               args.out, lambda line: print(line, file=out))
+    except (ValueError, TypeError) as exc:   # no learner, unknown simulator, unwritable out
+        raise UsageError(str(exc)) from None
+    for fault in session.faults:
+        print(session.render_fault(fault), file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    else:
+        rules = ", ".join(f"{n}: {v['rules']} rules" for n, v in summary["learners"].items())
+        print(f"learned for {summary['slices']} slices ({rules}); wrote {args.out}")
+    return ERRORS if session.faults else OK
+
+
+def _open_output(path: str):
+    try:
+        return open(path, "w", encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def _run_session(session, slices: int, record: bool = False) -> dict:
+    """Run and time; with --strict the runtime raises the first fault.  With
+    ``record`` the sensor values of every slice are kept (for --plot), and the initial
+    gait state of a token-gait controller (for the gait types of its diagram)."""
+    from pcbl.genghis.phases import ASSIGNED_BY, token_state
+
+    fault, sensors = None, [session.sensors] if record else []
+    gait_state = None
+    start = time.perf_counter()
+    try:
+        if record:
+            for _ in range(slices):
+                session.step()
+                sensors.append(session.sensors)
+                if session.slice == ASSIGNED_BY:
+                    gait_state = token_state(session)
+        else:
+            session.run(slices)
+    except RuntimeFault as exc:
+        fault = exc
+    wall = time.perf_counter() - start
+    if fault is not None and not any(f is fault for f in session.faults):
+        print(session.render_fault(fault), file=sys.stderr)
+    return {"wall_s": wall, "fault": fault, "sensors": sensors, "gait_state": gait_state}
+
+
+def _check_matplotlib() -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UsageError("--plot needs matplotlib: pip install 'pcbl[plot]'") from None
+
+
+def _plot_sensors(history: list[dict], path: str, title: str) -> None:
+    """A PNG of every numeric sensor over the slices of the run."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    keys = [k for k, v in (history[0] if history else {}).items()
+            if isinstance(v, (int, float))]
+    figure = Figure(figsize=(8.0, 4.5), dpi=100)
+    FigureCanvasAgg(figure)
+    axes = figure.add_subplot()
+    for key in keys:
+        axes.plot(range(len(history)), [float(s.get(key, 0.0)) for s in history],
+                  label=key, linewidth=1)
+    axes.set_xlabel("slice")
+    axes.set_title(title if keys else f"{title}: no numeric sensors")
+    if keys:
+        axes.legend(fontsize="small", ncol=max(1, len(keys) // 8))
+    figure.tight_layout()
+    try:
+        figure.savefig(path, format="png")
+    except OSError as exc:
+        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def _has_six_legs(history: list[dict]) -> bool:
+    """Whether the sensors are those of a six-legged robot (genghis): a gait diagram."""
+    first = history[0] if history else {}
+    return all(f"leg[{leg}].{field}" in first for leg in range(1, 7)
+               for field in ("contact", "x", "z"))
+
+
+def _plot_gait(history: list[dict], path: str, title: str, state: str | None = None) -> None:
+    """The gait diagram of the run (Figures 3.24-3.26), legs read by
+    :mod:`pcbl.genghis.phases`.  With the controller's initial gait ``state``
+    the gait type (A-D) after each group of steps is written above it, as long as
+    every step the phases show is one rule 3.2 allows from that state."""
+    from pcbl.genghis import gait
+    from pcbl.genghis.phases import leg_phases
+    from pcbl.genghis.gaitplot import plot_gait_diagram
+
+    phases = leg_phases(history)
+    if not phases:
+        raise UsageError("--plot needs at least one slice")
+    if state is not None:
+        try:
+            gait.states_along(phases, state)
+        except ValueError:          # a step outside the token protocol: no types
+            state = None
+    _save_plot(plot_gait_diagram, phases, path, title=f"Gait diagram: {title}",
+               initial_state=state)
+
+
+def _plot_position(history: list[dict], path: str, title: str) -> None:
+    """Position against slice, average speed dashed (Figures 3.28-3.30): the
+    ``odometry`` sensor (genghis) or ``position`` (cart)."""
+    from pcbl.genghis.gaitplot import plot_position
+
+    key = next((k for k in ("odometry", "position") if history and k in history[0]), None)
+    if key is None:
+        raise UsageError("--plot-position needs a robot with an 'odometry' or 'position' "
+                         "sensor (genghis, cart)")
+    if len(history) < 2:
+        raise UsageError("--plot-position needs at least one slice")
+    positions = [float(record[key]) for record in history]
+    _save_plot(plot_position, positions, path, title=f"Position: {title}")
+
+
+def _save_plot(draw, data, path: str, **options) -> None:
+    try:
+        draw(data, path, **options)
+    except OSError as exc:
+        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def _summary(session, sim: str, args, result: dict) -> dict:
+    from pcbl.core.values import to_json
+
+    ran = session.slice
+    wall = result["wall_s"]
+    summary = {"sim": sim, "slices": ran, "seed": args.seed, "wall_s": round(wall, 6),
+               "slices_per_s": round(ran / wall, 1) if wall > 0 else None,
+               "faults": [f"{f.span}: {f.message}" + (f" in {f.instance}" if f.instance
+                                                       else "") for f in session.faults],
+               "stopped": sorted(session.stopped)}
+    if result["fault"] is not None and not session.faults:
+        f = result["fault"]
+        summary["faults"].append(f"{f.span}: {f.message}")
+    for key, value in session.summary().items():
+        summary.setdefault(key, to_json(value))
+    if ran and isinstance(summary.get("distance"), (int, float)):
+        summary.setdefault("speed", round(summary["distance"] / ran, 6))  # units per slice
+    return summary
+
+
+def cmd_bench(args) -> int:
+    from pcbl.experiments import benchmarks as bench
+
+    if args.what == "scheduler":
+        report = bench.scheduler(slices=_given(args.slices, 2000), repeat=_given(args.repeat, 5))
+        text = bench.format_report
+    elif args.what == "sim":
+        report = _bench_genghis(bench.simulator, args, slices=_given(args.slices, 20000))
+        text = bench.format_genghis_report
+    else:
+        controller = _readable(args.controller) if args.controller else None
+        report = _bench_genghis(bench.genghis, args, slices=_given(args.slices, 2000),
+                                controller=controller)
+        text = bench.format_genghis_report
+    print(json.dumps(report, sort_keys=True) if args.json else text(report))
+    return OK
+
+
+def _given(value: int | None, default: int) -> int:
+    return default if value is None else value
+
+
+def _bench_genghis(measure, args, **options) -> dict:
+    try:
+        return measure(repeat=_given(args.repeat, 3), terrain=args.terrain, **options)
+    except ValueError as exc:                      # unknown terrain
+        raise UsageError(str(exc)) from None
+
+
+def cmd_experiment(args) -> int:
+    import dataclasses
+
+    from pcbl import experiments
+
+    if args.list or args.experiment is None:
+        if not args.list:
+            raise UsageError("missing experiment; try `pcbl experiment --list`")
+        for name, experiment in experiments.experiments().items():
+            print(f"{name}: {experiment.summary}")
+        return OK
+    experiment = experiments.get(args.experiment)
+    values = {f.name: getattr(args, f"param_{f.name}")
+              for f in dataclasses.fields(experiment.parameters)}
+    plot_path = getattr(args, "plot", None)
+    if plot_path:
+        _check_matplotlib()
+    parameters = experiment.parameters(**values)
+    try:
+        experiment.check(parameters)
+    except ValueError as exc:                      # a parameter out of range
+        raise UsageError(str(exc)) from None
+    try:
+        report = experiment.run(parameters, progress=None if args.quiet else _progress_line())
+    finally:
+        if not args.quiet:
+            _end_progress()
+    if plot_path:
+        _save_plot(experiment.plot, report, plot_path)
+    print(json.dumps(report, sort_keys=True) if args.json else experiment.format(report))
+    return OK
+
+
+def _progress_line():
+    """A progress callback: one line rewritten in place on a terminal, else a line
+    every 10 % (and at the end) so logs stay short."""
+    tty = sys.stderr.isatty()
+    state = {"last": -1}
+
+    def show(text: str) -> None:
+        if tty:
+            print(f"\r{text}", end="", file=sys.stderr, flush=True)
+            state["last"] = 0
+            return
+        done, _, total = text.rpartition(" ")[2].partition("/")
+        try:
+            tenth = int(10 * int(done) / int(total))
+        except ValueError:
+            tenth = state["last"] + 1
+        if tenth != state["last"]:
+            state["last"] = tenth
+            print(text, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _end_progress() -> None:
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+
+
+def cmd_sims(args) -> int:
+    from sim2d import registry
+
+    for name in registry.names():
+        spec = registry.robot_spec(name)
+        print(f"{name}: {spec.doc}")
+        for kind, signals in (("sensor", spec.sensors), ("motor", spec.motors)):
+            for s in signals:
+                index = f"[{_indices(s.indices)}]" if s.indices is not None else ""
+                fieldname = f".{s.field}" if s.field else ""
+                print(f"  {kind}.{s.name}{index}{fieldname}: {s.type}  {s.doc}")
+    return OK
+
+
+def _indices(values: tuple) -> str:
+    """``1..6`` for consecutive ints, else the values separated by commas."""
+    ints = all(isinstance(v, int) and not isinstance(v, bool) for v in values)
+    if ints and values and list(values) == list(range(values[0], values[0] + len(values))):
+        return f"{values[0]}..{values[-1]}"
+    return ", ".join(map(str, values))
+
+
+COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
+            "learn": cmd_learn,
+            "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
+            "scenarios": cmd_scenarios}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

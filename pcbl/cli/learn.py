@@ -1,0 +1,77 @@
+"""``pcbl learn FILE --sim NAME --slices N --seed S --out LEARNED.pcbl`` (PCBL.md
+section 6): run a program with its learner blocks learning, then write the learned
+controller as PCBL (:mod:`pcbl.learning.export`): the learner's file with the learned
+rules, marked ``frozen``, so that ``pcbl run LEARNED.pcbl`` follows the learned policy
+(the same Action Evaluation, guesses included; :mod:`pcbl.runtime.arbiter`).
+
+:func:`learn` raises ValueError for a mistake in how it was called; ``pcbl.cli``
+turns that into a usage error."""
+from __future__ import annotations
+
+import time
+
+from pcbl.core.limits import MAX_SOURCE_BYTES
+
+FINAL_SLICES = 500
+"""The summary's ``final`` figures are those of the last this-many slices of learning:
+how the learner walked at the end, to compare with a frozen run of that length."""
+
+
+def add_parser(sub, count) -> None:
+    learn = sub.add_parser("learn", help="run a program with its learners learning and "
+                           "write the learned rules as a frozen .pcbl")
+    learn.add_argument("file", metavar="FILE")
+    learn.add_argument("--out", required=True, metavar="LEARNED.pcbl",
+                       help="where to write the learned program")
+    learn.add_argument("--sim", metavar="NAME",
+                       help="simulator (default: the program's `robot`, else none)")
+    learn.add_argument("--slices", type=count, default=1000, metavar="N",
+                       help="slices to learn for (default 1000)")
+    learn.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    learn.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
+                       help="simulator option (repeatable)")
+    learn.add_argument("--json", action="store_true",
+                       help="print one JSON summary on stdout (log lines go to stderr)")
+
+
+def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: str, log):
+    """Learn for ``slices`` slices, write ``out_path``; returns (session, summary)."""
+    from pcbl import api
+
+    specs = program.linked.learners
+    if not specs:
+        raise ValueError(f"{program.path} has no learner block to learn with")
+    frozen = [s.name for s in specs if s.frozen]
+    if frozen:
+        raise ValueError(f"learner {', '.join(frozen)} is frozen; remove `frozen` to learn again")
+    robot = api.make_robot(program, sim, options)
+    session = api.Session(program, robot, seed=seed, log=log)
+    start = time.perf_counter()
+    final = min(FINAL_SLICES, slices)
+    session.run(slices - final)
+    before = session.summary()
+    session.run(final)
+    wall = time.perf_counter() - start
+    text = session.learned_program(out_path)
+    size = len(text.encode("utf-8"))
+    if size > MAX_SOURCE_BYTES:
+        rules = sum(arb.learner.table.size for arb in session.learners.values())
+        raise ValueError(f"the learned program would be {size} bytes ({rules} rules), over the "
+                         f"{MAX_SOURCE_BYTES}-byte limit of a PCBL file; a smaller `mu` keeps "
+                         "fewer rules")
+    try:
+        with open(out_path, "w", encoding="utf-8") as f:
+            f.write(text)
+    except OSError as exc:
+        raise ValueError(f"cannot write {out_path!r}: {exc.strerror or exc}") from None
+    api.load(out_path)                        # the written program must check (else a bug)
+    learners = {name: {"rules": arb.learner.table.size, "decisions": arb.decided,
+                       "rules_created": arb.learner.rules_created,
+                       "rules_removed": arb.learner.rules_removed}
+                for name, arb in session.learners.items()}
+    after = session.summary()
+    figures = {k: after[k] for k in ("distance", "falls")}
+    summary = {"sim": sim, "slices": session.slice, "seed": seed, "out": out_path,
+               "wall_s": round(wall, 6), "learners": learners, **figures,
+               "final": {"slices": final, **{k: after[k] - before[k] for k in figures}}}
+    return session, summary

@@ -1,0 +1,426 @@
+"""The built-in function library of PCBL.
+
+One table, :data:`BUILTINS`, maps each name to a :class:`Builtin`: its arity, a
+pure Python implementation and a rule giving its result type from its argument
+types.  The checker uses the arity and the type rule, the constant evaluator and
+the generated code call ``impl`` directly, so compile-time and run-time results
+agree by construction.  Implementations are deterministic and raise plain Python
+exceptions (ZeroDivisionError, ValueError, IndexError, TypeError) on bad values;
+the runtime turns those into a RuntimeFault with a span.
+
+Rigid transforms (the dissertation's kinematic chains) are 4x4 homogeneous
+matrices in the immutable :class:`Transform`.  ``compose(A, B)`` is the matrix
+product ``A @ B``: applying it to a point applies ``B`` first, then ``A``, so a
+chain ``compose(T1, T2, ..., Tn)`` maps points of the last frame into the first,
+the way a chain of link transforms is written in robotics texts.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from pcbl.core.values import Vec, format_value
+
+NUMBERS = ("int", "float")
+
+
+class ArgTypeError(Exception):
+    """An argument type a built-in cannot take; the message is for the user."""
+
+
+# ----------------------------------------------------------------------------
+# Transforms
+# ----------------------------------------------------------------------------
+
+class Transform:
+    """An immutable 4x4 homogeneous transform, stored row-major as 16 floats."""
+
+    __slots__ = ("m",)
+
+    def __init__(self, m) -> None:
+        values = tuple(float(v) for v in m)
+        if len(values) != 16:
+            raise ValueError("a transform has 16 entries")
+        object.__setattr__(self, "m", values)
+
+    def __setattr__(self, name, value):
+        raise AttributeError("Transform is immutable")
+
+    @classmethod
+    def identity(cls) -> "Transform":
+        return cls((1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1))
+
+    def row(self, i: int) -> tuple[float, ...]:
+        return self.m[4 * i: 4 * i + 4]
+
+    def __matmul__(self, other: "Transform") -> "Transform":
+        if not isinstance(other, Transform):
+            return NotImplemented
+        a, b = self.m, other.m
+        return Transform(sum(a[4 * i + k] * b[4 * k + j] for k in range(4))
+                         for i in range(4) for j in range(4))
+
+    def apply(self, point) -> Vec:
+        """The image of a point (a vec3, or a vec2 taken with z = 0) as a vec3."""
+        if not isinstance(point, Vec):
+            raise TypeError(f"apply needs a vector point, got {_tname(point)}")
+        p = (point[0], point[1], point[2] if len(point) == 3 else 0.0, 1.0)
+        return Vec(*(sum(self.m[4 * i + k] * p[k] for k in range(4)) for i in range(3)))
+
+    def inverse(self) -> "Transform":
+        """Inverse of a rigid transform: rotation transposed, translation rotated back."""
+        r = [[self.m[4 * i + j] for j in range(3)] for i in range(3)]
+        t = [self.m[4 * i + 3] for i in range(3)]
+        rows = []
+        for i in range(3):
+            rt = [r[j][i] for j in range(3)]
+            rows += rt + [-sum(rt[j] * t[j] for j in range(3))]
+        return Transform(rows + [0, 0, 0, 1])
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Transform) and self.m == other.m
+
+    def __hash__(self) -> int:
+        return hash(self.m)
+
+    def __repr__(self) -> str:
+        rows = ("[" + ", ".join(format_value(v) for v in self.row(i)) + "]" for i in range(4))
+        return "transform(" + ", ".join(rows) + ")"
+
+
+def _translation(dx: float, dy: float, dz: float) -> Transform:
+    return Transform((1, 0, 0, dx, 0, 1, 0, dy, 0, 0, 1, dz, 0, 0, 0, 1))
+
+
+def _rotation(axis: str, angle: float) -> Transform:
+    """Right-handed rotation by ``angle`` radians about a coordinate axis."""
+    c, s = math.cos(angle), math.sin(angle)
+    if axis == "x":
+        return Transform((1, 0, 0, 0, 0, c, -s, 0, 0, s, c, 0, 0, 0, 0, 1))
+    if axis == "y":
+        return Transform((c, 0, s, 0, 0, 1, 0, 0, -s, 0, c, 0, 0, 0, 0, 1))
+    return Transform((c, -s, 0, 0, s, c, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1))
+
+
+# ----------------------------------------------------------------------------
+# Implementations (plain Python, raising plain exceptions)
+# ----------------------------------------------------------------------------
+
+def _tname(value) -> str:
+    from pcbl.core.values import type_name
+    return "transform" if isinstance(value, Transform) else type_name(value)
+
+
+def _number(value, what: str = "argument") -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{what} must be a number, got {_tname(value)}")
+    return value
+
+
+def _vector(value, what: str = "argument") -> Vec:
+    if not isinstance(value, Vec):
+        raise TypeError(f"{what} must be a vector, got {_tname(value)}")
+    return value
+
+
+def _sign(x):
+    x = _number(x)
+    s = (x > 0) - (x < 0)
+    return float(s) if isinstance(x, float) else s
+
+
+def _clamp(x, lo, hi):
+    _number(x), _number(lo), _number(hi)
+    if lo > hi:
+        raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
+    return min(max(x, lo), hi)
+
+
+def _minmax(pick):
+    def impl(*args):
+        items = tuple(args[0]) if len(args) == 1 and isinstance(args[0], (tuple, frozenset)) else args
+        if not items:
+            raise ValueError(f"{pick.__name__} of an empty list")
+        for item in items:
+            _number(item, "element")
+        return pick(items)
+    return impl
+
+
+def _sum(items):
+    items = _collection(items)
+    if not items:
+        return 0
+    total = items[0]
+    for item in items[1:]:
+        total = total + item
+    return total
+
+
+def _mean(items):
+    items = _collection(items)
+    if not items:
+        raise ValueError("mean of an empty list")
+    total = _sum(items)
+    return total / len(items)
+
+
+def _collection(items) -> tuple:
+    if isinstance(items, frozenset):
+        return tuple(sorted(items, key=repr))
+    if not isinstance(items, tuple) or isinstance(items, Vec):
+        raise TypeError(f"expected a list, got {_tname(items)}")
+    return items
+
+
+def _truth_all(items, pick):
+    items = _collection(items)
+    for item in items:
+        if not isinstance(item, bool):
+            raise TypeError(f"expected a list of bool, got an element of type {_tname(item)}")
+    return pick(items)
+
+
+def _log(x, base=None):
+    x = _number(x)
+    if x <= 0:
+        raise ValueError(f"log of a non-positive number ({format_value(x)})")
+    return math.log(x) if base is None else math.log(x, _number(base))
+
+
+def _sqrt(x):
+    x = _number(x)
+    if x < 0:
+        raise ValueError(f"sqrt of a negative number ({format_value(x)})")
+    return math.sqrt(x)
+
+
+def _round(x, digits=None):
+    x = _number(x)
+    return round(x) if digits is None else float(round(x, int(_number(digits))))
+
+
+def _int(x):
+    if isinstance(x, str):
+        return int(x.strip())
+    return int(_number(x) if not isinstance(x, bool) else x)
+
+
+def _float(x):
+    if isinstance(x, str):
+        return float(x.strip())
+    return float(_number(x) if not isinstance(x, bool) else x)
+
+
+def _str(x):
+    return x if isinstance(x, str) else format_value(x)
+
+
+def _dot(a, b):
+    a, b = _vector(a), _vector(b)
+    a._same(b)
+    return sum(x * y for x, y in zip(a, b))
+
+
+def _cross(a, b):
+    """vec3 x vec3 -> vec3; vec2 x vec2 -> the z component (a float)."""
+    a, b = _vector(a), _vector(b)
+    a._same(b)
+    if len(a) == 2:
+        return a[0] * b[1] - a[1] * b[0]
+    return Vec(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _norm(v):
+    return math.sqrt(sum(c * c for c in _vector(v)))
+
+
+def _normalize(v):
+    n = _norm(v)
+    if n == 0:
+        raise ZeroDivisionError("cannot normalize a zero vector")
+    return v / n
+
+
+def _dist(a, b):
+    return _norm(_vector(a) - _vector(b))
+
+
+def _compose(*ts):
+    result = Transform.identity()
+    for t in ts:
+        if not isinstance(t, Transform):
+            raise TypeError(f"compose takes transforms, got {_tname(t)}")
+        result = result @ t
+    return result
+
+
+def _apply(t, p):
+    if not isinstance(t, Transform):
+        raise TypeError(f"apply needs a transform first, got {_tname(t)}")
+    return t.apply(p)
+
+
+def _inverse(t):
+    if not isinstance(t, Transform):
+        raise TypeError(f"inverse takes a transform, got {_tname(t)}")
+    return t.inverse()
+
+
+def _len(c):
+    if isinstance(c, (tuple, dict, frozenset, str)):
+        return len(c)
+    raise TypeError(f"len of {_tname(c)}")
+
+
+def _math1(fn):
+    return lambda x: fn(_number(x))
+
+
+# ----------------------------------------------------------------------------
+# Result-type rules
+# ----------------------------------------------------------------------------
+
+def _require(arg_types, allowed, fname) -> None:
+    for i, t in enumerate(arg_types, 1):
+        if t != "any" and t not in allowed:
+            raise ArgTypeError(f"`{fname}` argument {i} must be {' or '.join(allowed)}, got {t}")
+
+
+def _numeric(fname, result=None):
+    """All arguments numbers; result ``result`` or int when all are int, else float."""
+    def rule(ts):
+        _require(ts, NUMBERS, fname)
+        if result:
+            return result
+        if "any" in ts:
+            return "any"
+        return "int" if all(t == "int" for t in ts) else "float"
+    return rule
+
+
+def _minmax_rule(fname):
+    def rule(ts):
+        if len(ts) == 1:
+            _require(ts, ("list", "set"), fname)
+            return "any"
+        return _numeric(fname)(ts)
+    return rule
+
+
+def _same_vectors(fname, result):
+    def rule(ts):
+        _require(ts, ("vec2", "vec3"), fname)
+        known = {t for t in ts if t != "any"}
+        if len(known) > 1:
+            raise ArgTypeError(f"`{fname}` needs two vectors of the same size, got {' and '.join(ts)}")
+        return result(known.pop() if known else "any")
+    return rule
+
+
+def _vec_rule(ts):
+    _require(ts, NUMBERS, "vec")
+    return f"vec{len(ts)}"
+
+
+def _fixed(result, *arg_allowed, fname=""):
+    def rule(ts):
+        for i, t in enumerate(ts):
+            allowed = arg_allowed[min(i, len(arg_allowed) - 1)] if arg_allowed else None
+            if allowed and t != "any" and t not in allowed:
+                raise ArgTypeError(f"`{fname}` argument {i + 1} must be {' or '.join(allowed)}, got {t}")
+        return result
+    return rule
+
+
+@dataclass(frozen=True)
+class Builtin:
+    """One built-in function: arity bounds (``max_args`` None = no limit), the pure
+    implementation, the type rule (raises ArgTypeError) and a one-line doc."""
+
+    name: str
+    min_args: int
+    max_args: int | None
+    impl: Callable
+    result_type: Callable[[list[str]], str]
+    doc: str
+
+
+def _b(name, lo, hi, impl, rule, doc) -> tuple[str, Builtin]:
+    return name, Builtin(name, lo, hi, impl, rule, doc)
+
+
+_VEC = ("vec2", "vec3")
+_COLL = ("list", "set")
+_TRANSFORMS = [
+    _b(n, 1, 1, (lambda a, ax=n[1].lower(): _rotation(ax, _number(a))) if n[0] == "R" else
+       (lambda d, ax=n[1].lower(): _translation(*(_number(d) if ax == c else 0.0 for c in "xyz"))),
+       _fixed("transform", NUMBERS, fname=n),
+       f"{'rotation by an angle in radians about' if n[0] == 'R' else 'translation along'} the {n[1].lower()} axis")
+    for n in ("Tx", "Ty", "Tz", "Rx", "Ry", "Rz")
+]
+
+BUILTINS: dict[str, Builtin] = dict([
+    _b("abs", 1, 1, lambda x: abs(_number(x)), _numeric("abs"), "absolute value"),
+    _b("min", 1, None, _minmax(min), _minmax_rule("min"), "smallest of numbers or of a list"),
+    _b("max", 1, None, _minmax(max), _minmax_rule("max"), "largest of numbers or of a list"),
+    _b("sqrt", 1, 1, _sqrt, _numeric("sqrt", "float"), "square root"),
+    _b("sin", 1, 1, _math1(math.sin), _numeric("sin", "float"), "sine (radians)"),
+    _b("cos", 1, 1, _math1(math.cos), _numeric("cos", "float"), "cosine (radians)"),
+    _b("tan", 1, 1, _math1(math.tan), _numeric("tan", "float"), "tangent (radians)"),
+    _b("atan2", 2, 2, lambda y, x: math.atan2(_number(y), _number(x)), _numeric("atan2", "float"),
+       "angle of (x, y) in radians"),
+    _b("exp", 1, 1, _math1(math.exp), _numeric("exp", "float"), "e to the power x"),
+    _b("log", 1, 2, _log, _numeric("log", "float"), "natural logarithm, or log(x, base)"),
+    _b("floor", 1, 1, _math1(math.floor), _numeric("floor", "int"), "largest int <= x"),
+    _b("ceil", 1, 1, _math1(math.ceil), _numeric("ceil", "int"), "smallest int >= x"),
+    _b("round", 1, 2, _round, lambda ts: _numeric("round", "int" if len(ts) == 1 else "float")(ts),
+       "nearest int (halves to even), or round(x, digits) as a float"),
+    _b("sign", 1, 1, _sign, _numeric("sign"), "-1, 0 or 1 (same type as x)"),
+    _b("clamp", 3, 3, _clamp, _numeric("clamp"), "clamp(x, lo, hi)"),
+    _b("pow", 2, 2, lambda a, b: math.pow(_number(a), _number(b)), _numeric("pow", "float"),
+       "a to the power b, as a float"),
+    _b("len", 1, 1, _len, _fixed("int", ("list", "map", "set", "str"), fname="len"),
+       "number of elements"),
+    _b("int", 1, 1, _int, _fixed("int", ("int", "float", "bool", "str"), fname="int"),
+       "conversion to int (truncates)"),
+    _b("float", 1, 1, _float, _fixed("float", ("int", "float", "bool", "str"), fname="float"),
+       "conversion to float"),
+    _b("str", 1, 1, _str, _fixed("str"), "the value as text (as log prints it)"),
+    _b("vec", 2, 3, lambda *c: Vec(*(_number(x) for x in c)), _vec_rule, "vec(x, y) or vec(x, y, z)"),
+    _b("dot", 2, 2, _dot, _same_vectors("dot", lambda t: "float"), "dot product"),
+    _b("cross", 2, 2, _cross,
+       _same_vectors("cross", lambda t: {"vec3": "vec3", "vec2": "float"}.get(t, "any")),
+       "cross product (of two vec2: the z component)"),
+    _b("norm", 1, 1, _norm, _fixed("float", _VEC, fname="norm"), "Euclidean length"),
+    _b("normalize", 1, 1, _normalize, _same_vectors("normalize", lambda t: t), "unit vector"),
+    _b("dist", 2, 2, _dist, _same_vectors("dist", lambda t: "float"), "distance of two points"),
+    *_TRANSFORMS,
+    _b("compose", 1, None, _compose, _fixed("transform", ("transform",), fname="compose"),
+       "compose(A, B, ...) = A @ B @ ...: B is applied first"),
+    _b("apply", 2, 2, _apply, _fixed("vec3", ("transform",), _VEC, fname="apply"),
+       "apply(T, point): the transformed point as a vec3"),
+    _b("inverse", 1, 1, _inverse, _fixed("transform", ("transform",), fname="inverse"),
+       "inverse of a rigid transform"),
+    _b("sum", 1, 1, _sum, _fixed("any", _COLL, fname="sum"), "sum of a list (0 when empty)"),
+    _b("mean", 1, 1, _mean, _fixed("float", _COLL, fname="mean"), "average of a list"),
+    _b("any", 1, 1, lambda c: _truth_all(c, any), _fixed("bool", _COLL, fname="any"),
+       "true when some element is true"),
+    _b("all", 1, 1, lambda c: _truth_all(c, all), _fixed("bool", _COLL, fname="all"),
+       "true when every element is true"),
+])
+
+
+def builtin_names() -> list[str]:
+    """All built-in function names, sorted (for 'did you mean' hints)."""
+    return sorted(BUILTINS)
+
+
+def arity_text(b: Builtin) -> str:
+    """'1 argument', '2 or 3 arguments', 'at least 1 argument' for messages."""
+    if b.max_args is None:
+        return f"at least {b.min_args} argument{'s' if b.min_args != 1 else ''}"
+    if b.min_args == b.max_args:
+        return f"{b.min_args} argument{'s' if b.min_args != 1 else ''}"
+    return f"{b.min_args} to {b.max_args} arguments"

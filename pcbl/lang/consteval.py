@@ -1,0 +1,299 @@
+"""Compile-time evaluation of constant expressions.
+
+Constants may refer to each other in any order (they are evaluated on demand, and
+a cycle is an error), to user ``def`` s and to built-ins.  Operators have Python
+semantics on PCBL values (:mod:`pcbl.core.values`), the same the generated code uses,
+so a constant means the same thing at compile time and at run time.  Lists
+become tuples, maps dicts, sets frozensets, ranges ``a..b`` tuples of ints.
+
+Problems are raised as :class:`ConstError` (with a span and a user message);
+:class:`NotConstant` says that an expression depends on something known only at
+run time, and :class:`Poisoned` that it depends on a constant already reported
+as broken (so one mistake gives one diagnostic).
+"""
+from __future__ import annotations
+
+import math
+import operator
+from typing import Any
+
+from pcbl.lang import ast
+from pcbl.core.builtins import BUILTINS, arity_text
+from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
+from pcbl.core.source import Span
+from pcbl.lang.typecheck import binary_type, unary_type, value_type
+from pcbl.core.values import Vec, format_value
+
+
+class ConstError(Exception):
+    def __init__(self, span: Span, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.span, self.message, self.hint = span, message, hint
+
+
+class NotConstant(ConstError):
+    """The expression needs ``what`` (a name, ``slice``, a sensor...), not a constant."""
+
+    def __init__(self, span: Span, what: str, name: str | None = None):
+        super().__init__(span, f"{what} is not a compile-time constant")
+        self.what, self.name = what, name
+
+
+class Poisoned(Exception):
+    """Depends on a constant whose own error was already reported."""
+
+
+_FAILED = object()
+
+_ARITH = {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
+          "%": operator.mod, "**": operator.pow}
+_COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
+            ">": operator.gt, ">=": operator.ge}
+_PY_ERRORS = (ZeroDivisionError, ValueError, IndexError, TypeError, KeyError,
+              OverflowError, AttributeError, ArithmeticError)
+
+
+class _OverBudget(Exception):
+    """limits.MAX_DEF_CALLS was reached; reported at the whole expression."""
+
+
+class ConstEnv:
+    """The constants and defs of a program, evaluated lazily and memoised."""
+
+    def __init__(self, consts: dict[str, ast.ConstDecl], defs: dict[str, ast.DefDecl]):
+        self.consts = consts
+        self.defs = defs
+        self.values: dict[str, Any] = {}
+        self.failures: dict[str, ConstError] = {}
+        """The error that made each broken constant fail (one object per root cause)."""
+        self.failed: set[str] = set()
+        self.used: set[str] = set()
+        """Constants some expression refers to (for the unused-constant warning)."""
+        self._stack: list[str] = []
+        self.def_calls = 0
+        """Def calls made by the evaluation under way (limits.MAX_DEF_CALLS)."""
+
+    def const(self, name: str, span: Span) -> Any:
+        """The value of constant ``name``, evaluating it (and what it needs) first."""
+        if name in self.values:
+            if self.values[name] is _FAILED:
+                raise Poisoned(name)
+            return self.values[name]
+        if name in self._stack:
+            chain = " -> ".join(self._stack[self._stack.index(name):] + [name])
+            raise ConstError(span, f"constant `{name}` is defined in terms of itself ({chain})")
+        self._stack.append(name)
+        try:
+            value = self.eval(self.consts[name].value)
+        except ConstError as exc:
+            self._fail(name, exc)
+            raise
+        except (Poisoned, RecursionError):
+            self._fail(name, None)
+            raise
+        finally:
+            self._stack.pop()
+        self.values[name] = value
+        return value
+
+    def mark_failed(self, name: str) -> None:
+        """Treat ``name`` as broken (its error is reported elsewhere)."""
+        self._fail(name, None)
+
+    def _fail(self, name: str, exc: ConstError | None) -> None:
+        self.values[name] = _FAILED
+        self.failed.add(name)
+        if exc is not None:
+            self.failures[name] = exc
+
+    def good_values(self) -> dict[str, Any]:
+        """The constants that evaluated, in declaration order."""
+        return {n: self.values[n] for n in self.consts if n in self.values and n not in self.failed}
+
+    def eval(self, expr: ast.Expr, bindings: dict[str, Any] | None = None) -> Any:
+        """The value of ``expr``; ``bindings`` are replication/for-clause variables."""
+        self.def_calls = 0
+        try:
+            return _Evaluator(self, dict(bindings or {}), 0).eval(expr)
+        except _OverBudget:
+            raise ConstError(expr.span, f"evaluating this makes more than {MAX_DEF_CALLS} "
+                                        "calls of defs") from None
+
+    def try_eval(self, expr: ast.Expr, bindings: dict[str, Any] | None = None):
+        """(True, value) when constant, (False, None) otherwise; never raises."""
+        try:
+            return True, self.eval(expr, bindings)
+        except (ConstError, Poisoned, RecursionError):
+            return False, None
+
+
+class _Evaluator:
+    def __init__(self, env: ConstEnv, bindings: dict[str, Any], depth: int):
+        self.env, self.bindings, self.depth = env, bindings, depth
+
+    def eval(self, e: ast.Expr) -> Any:
+        method = getattr(self, "_" + type(e).__name__, None)
+        if method is None:
+            raise NotConstant(e.span, f"`{type(e).__name__}`")
+        return method(e)
+
+    def _Literal(self, e: ast.Literal):
+        return e.value
+
+    def _Name(self, e: ast.Name):
+        if e.id in self.bindings:
+            return self.bindings[e.id]
+        if e.id in self.env.consts:
+            self.env.used.add(e.id)
+            return self.env.const(e.id, e.span)
+        raise NotConstant(e.span, f"`{e.id}`", e.id)
+
+    def _SliceNow(self, e):
+        raise NotConstant(e.span, "`slice`")
+
+    def _SensorRef(self, e):
+        raise NotConstant(e.span, f"`sensor.{e.name}`")
+
+    def _Predicate(self, e):
+        raise NotConstant(e.span, f"`{e.kind}({e.target})`")
+
+    def _Unary(self, e: ast.Unary):
+        v = self.eval(e.operand)
+        if e.op == "not":
+            return not self._bool(v, e.operand, "`not`")
+        self._check(e, *unary_type("-", value_type(v)))
+        return self._py(e, operator.neg, v)
+
+    def _Binary(self, e: ast.Binary):
+        if e.op in ("and", "or"):
+            left = self._bool(self.eval(e.left), e.left, f"`{e.op}`")
+            if left == (e.op == "or"):
+                return left
+            return self._bool(self.eval(e.right), e.right, f"`{e.op}`")
+        left, right = self.eval(e.left), self.eval(e.right)
+        self._check(e, *binary_type(e.op, value_type(left), value_type(right)))
+        if e.op in _COMPARE:
+            return self._py(e, _COMPARE[e.op], left, right)
+        if e.op == "in":
+            return self._py(e, lambda a, b: a in b, left, right)
+        if e.op == "**":
+            self._power_bound(e, left, right)
+        return self._sized(e, self._py(e, _ARITH[e.op], left, right))
+
+    def _Conditional(self, e: ast.Conditional):
+        cond = self._bool(self.eval(e.cond), e.cond, "a conditional")
+        return self.eval(e.then if cond else e.otherwise)
+
+    def _Call(self, e: ast.Call):
+        if e.func in self.env.defs:
+            return self._call_def(e, self.env.defs[e.func])
+        builtin = BUILTINS.get(e.func)
+        if builtin is None:
+            raise NotConstant(e.span, f"function `{e.func}`", e.func)
+        n = len(e.args)
+        if n < builtin.min_args or (builtin.max_args is not None and n > builtin.max_args):
+            raise ConstError(e.span, f"`{e.func}` takes {arity_text(builtin)}, got {n}")
+        args = [self.eval(a) for a in e.args]
+        return self._sized(e, self._py(e, builtin.impl, *args))
+
+    def _call_def(self, e: ast.Call, d: ast.DefDecl):
+        if len(e.args) != len(d.params):
+            raise ConstError(e.span, f"`{d.name}` takes {len(d.params)} arguments, got {len(e.args)}")
+        if self.depth >= MAX_DEF_DEPTH:
+            raise ConstError(e.span, f"calls of defs nest deeper than {MAX_DEF_DEPTH}")
+        self.env.def_calls += 1
+        if self.env.def_calls > MAX_DEF_CALLS:
+            raise _OverBudget()
+        args = dict(zip(d.params, (self.eval(a) for a in e.args)))
+        return _Evaluator(self.env, args, self.depth + 1).eval(d.body)
+
+    def _Index(self, e: ast.Index):
+        obj, key = self.eval(e.obj), self.eval(e.index)
+        if isinstance(obj, dict):
+            if not _hashable(key) or key not in obj:
+                raise ConstError(e.index.span, f"key {format_value(key)} is not in the map")
+            return obj[key]
+        if isinstance(obj, (tuple, str)) and not isinstance(obj, frozenset):
+            if isinstance(key, bool) or not isinstance(key, int):
+                raise ConstError(e.index.span, f"an index must be an int, got {value_type(key)}")
+            if not 0 <= key < len(obj):
+                raise ConstError(e.index.span,
+                                 f"index {key} is out of range (0..{len(obj) - 1}; lists are 0-based)")
+            return obj[key]
+        raise ConstError(e.span, f"cannot index a {value_type(obj)}")
+
+    def _Field(self, e: ast.Field):
+        obj = self.eval(e.obj)
+        if isinstance(obj, Vec) and e.name in ("x", "y", "z")[: len(obj)]:
+            return getattr(obj, e.name)
+        raise ConstError(e.span, f"a {value_type(obj)} has no field `{e.name}`")
+
+    def _ListLit(self, e: ast.ListLit):
+        return self._sized(e, tuple(self.eval(i) for i in e.items))
+
+    def _SetLit(self, e: ast.SetLit):
+        return self._sized(e, self._py(e, frozenset, [self.eval(i) for i in e.items]))
+
+    def _MapLit(self, e: ast.MapLit):
+        out = {}
+        for k, v in e.items:
+            key = self.eval(k)
+            if not _hashable(key):
+                raise ConstError(k.span, f"a {value_type(key)} cannot be a map key")
+            out[key] = self.eval(v)
+        return self._sized(e, out)
+
+    def _RangeLit(self, e: ast.RangeLit):
+        lo, hi = self.eval(e.lo), self.eval(e.hi)
+        for end, node in ((lo, e.lo), (hi, e.hi)):
+            if isinstance(end, bool) or not isinstance(end, int):
+                raise ConstError(node.span, f"range bounds must be ints, got {value_type(end)}")
+        if hi - lo + 1 > MAX_COLLECTION:
+            raise ConstError(e.span, f"range {lo}..{hi} has more than {MAX_COLLECTION} elements")
+        return tuple(range(lo, hi + 1))
+
+    # -- helpers --------------------------------------------------------------
+
+    def _bool(self, v, node, where: str) -> bool:
+        if not isinstance(v, bool):
+            raise ConstError(node.span, f"{where} needs a bool, got {value_type(v)}")
+        return v
+
+    def _check(self, e, _type: str, problem: str | None) -> None:
+        if problem:
+            raise ConstError(e.span, problem)
+
+    def _power_bound(self, e, base, exp) -> None:
+        """Refuse integer powers with absurdly many digits (they would hang)."""
+        if isinstance(base, int) and isinstance(exp, int) and abs(base) > 1 and exp > 0:
+            if exp * math.log2(abs(base)) > 100_000:
+                raise ConstError(e.span, "the result of `**` is too large")
+
+    def _sized(self, e, value):
+        if isinstance(value, (tuple, dict, frozenset, str)) and not isinstance(value, Vec):
+            if len(value) > MAX_COLLECTION:
+                raise ConstError(e.span, f"a constant collection may hold at most {MAX_COLLECTION} elements")
+        return value
+
+    def _py(self, e, fn, *args):
+        try:
+            return fn(*args)
+        except _PY_ERRORS as exc:
+            raise ConstError(e.span, _explain(exc)) from None
+
+
+def _hashable(v) -> bool:
+    try:
+        hash(v)
+    except TypeError:
+        return False
+    return True
+
+
+def _explain(exc: Exception) -> str:
+    if isinstance(exc, ZeroDivisionError):
+        return "division by zero" if "normalize" not in str(exc) else str(exc)
+    text = str(exc)
+    if "unsupported operand" in text or "not supported between" in text:
+        return "these operand types do not go together: " + text.split(":", 1)[-1].strip()
+    return text or type(exc).__name__

@@ -1,0 +1,349 @@
+"""Message delivery: channel tables, priorities, suppression, inhibition, combine.
+
+PCBL.md section 3, step 2: messages sent during slice t-1 are delivered in slice t.  At
+each input only the messages of the highest-priority connections present survive;
+several survivors are merged by the input's combine mode (``last``: the connection
+declared last wins).  A ``suppress for N`` connection that delivers in slice s blocks
+lower-priority connections to that input in s .. s+N-1, even while it is silent.
+``inhibit X by Y for N`` drops every message X sends in s .. s+N-1 for each slice s in
+which Y sent.  Step 4: motor connections are arbitrated the same way, in the slice of
+the send.
+
+Delivery is event driven: only outputs that sent are looked at.  An input fed by one
+connection only (the common case) is written directly; the others collect their
+arrivals and are arbitrated.  :class:`TracedRouter` does the same work and also
+records every message for the trace; the runtime picks one of the two once.
+"""
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass, field
+from functools import reduce
+
+from pcbl.lang.model import InputEnd
+from pcbl.runtime.trace import trace_value
+
+#: Marks an empty slot of the send buffer.
+NOTHING = object()
+
+NEVER = -(1 << 60)
+"""Slice number of "long ago" for suppression and inhibition clocks."""
+
+
+def _sum(values):
+    return reduce(operator.add, values)
+
+
+#: Combine modes of PCBL.md section 3 over survivors in declaration order.
+COMBINE = {
+    "last": lambda values: values[-1],
+    "sum": _sum,
+    "min": min,
+    "max": max,
+    "any": lambda values: any(values),
+    "all": lambda values: all(values),
+}
+
+
+@dataclass(eq=False)
+class Link:
+    """One channel as the router sees it."""
+
+    number: int
+    table: int
+    priority: int
+    suppress: int
+    source: str
+    """``Inst.output`` (for traces)."""
+    blockers: tuple = ()
+    """Suppressing links of the same table with a higher priority."""
+    delivered: int = NEVER
+    """Last slice this link delivered (suppression clock)."""
+    owner: "Table | None" = None
+    arrivals: list | None = None
+    """The owner table's arrivals of this slice (shared by its links)."""
+
+
+@dataclass(eq=False)
+class Table:
+    """One input (``state`` list and slots) or motor (``key``)."""
+
+    index: int
+    target: str
+    combine: str
+    links: tuple
+    state: list | None = None
+    value_slot: int = -1
+    stamp_slot: int = -1
+    key: str | None = None
+    arrivals: list = field(default_factory=list)
+    """Messages arrived in this slice, collected before arbitration."""
+
+
+class Router:
+    """Routes the messages of one slice to inputs (next slice) and motors (this slice)."""
+
+    def __init__(self, compiled, states: list[list]):
+        self.tables: list[Table] = []
+        self.by_input: dict[tuple[str, str], Table] = {}
+        n = len(compiled.outputs)
+        out_index = {o: k for k, o in enumerate(compiled.outputs)}
+        layouts = {lay.name: (lay, states[i]) for i, lay in enumerate(compiled.layouts)}
+        self.fast = [[] for _ in range(n)]
+        self.slow = [[] for _ in range(n)]
+        self.motor = [[] for _ in range(n)]
+        for t in compiled.afsm.tables:
+            self._add_table(t, layouts, out_index)
+        self.fast = [tuple(x) for x in self.fast]
+        self.slow = [tuple(x) for x in self.slow]
+        self.motor = [tuple(x) for x in self.motor]
+        self.has_motors = any(self.motor)
+        self.inhibited_by: list = [None] * n
+        self.inhibitor = [False] * n
+        for inh in compiled.afsm.inhibitions:
+            x = out_index[(inh.instance, inh.output)]
+            y = out_index[(inh.by_instance, inh.by_output)]
+            self.inhibited_by[x] = (self.inhibited_by[x] or ()) + ((y, inh.duration),)
+            self.inhibitor[y] = True
+        self.any_inhibition = any(self.inhibitor)
+        self.last_sent = [NEVER] * n
+
+    def _add_table(self, t, layouts, out_index) -> None:
+        table = Table(len(self.tables), t.target, t.combine, ())
+        if isinstance(t.end, InputEnd):
+            lay, state = layouts[t.end.instance]
+            table.state = state
+            table.value_slot, table.stamp_slot = lay.inputs[t.end.port]
+            self.by_input[(t.end.instance, t.end.port)] = table
+        else:
+            table.key = t.end.key
+        links = [Link(c.number, table.index, c.priority, c.suppress, f"{c.source}.{c.output}")
+                 for c in t.channels]
+        for link in links:
+            link.blockers = tuple(b for b in links if b.suppress and b.priority > link.priority)
+        table.links = tuple(links)
+        for link in links:
+            link.owner, link.arrivals = table, table.arrivals
+        self.tables.append(table)
+        for c, link in zip(t.channels, links):
+            k = out_index[(c.source, c.output)]
+            if table.key is not None:
+                self.motor[k].append(link)
+            elif len(links) == 1:
+                self.fast[k].append((table.state, table.value_slot, table.stamp_slot))
+            else:
+                self.slow[k].append(link)
+
+    # -- end of slice t ------------------------------------------------------
+    def collect(self, sent: list, values: list, t: int) -> list:
+        """The messages of slice t: ``(output, value)`` once per output that sent (the
+        last value sent wins), inhibited ones dropped.  Empties the send buffer."""
+        msgs = _take_sends(sent, values)
+        if self.any_inhibition:
+            msgs = self._inhibit(msgs, t)
+        return msgs
+
+    def _inhibit(self, msgs: list, t: int) -> list:
+        """Drops the messages of slice t whose output is inhibited: Y sent in some
+        slice s with t - N < s <= t (Y's sends of t itself included)."""
+        last, inhibitor, by = self.last_sent, self.inhibitor, self.inhibited_by
+        for k, _ in msgs:
+            if inhibitor[k]:
+                last[k] = t
+        kept = []
+        for m in msgs:
+            rules = by[m[0]]
+            if rules is not None:
+                for y, duration in rules:
+                    if t - last[y] < duration:
+                        break
+                else:
+                    kept.append(m)
+            else:
+                kept.append(m)
+        return kept
+
+    def motors(self, msgs: list, t: int) -> dict:
+        """The motor commands of slice t (PCBL.md section 3, step 4)."""
+        motor, touched = self.motor, []
+        for k, v in msgs:
+            for link in motor[k]:
+                arrived = link.arrivals
+                if not arrived:
+                    touched.append(link.owner)
+                arrived.append((link, v))
+        commands = {}
+        for table in sorted(touched, key=_table_index):
+            value = self._settle(table, t)
+            if value is not NOTHING:
+                commands[table.key] = value
+        return commands
+
+    # -- start of slice t ----------------------------------------------------
+    def deliver(self, msgs: list, injects: list, t: int) -> None:
+        """Deliver the messages of slice t-1 and the injections, in slice t."""
+        fast, slow = self.fast, self.slow
+        touched = None
+        for k, v in msgs:
+            for state, vs, rs in fast[k]:
+                state[vs] = v
+                state[rs] = t
+            for link in slow[k]:
+                arrived = link.arrivals
+                if not arrived:
+                    if touched is None:
+                        touched = []
+                    touched.append(link.owner)
+                arrived.append((link, v))
+        if touched:
+            if injects:  # an injection outranks every wire: those arrivals lose
+                for table, _ in injects:
+                    table.arrivals.clear()
+            for table in touched:
+                if not table.arrivals:
+                    continue
+                value = self._settle(table, t)
+                if value is not NOTHING:
+                    table.state[table.value_slot] = value
+                    table.state[table.stamp_slot] = t
+        for table, value in injects:
+            table.state[table.value_slot] = value
+            table.state[table.stamp_slot] = t
+        injects.clear()
+
+    @staticmethod
+    def _settle(table: "Table", t: int):
+        """The value delivered to ``table`` in slice t from the arrivals collected in
+        it (then cleared); a lone, unblockable arrival skips arbitration."""
+        arrived = table.arrivals
+        if len(arrived) == 1:
+            link, value = arrived[0]
+            for b in link.blockers:
+                if b.delivered + b.suppress > t:
+                    value = NOTHING
+                    break
+            else:
+                if link.suppress:
+                    link.delivered = t
+        else:
+            value = arbitrate(table, arrived, t)[0]
+        arrived.clear()
+        return value
+
+
+def _table_index(table: "Table") -> int:
+    return table.index
+
+
+def arbitrate(table: Table, arrived: list, t: int):
+    """(merged value or NOTHING, surviving links) of the messages arriving at one
+    input or motor in slice t; updates the suppression clocks of surviving links."""
+    open_ = [(link, v) for link, v in arrived
+             if not any(b.delivered + b.suppress > t for b in link.blockers)]
+    if not open_:
+        return NOTHING, ()
+    top = max(link.priority for link, _ in open_)
+    survivors = sorted(((link, v) for link, v in open_ if link.priority == top),
+                       key=lambda lv: lv[0].number)
+    for link, _ in survivors:
+        if link.suppress:
+            link.delivered = t
+    if len(survivors) == 1:
+        return survivors[0][1], (survivors[0][0],)
+    value = COMBINE[table.combine]([v for _, v in survivors])
+    return value, tuple(link for link, _ in survivors)
+
+
+def _take_sends(sent: list, values: list) -> list:
+    """``(output, value)`` once per output that sent this slice; empties the buffers."""
+    msgs = []
+    for k in sent:
+        v = values[k]
+        if v is not NOTHING:
+            values[k] = NOTHING
+            msgs.append((k, v))
+    sent.clear()
+    return msgs
+
+
+class TracedRouter(Router):
+    """A :class:`Router` that also lists every message for the trace record:
+    arrivals at inputs (with ``won`` false for those that lost arbitration, were
+    suppressed, inhibited or overridden by an injection) and motor messages."""
+
+    def __init__(self, compiled, states):
+        super().__init__(compiled, states)
+        # Route every input through arbitration so each message can be recorded.
+        solo = {(id(tb.state), tb.value_slot): tb.links[0] for tb in self.tables
+                if tb.state is not None and len(tb.links) == 1}
+        for k, outs in enumerate(self.fast):
+            self.slow[k] = tuple(solo[(id(s), vs)] for s, vs, _ in outs) + self.slow[k]
+            self.fast[k] = ()
+        self.dropped: list = []
+        self.carried: list = []
+        self.entries: list = []
+
+    def collect(self, sent, values, t):
+        msgs = _take_sends(sent, values)
+        if self.any_inhibition:
+            kept = self._inhibit(msgs, t)
+            self.dropped = [m for m in msgs if m not in kept]
+        else:
+            kept, self.dropped = msgs, []
+        self.carried = self.dropped  # recorded as lost arrivals next slice
+        return kept
+
+    def deliver(self, msgs, injects, t):
+        arrivals: dict[int, list] = {}
+        for k, v in msgs:
+            for link in self.slow[k]:
+                arrivals.setdefault(link.table, []).append((link, v))
+        injected = {table.index: value for table, value in injects}
+        for index in sorted(set(arrivals) | set(injected)):
+            table, arrived = self.tables[index], arrivals.get(index, [])
+            if index in injected:
+                value, won = injected[index], ()
+                self._note(table, "inject", None, value, True, -1)
+            else:
+                value, won = arbitrate(table, arrived, t)
+            for link, v in arrived:
+                self._note(table, link.source, link.priority, v, link in won, link.number)
+            if value is not NOTHING:
+                table.state[table.value_slot] = value
+                table.state[table.stamp_slot] = t
+        for k, v in self.carried:
+            for link in self.slow[k]:
+                self._note(self.tables[link.table], link.source, link.priority, v, False,
+                           link.number)
+        injects.clear()
+
+    def motors(self, msgs, t):
+        arrivals: dict[int, list] = {}
+        for k, v in msgs:
+            for link in self.motor[k]:
+                arrivals.setdefault(link.table, []).append((link, v))
+        for k, v in self.dropped:
+            for link in self.motor[k]:
+                self._note(self.tables[link.table], link.source, link.priority, v, False,
+                           link.number)
+        commands = {}
+        for index in sorted(arrivals):
+            table = self.tables[index]
+            value, won = arbitrate(table, arrivals[index], t)
+            for link, v in arrivals[index]:
+                self._note(table, link.source, link.priority, v, link in won, link.number)
+            if value is not NOTHING:
+                commands[table.key] = value
+        return commands
+
+    def _note(self, table, source, priority, value, won, number) -> None:
+
+        self.entries.append(((table.index, number), {
+            "from": source, "to": table.target, "priority": priority, "won": won,
+            "value": trace_value(value)}))
+
+    def take_entries(self) -> list:
+        """The recorded messages of the slice, sorted by target then declaration."""
+        out = [e for _, e in sorted(self.entries, key=lambda x: x[0])]
+        self.entries = []
+        return out

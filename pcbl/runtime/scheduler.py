@@ -1,0 +1,290 @@
+"""The runtime: a cooperative scheduler running a compiled program slice by slice.
+
+One slice ``t`` (PCBL.md section 3, normative):
+
+1. ``sensors`` holds the robot's values for t;
+2. the messages of slice t-1 (and injections) are delivered (:mod:`pcbl.runtime.channels`);
+3. every running instance's generated ``run(t, sensors)`` runs once, in declaration
+   order; its sends and shared-register writes go to buffers;
+4. shared writes are committed (the later instance in declaration order wins), the
+   messages of slice t are collected, the motor ones arbitrated into the commands of
+   slice t, and ``robot.step(commands)`` gives the sensors of t+1.
+
+A fault (any exception raised by a rule) stops only its instance: the generated
+line in the traceback's innermost frame of ``run`` is mapped back to the ``.pcbl``
+statement (:attr:`pcbl.compile.codegen.CompiledProgram.spans`), so locating faults costs
+nothing while nothing fails.  Tracing is chosen once, at construction: without a
+tracer the plain step and :class:`~pcbl.runtime.channels.Router` run, with one the traced
+step and :class:`~pcbl.runtime.channels.TracedRouter`.
+
+Decisions where PCBL.md leaves room (documented for users in the trace and API docs):
+
+- an input of type ``any`` with no default starts as None; other types start at
+  false, 0, 0.0, vec(0, 0), vec(0, 0, 0), "", [], {}, the empty set, the identity;
+- an output that sends several times in one slice sends one message: the last value;
+- two instances writing one shared register in a slice: the later instance in
+  declaration order wins (its write is buffered last);
+- a ``suppress for N`` wire "delivers" when its message survives arbitration; it
+  blocks wires of strictly lower priority; ``sum`` adds survivors in wire order;
+- ``on start`` machines come first in their behavior in every slice (also when they
+  resume after a wait); motor tables combine ``last``;
+- an injection counts as a wire above all priorities (several in one slice: the last
+  wins) and never starts a suppression;
+- a fault stops its instance at the failing statement: what it did earlier in that
+  slice stands (register writes, sends already made are delivered).
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from pcbl.runtime.channels import NOTHING, Router, TracedRouter
+from pcbl.compile.codegen import CompiledProgram
+from pcbl.core.source import NO_SPAN, RuntimeFault
+from pcbl.runtime.trace import trace_value
+from pcbl.core.values import ValueTooLarge, format_value
+
+
+def explain(exc: BaseException) -> str:
+    """A user's message for a Python exception raised by generated code."""
+    if isinstance(exc, ZeroDivisionError):
+        return "division by zero"
+    if isinstance(exc, KeyError):
+        return f"no entry {exc.args[0]!r}" if exc.args else "no such entry"
+    if isinstance(exc, IndexError):
+        return "index out of range"
+    if isinstance(exc, ValueTooLarge):
+        return str(exc)
+    if isinstance(exc, OverflowError):
+        return "number too large"
+    if isinstance(exc, RecursionError):
+        return "recursion too deep"
+    return str(exc) or type(exc).__name__
+
+
+class Runtime:
+    """Runs a :class:`~pcbl.compile.codegen.CompiledProgram` on a robot (or on none)."""
+
+    def __init__(self, compiled: CompiledProgram, robot=None, *, seed: int = 0,
+                 strict: bool = False, tracer=None, log: Callable[[str], None] | None = None):
+        self.compiled = compiled
+        self.robot = robot
+        self.seed = seed
+        self.strict = strict
+        self.tracer = tracer
+        self._out = log if log is not None else print
+        self._sink = self._out
+        self.faults: list[RuntimeFault] = []
+        self.stopped: set[str] = set()
+        self.commands: dict[str, Any] = {}
+        self._t = 0
+        self._names = [lay.name for lay in compiled.layouts]
+        self._index = {name: i for i, name in enumerate(self._names)}
+        self._logs: list[str] = []
+        self._slice_faults: list[dict] = []
+        if tracer is not None:
+            self._sink = self._traced_log
+        self._setup_buffers()
+        self._setup_instances()
+        self._router = (TracedRouter if tracer is not None else Router)(compiled, self._states)
+        self._inbox: list = []
+        self._injects: list = []
+        self.sensors: dict[str, Any] = robot.reset(seed) if robot is not None else {}
+        if tracer is not None:
+            self._last_regs = self._register_values()
+            self._last_shared = list(self._shared)
+            self.step = self._step_traced
+        else:
+            self.step = self._step_fast
+
+    # -- construction --------------------------------------------------------
+    def _setup_buffers(self) -> None:
+        self._values = [NOTHING] * len(self.compiled.outputs)
+        self._sent: list[int] = []
+        linked = self.compiled.afsm.linked
+        self._shared = [linked.shared[name] for name in self.compiled.shared]
+        self._shared_next = list(self._shared)
+        self._shared_written: list[int] = []
+
+    def _setup_arbiters(self) -> dict:
+        """One :class:`pcbl.runtime.arbiter.Arbiter` per learner block, each with its own
+        generator stream spawned from the seed (PCBL.md section 5)."""
+        specs = [s for s in self.compiled.afsm.linked.learners if s.name in self._index]
+        if not specs:
+            return {}
+        import numpy as np
+
+        from pcbl.runtime.arbiter import Arbiter
+
+        streams = np.random.default_rng(self.seed).spawn(len(specs))
+        return {s.name: Arbiter(s, rng) for s, rng in zip(specs, streams)}
+
+    def _setup_instances(self) -> None:
+        ns = self.compiled.namespace
+        self._states: list[list] = []
+        self.arbiters = self._setup_arbiters()
+        runs = []
+        init_faults = []
+        for i, name in enumerate(self._names):
+            try:
+                state = ns[f"_init_{i}"]()
+            except Exception as exc:  # an initial value that cannot be computed
+                state = [None] * self.compiled.layouts[i].size
+                init_faults.append((i, exc))
+            self._states.append(state)
+            extra = (self.arbiters[name],) if name in self.arbiters else ()
+            runs.append(ns[f"_make_{i}"](state, self._values, self._sent.append,
+                                         self._shared, self._shared_next,
+                                         self._shared_written.append, self._log, *extra))
+        self._all_runs = tuple(runs)
+        self._run_index = {id(r): i for i, r in enumerate(runs)}
+        self._runs = self._all_runs
+        for i, exc in init_faults:
+            self._fault(i, exc, 0)
+
+    # -- the slice -----------------------------------------------------------
+    def step(self) -> None:
+        """Run one slice (replaced at construction by the plain or the traced step)."""
+        raise AssertionError("replaced in __init__")
+
+    @property
+    def slice(self) -> int:
+        """The number of the next slice to run."""
+        return self._t
+
+    def _step_fast(self) -> None:
+        t = self._t
+        if self._inbox or self._injects:
+            self._router.deliver(self._inbox, self._injects, t)
+        self._run_instances(t)
+        self._end_slice(t)
+
+    def _run_instances(self, t: int) -> None:
+        """Every instance once (PCBL.md section 3, step 3); a fault stops only its own."""
+        sensors = self.sensors
+        for run in self._runs:
+            try:
+                run(t, sensors)
+            except Exception as exc:
+                self._fault(self._run_index[id(run)], exc, t)
+
+    def _end_slice(self, t: int) -> None:
+        if self._shared_written:
+            self._commit_shared()
+        if self._sent:
+            msgs = self._router.collect(self._sent, self._values, t)
+            self.commands = self._router.motors(msgs, t) if self._router.has_motors else {}
+            self._inbox = msgs
+        else:
+            self._inbox = []
+            self.commands = {}
+        if self.robot is not None:
+            self.sensors = self.robot.step(self.commands)
+        self._t = t + 1
+
+    def _commit_shared(self) -> None:
+        shared, nxt = self._shared, self._shared_next
+        for k in self._shared_written:
+            shared[k] = nxt[k]
+        self._shared_written.clear()
+
+    def run(self, slices: int) -> None:
+        """Run ``slices`` slices."""
+        step = self.step
+        for _ in range(slices):
+            step()
+
+    # -- the traced slice ----------------------------------------------------
+    def _step_traced(self) -> None:
+        t = self._t
+        self._router.deliver(self._inbox, self._injects, t)
+        self._run_instances(t)
+        if not self._sent:
+            self._router.collect(self._sent, self._values, t)
+        self._end_slice(t)
+        self.tracer.on_slice(self._record(t))
+
+    def _record(self, t: int) -> dict:
+        regs = self._register_values()
+        changed = {k: trace_value(v) for k, v in regs.items()
+                   if not _same(v, self._last_regs.get(k, NOTHING))}
+        self._last_regs = regs
+        shared = {name: trace_value(self._shared[k]) for k, name in enumerate(self.compiled.shared)
+                  if not _same(self._shared[k], self._last_shared[k])}
+        self._last_shared = list(self._shared)
+        record = {"slice": t, "delivered": self._router.take_entries(), "registers": changed,
+                  "shared": shared, "logs": self._logs, "faults": self._slice_faults}
+        self._logs, self._slice_faults = [], []
+        return record
+
+    def _register_values(self) -> dict:
+        out = {}
+        for lay, state in zip(self.compiled.layouts, self._states):
+            for name, slot in lay.registers.items():
+                out[f"{lay.name}.{name}"] = state[slot]
+        return out
+
+    def _traced_log(self, line: str) -> None:
+        self._logs.append(line)
+        self._out(line)
+
+    # -- log and faults ------------------------------------------------------
+    def _log(self, t: int, instance: str, *values) -> None:
+        self._sink(f"t={t} {instance}: " + " ".join(format_value(v) for v in values))
+
+    def _fault(self, i: int, exc: Exception, t: int) -> None:
+        name = self._names[i]
+        fault = RuntimeFault(self._locate(exc), explain(exc), name)
+        self.faults.append(fault)
+        self.stopped.add(name)
+        self._runs = tuple(r for r in self._runs if self._run_index[id(r)] != i)
+        if self.strict:
+            raise fault from exc
+        self._sink(f"t={t} {name}: runtime error at {fault.span}: {fault.message}; "
+                   "behavior stopped")
+        if self.tracer is not None:
+            self._slice_faults.append({"instance": name, "at": str(fault.span),
+                                       "message": fault.message})
+
+    def _locate(self, exc: BaseException):
+        """The span of the PCBL statement whose generated line raised ``exc``: the
+        innermost frame of an instance's ``run`` (or initialiser) in the generated module."""
+        filename, span = self.compiled.filename, NO_SPAN
+        tb = exc.__traceback__
+        while tb is not None:
+            code = tb.tb_frame.f_code
+            if code.co_filename == filename and not code.co_name.startswith("_f_"):
+                span = self.compiled.spans.get(tb.tb_lineno, span)
+            tb = tb.tb_next
+        return span
+
+    # -- looking inside --------------------------------------------------------
+    def _layout(self, instance: str):
+        i = self._index[instance]
+        return self.compiled.layouts[i], self._states[i]
+
+    def register(self, instance: str, name: str) -> Any:
+        lay, state = self._layout(instance)
+        return state[lay.registers[name]]
+
+    def set_register(self, instance: str, name: str, value: Any) -> None:
+        lay, state = self._layout(instance)
+        state[lay.registers[name]] = value
+
+    def shared(self, name: str) -> Any:
+        return self._shared[self.compiled.shared.index(name)]
+
+    def input(self, instance: str, port: str) -> Any:
+        """The current value of an input: the last delivered, or its default."""
+        lay, state = self._layout(instance)
+        return state[lay.inputs[port][0]]
+
+    def inject(self, instance: str, input: str, value: Any) -> None:
+        """Deliver ``value`` to an input in the next slice, above all priorities."""
+        table = self._router.by_input.get((instance, input))
+        if table is None:
+            raise KeyError(f"{instance} has no input {input!r}")
+        self._injects.append((table, value))
+
+
+def _same(a, b) -> bool:
+    return type(a) is type(b) and (a is b or a == b)
