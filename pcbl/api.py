@@ -107,7 +107,8 @@ class Program:
 
     @property
     def layers(self) -> list[str]:
-        """Layer names in declaration order."""
+        """Layer names, bottom first, in include/declaration order (a layer that spans
+        files once, where it first appears)."""
         return list(self.linked.layers)
 
     def upto(self, layer: str) -> "Program":
@@ -118,7 +119,7 @@ class Program:
         from pcbl.lang import layers
 
         try:
-            return layers.upto(self, layer)
+            return _compile(layers.upto(self.linked, layer))
         except PCBLError as exc:
             problem = exc.diagnostics[0]
             hint = f" ({problem.hint})" if problem.hint else ""

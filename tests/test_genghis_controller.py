@@ -34,7 +34,7 @@ def program(name: str) -> api.Program:
 def run(name: str, slices: int, seed: int = 0, upto: str | None = None, **options):
     p = program(name)
     if upto is not None:
-        p = layers.upto(p, upto)
+        p = p.upto(upto)
     session = p.bind(seed=seed, log=None, **options)
     session.run(slices)
     return session
@@ -198,7 +198,7 @@ def test_upto_legs_stands_still():
     start = program("genghis.pcbl").bind(seed=2, log=None).sensors
     assert s.summary()["distance"] == 0.0 and s.summary()["falls"] == 0
     assert all(s.sensors[f"leg[{l}].x"] == start[f"leg[{l}].x"] for l in gait.LEGS)
-    assert sorted(i.split("[")[0] for i in layers.upto(program("genghis.pcbl"), "legs").instances) \
+    assert sorted(i.split("[")[0] for i in program("genghis.pcbl").upto("legs").instances) \
         == ["LegPosition"] * 6
 
 
@@ -250,15 +250,15 @@ def test_upto_gait_and_above_walk(layer):
 
 def test_upto_an_unknown_layer_names_the_layers():
     with pytest.raises(PCBLError) as info:
-        layers.upto(program("genghis.pcbl"), "gaits")
+        layers.upto(program("genghis.pcbl").linked, "gaits")
     text = info.value.render()
     assert "unknown layer `gaits`" in text and "`gait`" in text and "`path`" in text
 
 
 def test_upto_drops_a_top_level_switch_of_a_dropped_layer():
-    cut = layers.upto(program("tokens_no_ccn.pcbl"), "terrain")
+    cut = program("tokens_no_ccn.pcbl").upto("terrain")
     assert "NoCCNAdjustment" not in cut.instances and "TokenAssignment" not in cut.instances
-    assert "NoCCNAdjustment" in layers.upto(program("tokens_no_ccn.pcbl"), "gait").instances
+    assert "NoCCNAdjustment" in program("tokens_no_ccn.pcbl").upto("gait").instances
     assert layers.upto(program("genghis.pcbl").linked, "posture").layers == (
         "legs", "posture2dof", "posture")
 

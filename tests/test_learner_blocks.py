@@ -12,6 +12,7 @@ from pcbl.lang import ast
 from pcbl.compile.afsm import dump, lower
 from pcbl.runtime.arbiter import greedy
 from pcbl.lang.checker import check_text
+from pcbl.learning import blocks
 from pcbl.learning.export import rule_lines
 from pcbl.lang.parser import parse
 from pcbl.core.source import PCBLError
@@ -106,7 +107,7 @@ def test_export_import_round_trip_is_exact(tmp_path):
     learner = session.learners["Drive"].learner
     (spec,) = api.load(str(out)).linked.learners
     assert spec.frozen
-    assert [r.rule() for r in spec.rules] == learner.rules()     # q, e, i bit for bit
+    assert blocks.partial_rules(spec) == learner.rules()     # q, e, i bit for bit
 
 
 def test_frozen_run_makes_the_learners_action_evaluation(tmp_path):
@@ -195,7 +196,7 @@ def test_learned_genghis_gait_runs_deterministically(tmp_path):
     program = api.load("controllers/genghis/learned_gait.pcbl")
     (spec,) = program.linked.learners
     assert spec.features[:1] + spec.features[6:7] == ("in_air[1]", "advanced[1]")
-    assert len(spec.features) == 12 and spec.space().n_combinations == 18   # section 6.4.4
+    assert len(spec.features) == 12 and blocks.action_space(spec).n_combinations == 18   # section 6.4.4
     assert len(spec.rules) == 48 and {r.q for r in spec.rules} == {-50.0}   # the safety rules
     runs = []
     for _ in range(2):

@@ -246,29 +246,44 @@ def _readable(path: str) -> str:
 # ----------------------------------------------------------------------------
 
 def cmd_check(args) -> int:
+    """Each program's diagnostics, once each: a file another file on the line includes
+    is checked as part of it, and a diagnostic already shown (in a file two programs
+    include) is not shown again (pcbl.lang.checker.check_files)."""
+    from pcbl.lang import checker
+
     code = OK
+    problems = {path: _unreadable(path) for path in args.files}
+    results = iter(checker.check_files([p for p in args.files if not problems[p]]))
     for path in args.files:
-        problem = _unreadable(path)
-        if problem:
-            print(f"pcbl: error: {problem}", file=sys.stderr)
+        if problems[path]:
+            print(f"pcbl: error: {problems[path]}", file=sys.stderr)
             code = USAGE
             continue
-        from pcbl.lang import checker
-
-        try:
-            linked = checker.check_file(path)
-        except PCBLError as exc:
-            print(exc.render(), file=sys.stderr)
-            errors = sum(d.is_error for d in exc.diagnostics)
-            print(f"{path}: {errors} error{'s' * (errors != 1)}", file=sys.stderr)
+        result = next(results)
+        if result.part_of is not None:
+            print(f"{path}: checked as part of {result.part_of}")
+            continue
+        for d in result.fresh:
+            print(d.render(result.sources), file=sys.stderr)
+        if result.errors:
+            repeated = sum(d.is_error for d in result.diagnostics) - sum(d.is_error for d in result.fresh)
+            print(f"{path}: {_count_of(result.errors, 'error', repeated)}", file=sys.stderr)
             code = max(code, ERRORS)
             continue
-        warnings = [d for d in linked.diagnostics if not d.is_error]
-        for d in warnings:
-            print(d.render(linked.sources), file=sys.stderr)
-        tail = f" ({len(warnings)} warning{'s' * (len(warnings) != 1)})" if warnings else ""
+        warnings = len(result.diagnostics)
+        tail = f" ({_count_of(warnings, 'warning', warnings - len(result.fresh))})" if warnings else ""
         print(f"{path}: ok{tail}")
     return code
+
+
+def _count_of(n: int, what: str, repeated: int) -> str:
+    """'2 warnings', '1 error (shown above)', '3 warnings, 1 shown above'."""
+    text = f"{n} {what}{'s' * (n != 1)}"
+    if repeated and "warning" in what:
+        return text + (", shown above" if repeated == n else f", {repeated} shown above")
+    if repeated:
+        return text + (" (shown above)" if repeated == n else f" ({repeated} shown above)")
+    return text
 
 
 def cmd_compile(args) -> int:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from pcbl.lang import ast
+from pcbl.lang.visitor import Visitor
 from pcbl.lang.model import Channel, Inhibition, InputEnd, LinkedProgram, MotorEnd
 from pcbl.core.source import NO_SPAN, PCBLError, Span, error
 from pcbl.core.values import format_value, type_name
@@ -423,50 +424,71 @@ _PREC = {"or": 1, "and": 2, "==": 4, "!=": 4, "<": 4, "<=": 4, ">": 4, ">=": 4, 
 
 def text(e, prec: int = 0) -> str:
     """PCBL-like source text of an (IR) expression."""
-    s, p = _text(e)
+    s, p = _EXPR_TEXT.visit(e)
     return f"({s})" if p < prec else s
 
 
-def _text(e) -> tuple[str, int]:
-    if isinstance(e, Const):
+class _ExprText(Visitor):
+    """An expression as (PCBL text, precedence of its outermost operator)."""
+
+    def _Const(self, e: Const):
         return (e.name if e.name else _value_text(e.value)), 9
-    if isinstance(e, ast.Literal):
+
+    def _Literal(self, e: ast.Literal):
         return _value_text(e.value), 9
-    if isinstance(e, (ast.Name, Local)):
+
+    def _Name(self, e: ast.Name | Local):
         return e.id, 9
-    if isinstance(e, ast.SliceNow):
+
+    _Local = _Name
+
+    def _SliceNow(self, e: ast.SliceNow):
         return "slice", 9
-    if isinstance(e, ast.SensorRef):
+
+    def _SensorRef(self, e: ast.SensorRef):
         s = "sensor." + e.name + (f"[{text(e.index)}]" if e.index is not None else "")
         return s + (f".{e.field}" if e.field else ""), 9
-    if isinstance(e, ast.Unary):
+
+    def _Unary(self, e: ast.Unary):
         if e.op == "not":
             return "not " + text(e.operand, 3), 3
         return "-" + text(e.operand, 7), 7
-    if isinstance(e, ast.Binary):
+
+    def _Binary(self, e: ast.Binary):
         p = _PREC[e.op]
         right = p + 1 if e.op != "**" else p
         left = p if e.op != "**" else p + 1
         return f"{text(e.left, left)} {e.op} {text(e.right, right)}", p
-    if isinstance(e, ast.Conditional):
+
+    def _Conditional(self, e: ast.Conditional):
         return f"{text(e.then, 1)} if {text(e.cond, 1)} else {text(e.otherwise)}", 0
-    if isinstance(e, ast.Call):
+
+    def _Call(self, e: ast.Call):
         return f"{e.func}(" + ", ".join(text(a) for a in e.args) + ")", 9
-    if isinstance(e, ast.Predicate):
+
+    def _Predicate(self, e: ast.Predicate):
         return f"{e.kind}({e.target})", 9
-    if isinstance(e, ast.Index):
+
+    def _Index(self, e: ast.Index):
         return f"{text(e.obj, 9)}[{text(e.index)}]", 9
-    if isinstance(e, ast.Field):
+
+    def _Field(self, e: ast.Field):
         return f"{text(e.obj, 9)}.{e.name}", 9
-    if isinstance(e, ast.ListLit):
+
+    def _ListLit(self, e: ast.ListLit):
         return "[" + ", ".join(text(a) for a in e.items) + "]", 9
-    if isinstance(e, ast.SetLit):
+
+    def _SetLit(self, e: ast.SetLit):
         return "{" + ", ".join(text(a) for a in e.items) + "}", 9
-    if isinstance(e, ast.MapLit):
+
+    def _MapLit(self, e: ast.MapLit):
         return "{" + ", ".join(f"{text(k)}: {text(v)}" for k, v in e.items) + "}", 9
-    if isinstance(e, ast.RangeLit):
+
+    def _RangeLit(self, e: ast.RangeLit):
         return f"{text(e.lo, 6)}..{text(e.hi, 6)}", 5
-    return f"<{type(e).__name__}>", 9
+
+
+_EXPR_TEXT = _ExprText()
 
 
 def _value_text(v) -> str:
@@ -505,23 +527,37 @@ def _stmt_lines(s, indent: str, m: Machine) -> list[str]:
     return [indent + stmt_text(s) + _line(s.span)]
 
 
+class _StmtText(Visitor):
+    """A wait-free simple statement as PCBL text."""
+
+    def _Send(self, s: ast.Send):
+        return f"{s.port} <- {text(s.value)}"
+
+    def _Assign(self, s: ast.Assign):
+        return f"{s.name} = {text(s.value)}"
+
+    def _Let(self, s: ast.Let):
+        return f"let {s.name} = {text(s.value)}"
+
+    def _StartTimer(self, s: ast.StartTimer):
+        return f"start {s.timer} {text(s.slices)}"
+
+    def _StopTimer(self, s: ast.StopTimer):
+        return f"stop {s.timer}"
+
+    def _Trigger(self, s: ast.Trigger):
+        return f"trigger {s.monostable}"
+
+    def _Log(self, s: ast.Log):
+        return "log " + ", ".join(text(a) for a in s.args)
+
+
+_STMT_TEXT = _StmtText()
+
+
 def stmt_text(s) -> str:
     """One wait-free simple statement as PCBL text."""
-    if isinstance(s, ast.Send):
-        return f"{s.port} <- {text(s.value)}"
-    if isinstance(s, ast.Assign):
-        return f"{s.name} = {text(s.value)}"
-    if isinstance(s, ast.Let):
-        return f"let {s.name} = {text(s.value)}"
-    if isinstance(s, ast.StartTimer):
-        return f"start {s.timer} {text(s.slices)}"
-    if isinstance(s, ast.StopTimer):
-        return f"stop {s.timer}"
-    if isinstance(s, ast.Trigger):
-        return f"trigger {s.monostable}"
-    if isinstance(s, ast.Log):
-        return "log " + ", ".join(text(a) for a in s.args)
-    return f"<{type(s).__name__}>"
+    return _STMT_TEXT.visit(s)
 
 
 def _goto_text(g: Goto, m: Machine) -> str:
@@ -551,8 +587,8 @@ def _machine_lines(inst: AfsmInstance, m: Machine) -> list[str]:
         elif st.kind == "start":
             out.append("    state 0 idle: in slice 0 -> state 1")
         else:
-            what = {"body": "body", "delay": "resume after delay",
-                    "until": f"resume when {text(st.guard)}"}[st.kind]
+            what = (f"resume when {text(st.guard)}" if st.kind == "until"
+                    else {"body": "body", "delay": "resume after delay"}[st.kind])
             out.append(f"    state {st.number} {what}:{_line(st.span) if st.kind != 'body' else ''}")
             out += _code_lines(st.code, "      ", m)
     return out
@@ -615,19 +651,19 @@ def dump(program: AfsmProgram) -> str:
 def _learner_lines(spec) -> list[str]:
     """A learner's arbiter: features, motors, parameters, and each hand-written partial
     rule as the whenever rule it stands for (pcbl.lang.learner_lowering)."""
-    from pcbl.learning.export import command_text, view_text
     from pcbl.lang.learner_spec import PARAMETER_FIELDS
+    from pcbl.learning.blocks import command_text, config, partial_rule, view_text
 
     mode = ("frozen, greedy" if spec.greedy() else "frozen: no learning") if spec.frozen else "learning"
     out = [f"learner {spec.name} ({mode}; arbiter of instance {spec.name})"]
     out += [f"  feature {k}: {name}" for k, name in enumerate(spec.features)]
     out += [f"  motor {k}: {name} actions {' '.join(acts)}"
             for k, (name, acts) in enumerate(spec.motors)]
-    config = spec.config()
-    out.append("  parameters " + " ".join(f"{name}={_value_text(getattr(config, f))}"
+    parameters = config(spec)
+    out.append("  parameters " + " ".join(f"{name}={_value_text(getattr(parameters, f))}"
                                           for name, f in PARAMETER_FIELDS.items()))
     for r in spec.rules:
-        rule = r.rule()
+        rule = partial_rule(r)
         out.append(f"  whenever {view_text(spec.features, rule)} propose "
                    f"{command_text(spec.motors, rule)} q {rule.q!r} e {rule.e!r} i {rule.i}"
                    f"{_line(r.span)}")

@@ -28,6 +28,7 @@ from typing import Any, Callable
 
 from pcbl.compile import afsm
 from pcbl.lang import ast
+from pcbl.lang.visitor import Visitor
 from pcbl.compile.afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
 from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.core.limits import MAX_INT_BITS, MAX_VALUE_LENGTH
@@ -130,7 +131,7 @@ class _Emitter:
         return self._values[key]
 
 
-class _InstanceGen:
+class _InstanceGen(Visitor):
     """Generates ``_init_<i>`` and ``_make_<i>`` of one instance."""
 
     def __init__(self, gen: "_Generator", inst: AfsmInstance, layout: Layout):
@@ -141,8 +142,7 @@ class _InstanceGen:
 
     # -- expressions -------------------------------------------------------
     def expr(self, e) -> str:
-        m = getattr(self, "_" + type(e).__name__)
-        return m(e)
+        return self.visit(e)
 
     def _Const(self, e: Const) -> str:
         return self.em.value(e.value)
@@ -230,52 +230,62 @@ class _InstanceGen:
         return self.locals[name]
 
     def stmt(self, s, ind: int, m: Machine) -> None:
-        em, x = self.em, self.expr
-        if isinstance(s, ast.Send):
-            k = self.lay.outputs[s.port]
-            value = self.stored(s.value, self.port_types[s.port])
-            if k in self.g.motor_outputs:
-                value = f"_fin({value})"
-            em.line(ind, f"OV[{k}] = {value}; snd({k})", s.span)
-        elif isinstance(s, ast.Assign):
-            if s.name in self.lay.registers:
-                value = self.stored(s.value, self.port_types[s.name])
-                em.line(ind, f"S[{self.lay.registers[s.name]}] = {value}", s.span)
-            else:
-                k = self.g.shared[s.name]
-                value = self.stored(s.value, self.g.shared_types.get(s.name, "any"))
-                em.line(ind, f"SHN[{k}] = {value}; shw({k})", s.span)
-        elif isinstance(s, ast.Let):
-            em.line(ind, f"{self.target(s.name)} = {self.stored(s.value, 'any')}", s.span)
-        elif isinstance(s, (ast.If, Branch)):
-            arms = s.branches if isinstance(s, ast.If) else s.arms
-            for i, (c, body) in enumerate(arms):
-                em.line(ind, f"{'if' if i == 0 else 'elif'} {x(c)}:", c.span)
-                self.block(body, ind + 1, m)
-            otherwise = s.otherwise
-            if otherwise:
-                em.line(ind, "else:")
-                self.block(otherwise, ind + 1, m)
-        elif isinstance(s, ast.For):
-            items = afsm.const_collection(s.collection)
-            coll = em.value(items) if items is not None else f"_items({x(s.collection)})"
-            em.line(ind, f"for {self.target(s.var)} in {coll}:", s.span)
-            self.block(s.body, ind + 1, m)
-        elif isinstance(s, ast.StartTimer):
-            b, e = self.lay.timers[s.timer]
-            em.line(ind, f"S[{b}] = t; S[{e}] = t + {x(s.slices)}", s.span)
-        elif isinstance(s, ast.StopTimer):
-            em.line(ind, f"S[{self.lay.timers[s.timer][1]}] = -1", s.span)
-        elif isinstance(s, ast.Trigger):
-            duration = dict(self.inst.monostables)[s.monostable]
-            em.line(ind, f"S[{self.lay.monostables[s.monostable]}] = t + {x(duration)}", s.span)
-        elif isinstance(s, ast.Log):
-            args = "".join(", " + x(a) for a in s.args)
-            em.line(ind, f"log(t, {self.inst.name!r}{args})", s.span)
-        elif isinstance(s, Goto):
-            self.goto(s, ind, m)
+        self.visit(s, ind, m)
+
+    def _Send(self, s: ast.Send, ind: int, m: Machine) -> None:
+        k = self.lay.outputs[s.port]
+        value = self.stored(s.value, self.port_types[s.port])
+        if k in self.g.motor_outputs:
+            value = f"_fin({value})"
+        self.em.line(ind, f"OV[{k}] = {value}; snd({k})", s.span)
+
+    def _Assign(self, s: ast.Assign, ind: int, m: Machine) -> None:
+        if s.name in self.lay.registers:
+            value = self.stored(s.value, self.port_types[s.name])
+            self.em.line(ind, f"S[{self.lay.registers[s.name]}] = {value}", s.span)
         else:
-            raise PCBLError([error(s.span, f"internal: cannot generate {type(s).__name__}")])
+            k = self.g.shared[s.name]
+            value = self.stored(s.value, self.g.shared_types.get(s.name, "any"))
+            self.em.line(ind, f"SHN[{k}] = {value}; shw({k})", s.span)
+
+    def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
+        self.em.line(ind, f"{self.target(s.name)} = {self.stored(s.value, 'any')}", s.span)
+
+    def _If(self, s: ast.If | Branch, ind: int, m: Machine) -> None:
+        arms = s.branches if isinstance(s, ast.If) else s.arms
+        for i, (c, body) in enumerate(arms):
+            self.em.line(ind, f"{'if' if i == 0 else 'elif'} {self.expr(c)}:", c.span)
+            self.block(body, ind + 1, m)
+        if s.otherwise:
+            self.em.line(ind, "else:")
+            self.block(s.otherwise, ind + 1, m)
+
+    _Branch = _If
+
+    def _For(self, s: ast.For, ind: int, m: Machine) -> None:
+        items = afsm.const_collection(s.collection)
+        coll = self.em.value(items) if items is not None else f"_items({self.expr(s.collection)})"
+        self.em.line(ind, f"for {self.target(s.var)} in {coll}:", s.span)
+        self.block(s.body, ind + 1, m)
+
+    def _StartTimer(self, s: ast.StartTimer, ind: int, m: Machine) -> None:
+        b, e = self.lay.timers[s.timer]
+        self.em.line(ind, f"S[{b}] = t; S[{e}] = t + {self.expr(s.slices)}", s.span)
+
+    def _StopTimer(self, s: ast.StopTimer, ind: int, m: Machine) -> None:
+        self.em.line(ind, f"S[{self.lay.timers[s.timer][1]}] = -1", s.span)
+
+    def _Trigger(self, s: ast.Trigger, ind: int, m: Machine) -> None:
+        duration = dict(self.inst.monostables)[s.monostable]
+        self.em.line(ind, f"S[{self.lay.monostables[s.monostable]}] = t + {self.expr(duration)}",
+                     s.span)
+
+    def _Log(self, s: ast.Log, ind: int, m: Machine) -> None:
+        args = "".join(", " + self.expr(a) for a in s.args)
+        self.em.line(ind, f"log(t, {self.inst.name!r}{args})", s.span)
+
+    def _Goto(self, s: Goto, ind: int, m: Machine) -> None:
+        self.goto(s, ind, m)
 
     def stored(self, value, type_: str) -> str:
         """Code for a value about to be kept (register, send, shared write, let): sized
@@ -320,8 +330,7 @@ class _InstanceGen:
             if name not in self.locals:
                 self.locals[name] = f"l{len(self.locals)}_{name.replace('#', '_')}"
         head = m.states[0]
-        kind = {"start": "on start", "every": f"every {afsm.text(head.guard)}",
-                "whenever": f"whenever {afsm.text(head.guard)}"}[m.kind]
+        kind = "on start" if m.kind == "start" else f"{m.kind} {afsm.text(head.guard)}"
         em.line(2, f"# machine {m.index}: {safe(kind)}")
         ind = 2
         if m.waits:

@@ -8,7 +8,13 @@ as miniwdl's ``MultipleValidationErrors``; the CLI prints them gcc-style::
     path:line:col: error: message
         the source line
             ^
-    hint: did you mean `Step`?
+        hint: did you mean `Step`?
+        note: included from main.pcbl:3:1
+
+A diagnostic in an included file carries one ``note: included from PATH:LINE:COL``
+per level of inclusion, innermost first (the ``include`` that brought the file in,
+then the one that brought that file in, up to the file that was checked), as a C
+compiler's "In file included from".
 """
 from __future__ import annotations
 
@@ -63,6 +69,8 @@ class Diagnostic:
     severity: str = field(compare=False)
     message: str = field(compare=False)
     hint: str | None = field(default=None, compare=False)
+    notes: tuple[str, ...] = field(default=(), compare=False)
+    """Lines rendered as ``note: ...`` after the hint (e.g. ``included from a.pcbl:3:1``)."""
     # Sort key, derived from the fields above (dataclass ordering compares this only).
     _key: tuple = field(default=(), init=False, repr=False, compare=True)
 
@@ -76,7 +84,7 @@ class Diagnostic:
         return self.severity == ERROR
 
     def render(self, sources: dict[str, Source] | None = None) -> str:
-        """gcc-style text: header line, the source line, a caret, then the hint."""
+        """gcc-style text: header line, the source line, a caret, the hint, the notes."""
         out = [f"{self.span}: {self.severity}: {self.message}"]
         source = (sources or {}).get(self.span.path)
         text = source.line(self.span.line) if source else ""
@@ -88,7 +96,15 @@ class Diagnostic:
             out.append("    " + _caret_indent(text, self.span.column) + "^" + "~" * (width - 1))
         if self.hint:
             out.append(f"    hint: {self.hint}")
+        out.extend(f"    note: {note}" for note in self.notes)
         return "\n".join(out)
+
+    def with_notes(self, notes: tuple[str, ...]) -> "Diagnostic":
+        """This diagnostic with ``notes`` added after its own."""
+        if not notes:
+            return self
+        return Diagnostic(self.span, self.severity, self.message, self.hint,
+                          self.notes + tuple(notes))
 
 
 def _caret_indent(text: str, column: int) -> str:

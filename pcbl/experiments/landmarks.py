@@ -159,10 +159,10 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.7: mean steps per trial, with the optimum dotted."""
-    from pcbl.genghis.gaitplot import _figure, _save
+    from pcbl.core.figures import new_figure, save_png
 
     p = report["parameters"]
-    figure = _figure(7.0, 4.0)
+    figure = new_figure(7.0, 4.0)
     axes = figure.add_subplot()
     trials = np.arange(1, len(report["curve"]) + 1)
     axes.plot(trials, report["curve"], color="black", label="partial rules")
@@ -172,7 +172,7 @@ def plot(report: dict[str, Any], path: str) -> Path:
     axes.set_ylabel("steps to the goal")
     axes.set_title(f"Landmark navigation, average over {p['runs']} runs")
     axes.legend()
-    return _save(figure, path)
+    return save_png(figure, path)
 
 
 EXPERIMENT = register(Experiment(

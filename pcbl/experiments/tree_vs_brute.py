@@ -263,10 +263,10 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.18: CPU time of the whole learning with each evaluator against the combinations."""
-    from pcbl.genghis.gaitplot import _figure, _save
+    from pcbl.core.figures import new_figure, save_png
 
     rows = report["rows"]
-    figure = _figure(7.0, 4.0)
+    figure = new_figure(7.0, 4.0)
     axes = figure.add_subplot()
     combos = [r["combinations"] for r in rows]
     axes.plot(combos, [r["learning_brute_s"] for r in rows], "o-", color="black", label="brute force")
@@ -277,7 +277,7 @@ def plot(report: dict[str, Any], path: str) -> Path:
     p = report["parameters"]
     axes.set_title(f"Brute force vs tree-based evaluation: {p['runs']} runs x {p['trials']} trials")
     axes.legend()
-    return _save(figure, path)
+    return save_png(figure, path)
 
 
 EXPERIMENT = register(Experiment(

@@ -1,14 +1,14 @@
 """PNG plots of gaits and speeds, in the style of the dissertation's Figures 3.24-3.32.
 
-matplotlib is an optional dependency (the ``plot`` extra) and is imported only when a
-plot is drawn.  The Agg canvas is used directly, so the global pyplot backend and
-state are left alone.
+matplotlib is an optional dependency (the ``plot`` extra), imported only when a plot
+is drawn (:mod:`pcbl.core.figures`).
 """
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from pcbl.core.figures import new_figure, save_png
 from pcbl.genghis import gait
 from pcbl.genghis.gait import Phase
 
@@ -22,24 +22,6 @@ PHASE_STYLE = {
 thin dashed ground contact."""
 
 
-def _figure(width: float = 8.0, height: float = 4.0):
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError("plots need matplotlib: pip install 'pcbl[plot]'") from None
-    figure = Figure(figsize=(width, height), dpi=100)
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def _save(figure, path: str | Path) -> Path:
-    path = Path(path)
-    figure.tight_layout()
-    figure.savefig(path, format="png")
-    return path
-
-
 def plot_gait_diagram(phases: gait.PhaseRecord, path: str | Path, *,
                       initial_state: str | None = None, title: str | None = None) -> Path:
     """Gait diagram (Figures 3.24-3.26): one line per leg, neighbours adjacent.
@@ -47,7 +29,7 @@ def plot_gait_diagram(phases: gait.PhaseRecord, path: str | Path, *,
     With ``initial_state`` the type (A-D) of the gait state after each group of step
     starts is written above the diagram, as under Figure 3.6.
     """
-    figure = _figure(8.0, 0.45 * 6 + 1.8)
+    figure = new_figure(8.0, 0.45 * 6 + 1.8)
     axes = figure.add_subplot()
     rows = gait.gait_diagram(phases)
     for y, row in enumerate(reversed(rows)):
@@ -61,7 +43,7 @@ def plot_gait_diagram(phases: gait.PhaseRecord, path: str | Path, *,
         _annotate_types(axes, phases, initial_state)
     axes.set_title(title or "Gait diagram")
     _phase_legend(axes)
-    return _save(figure, path)
+    return save_png(figure, path)
 
 
 def _phase_legend(axes) -> None:
@@ -82,7 +64,7 @@ def _annotate_types(axes, phases: gait.PhaseRecord, state: str) -> None:
 def plot_position(positions: Sequence[float], path: str | Path, *,
                   title: str | None = None) -> Path:
     """Body position against time slice, with the average speed dashed (Figs 3.28-3.30)."""
-    figure = _figure(6.0, 4.0)
+    figure = new_figure(6.0, 4.0)
     axes = figure.add_subplot()
     slices = range(len(positions))
     speed = gait.average_speed(positions)
@@ -93,7 +75,7 @@ def plot_position(positions: Sequence[float], path: str | Path, *,
     axes.set_ylabel("position")
     axes.legend(loc="upper left", frameon=False)
     axes.set_title(title or "First steps")
-    return _save(figure, path)
+    return save_png(figure, path)
 
 
 def plot_speed_by_strategy(results: Mapping[str, Sequence[float]], path: str | Path, *,
@@ -104,7 +86,7 @@ def plot_speed_by_strategy(results: Mapping[str, Sequence[float]], path: str | P
     mean, error bars one standard deviation, dots the individual runs.
     """
     summary = gait.speed_summary(results)
-    figure = _figure(1.8 + 1.6 * len(summary), 4.0)
+    figure = new_figure(1.8 + 1.6 * len(summary), 4.0)
     axes = figure.add_subplot()
     for x, (name, stats) in enumerate(summary.items()):
         axes.bar(x, stats.mean, width=0.6, color="0.8", edgecolor="black")
@@ -115,4 +97,4 @@ def plot_speed_by_strategy(results: Mapping[str, Sequence[float]], path: str | P
     axes.set_xticks(range(len(summary)), list(summary))
     axes.set_ylabel("average speed (units / slice)")
     axes.set_title(title or "Average speed by gait strategy")
-    return _save(figure, path)
+    return save_png(figure, path)

@@ -15,9 +15,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from pcbl.lang import ast
+from pcbl.lang.visitor import Visitor
 from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.core.source import Span, nearest_name, warning
 from pcbl.lang.typecheck import ExprTyper, Symbol, combine_error, compatible, element_type, member_kind
+from pcbl.lang.pass_helpers import where
 
 
 @dataclass
@@ -110,7 +112,7 @@ def check_behavior(checker, info) -> None:
             body.rule(member)
 
 
-class _Body:
+class _Body(Visitor):
     """Members and rules of one behavior, typed in the behavior's scope."""
 
     def __init__(self, checker, info, scope):
@@ -165,7 +167,6 @@ class _Body:
             return True
         what = _KIND_WORDS.get(other.kind, other.kind)
         what = f"{what} `{m.name}`" if other.kind in _MEMBER_KINDS else what
-        from pcbl.lang.checker import where
         self.c.error(m.span, f"`{m.name}` is already defined as {what} "
                              f"(first defined here: {where(other.span, m.span)})")
         return False
@@ -205,9 +206,7 @@ class _Body:
     def block(self, stmts, scope, rule: str) -> None:
         for s in stmts:
             self.c.where = s.span
-            method = getattr(self, "_" + type(s).__name__, None)
-            if method:
-                method(s, scope, rule)
+            self.visit(s, scope, rule)
 
     def _Send(self, s: ast.Send, scope, rule):
         t = self.typer(scope).type_of(s.value)
@@ -250,7 +249,6 @@ class _Body:
             return False
         other = scope.lookup(name)
         if other is not None:
-            from pcbl.lang.checker import where
             self.c.error(span, f"`{name}` is already defined as {_KIND_WORDS.get(other.kind, other.kind)} "
                                f"(first defined here: {where(other.span, span)})")
             return False

@@ -7,10 +7,13 @@ then expands replication into instances and wires into channels
 (:mod:`pcbl.lang.wiring`).  All diagnostics of all files are collected; any error
 raises one :class:`PCBLError`.  No input, however wrong, makes it raise anything
 else: an unexpected exception becomes an "internal error" diagnostic (a bug to fix).
+A diagnostic in an included file carries ``note: included from ...`` lines
+(:meth:`pcbl.lang.loader.Loaded.annotate`).  :func:`check_files` checks several files
+as ``pcbl check`` does (included files through their includers, each diagnostic once).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 from pcbl.lang import ast
@@ -19,6 +22,7 @@ from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned
 from pcbl.core.limits import MAX_DEF_CALLS, MAX_DEF_DEPTH
 from pcbl.lang.loader import load
 from pcbl.lang.model import LinkedProgram
+from pcbl.lang.pass_helpers import coerce, describe, where
 from pcbl.core.source import NO_SPAN, Diagnostic, PCBLError, Source, Span, error, nearest_name, warning
 from pcbl.lang.typecheck import ExprTyper, Scope, Symbol, compatible, element_type, value_type
 from sim2d.robot import RobotSpec, Signal
@@ -35,14 +39,105 @@ def check_text(text: str, path: str = "<string>", natives: dict[str, Callable] |
 
 
 def check_file(path: str, natives: dict[str, Callable] | None = None,
-               *, robots: dict[str, RobotSpec] | None = None) -> LinkedProgram:
+               *, robots: dict[str, RobotSpec] | None = None, parse=None) -> LinkedProgram:
     """Read, parse and check the file at ``path`` (and what it includes)."""
     try:
         text = Source.from_path(path).text
     except (OSError, UnicodeDecodeError) as exc:
         reason = "not UTF-8 text" if isinstance(exc, UnicodeDecodeError) else (exc.strerror or str(exc))
         raise PCBLError([error(Span(str(path), 1, 1), f"cannot read {path}: {reason}")]) from None
-    return check_text(text, str(path), natives, robots=robots)
+    if parse is None:
+        return check_text(text, str(path), natives, robots=robots)
+    source = Source(str(path), text)
+    return check_program(parse(text, str(path)), source, natives, robots=robots, parse=parse)
+
+
+@dataclass
+class FileCheck:
+    """The outcome of one file of :func:`check_files`."""
+
+    path: str
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    """All diagnostics of the program, sorted (none when ``part_of`` is set)."""
+    sources: dict[str, Source] = field(default_factory=dict)
+    fresh: list[Diagnostic] = field(default_factory=list)
+    """The diagnostics that no earlier file of the list reported (a file included by
+    several programs has its warnings shown once)."""
+    part_of: str | None = None
+    """Another file of the list that includes this one: it was checked as part of
+    that program, not as a program of its own."""
+
+    @property
+    def errors(self) -> int:
+        return sum(d.is_error for d in self.diagnostics)
+
+
+def check_files(paths, natives: dict[str, Callable] | None = None, *,
+                robots: dict[str, RobotSpec] | None = None) -> list[FileCheck]:
+    """Check several files as ``pcbl check A B ...`` does, one :class:`FileCheck` each,
+    in order.
+
+    A file that another file of the list includes (directly or through others) is
+    not a program of its own (it may be a library of constants, or a lower layer
+    whose inputs the upper layers feed): it is checked as part of the first such
+    file that no other file of the list includes (mutual includes: the first named).
+    A diagnostic that an earlier program already reported (a file included by both)
+    is not in ``fresh``.  Each file is parsed once.
+    """
+    from pcbl.lang.loader import file_identity
+    from pcbl.lang.parser import parse as parse_text
+
+    parsed: dict[tuple[str, str], ast.Program] = {}
+
+    def parse(text: str, path: str) -> ast.Program:
+        key = (path, text)
+        if key not in parsed:
+            parsed[key] = parse_text(text, path)
+        return parsed[key]
+
+    paths = [str(p) for p in paths]
+    ids = [file_identity(p) for p in paths]
+    closures = [_include_closure(p, parse) for p in paths]
+
+    def included_by(i: int, j: int) -> bool:
+        return ids[j] != ids[i] and ids[i] in closures[j]
+
+    def is_root(i: int) -> bool:
+        return not any(included_by(i, j) and (ids[j] not in closures[i] or j < i)
+                       for j in range(len(paths)))
+
+    roots = [i for i in range(len(paths)) if is_root(i)]
+    results: list[FileCheck] = []
+    seen: set[tuple] = set()
+    for i, path in enumerate(paths):
+        owner = next((j for j in roots if included_by(i, j)), None) if i not in roots else None
+        if owner is not None:
+            results.append(FileCheck(path, part_of=paths[owner]))
+            continue
+        try:
+            linked = check_file(path, natives, robots=robots, parse=parse)
+            found, sources = sorted(linked.diagnostics), linked.sources
+        except PCBLError as exc:
+            found, sources = list(exc.diagnostics), exc.sources
+        keys = [(file_identity(d.span.path), d.span.line, d.span.column, d.severity, d.message)
+                for d in found]
+        fresh = [d for d, key in zip(found, keys) if key not in seen]
+        seen.update(keys)
+        results.append(FileCheck(path, found, sources, fresh))
+    return results
+
+
+def _include_closure(path: str, parse) -> set[str]:
+    """The identities of ``path`` and of every file it includes (as far as they parse)."""
+    from pcbl.lang.loader import file_identity
+
+    try:
+        source = Source.from_path(path)
+        program = parse(source.text, path)
+        loaded = load(program, source, parse)
+    except Exception:              # unreadable or unparsable: checking it will say why
+        return {file_identity(path)}
+    return {file_identity(p) for p in loaded.sources} | {file_identity(path)}
 
 
 def check_program(program: ast.Program, source: Source | None = None,
@@ -58,12 +153,14 @@ def check_program(program: ast.Program, source: Source | None = None,
         raise PCBLError(checker.diagnostics, {source.path: source} if source else {})
     checker.diagnostics.extend(loaded.diagnostics)
     if loaded.parse_failed:
-        raise PCBLError(checker.diagnostics, loaded.sources)
+        raise PCBLError([loaded.annotate(d) for d in checker.diagnostics], loaded.sources)
     linked = checker.guarded(lambda: checker.run(program.path, loaded.decls, loaded.sources))
     errors = [d for d in checker.diagnostics if d.is_error]
     if errors or linked is None:
-        raise PCBLError(checker.diagnostics, loaded.sources)
-    return linked
+        raise PCBLError([loaded.annotate(d) for d in checker.diagnostics], loaded.sources)
+    # Where each included file was included from, as `note:` lines (gcc's "In file
+    # included from").
+    return replace(linked, diagnostics=tuple(loaded.annotate(d) for d in linked.diagnostics))
 
 
 @dataclass
@@ -112,7 +209,8 @@ class Checker:
         self.const_scope = Scope()
         self.globals = self.const_scope.child()
         self._global_names: dict[str, tuple[str, Span]] = {}
-        self._layer_spans: dict[str, Span] = {}
+        self._layer_spans: dict[str, dict[str, Span]] = {}
+        """Layer name -> file -> the span of its `layer` block in that file."""
         self._def_results: dict = {}
         self._broken_defs: set[str] = set()
         self.def_costs: dict[str, int] = {}
@@ -159,8 +257,11 @@ class Checker:
         instances = wiring.expand_instances(self)
         channels, inhibitions = wiring.expand_wires(self)
         if not any(d.is_error for d in self.diagnostics):  # else mostly noise from broken wires
-            wiring.warn_unused(self, instances, channels, inhibitions)
-            self.warn_unused_constants()
+            if self.behaviors:
+                wiring.warn_unused(self, instances, channels, inhibitions)
+                self.warn_unused_constants()
+            else:                          # every constant is unused: one warning says it
+                self.warn_no_behaviors(path, decls)
         return LinkedProgram(
             path=path, robot=self.robot,
             constants=self.env.good_values(),
@@ -250,12 +351,20 @@ class Checker:
             self.error(decl.span, f"layers cannot be nested (`{decl.name}` is inside `{layer}`)")
             return
         if not self.reserved(decl.name, decl.span):
-            if decl.name in self._layer_spans:
+            # A layer may span files: a `layer NAME { }` of another file adds to it, and
+            # the layer stays where it first appeared.  Within one file it is one block.
+            opened = self._layer_spans.setdefault(decl.name, {})
+            if decl.span.path in opened:
+                first = opened[decl.span.path]
                 self.error(decl.span, f"layer `{decl.name}` is already defined (first defined "
-                                      f"here: {where(self._layer_spans[decl.name], decl.span)})")
+                                      f"here: {where(first, decl.span)})",
+                           f"put these declarations in that block: a layer is one block "
+                           f"per file (another file may add to `{decl.name}` with its own "
+                           f"`layer {decl.name} {{ ... }}`)")
             else:
-                self._layer_spans[decl.name] = decl.span
-                self.layers.append(decl.name)
+                if not opened:
+                    self.layers.append(decl.name)
+                opened[decl.span.path] = decl.span
         for item in decl.items:
             self.declare(item, decl.name)
 
@@ -338,6 +447,20 @@ class Checker:
         elif scope is None:
             near = nearest_name(name, list(self.consts) + list(bindings))
             self.error(exc.span, f"unknown name `{name}`", f"did you mean `{near}`?" if near else None)
+
+    def warn_no_behaviors(self, path: str, decls: list) -> None:
+        """A program that does nothing: at its `robot` line, else at the file's start."""
+        robot = self.robot_decl
+        span = robot.span if robot is not None and robot.span.path == path else Span(path, 1, 1)
+        if not decls:
+            self.report(warning(span, "the program is empty: it has no behaviors and does "
+                                      "nothing when run",
+                                "add a behavior, e.g. `behavior Hello { every 10 "
+                                "{ log \"hello\" } }`"))
+            return
+        self.report(warning(span, "the program has no behaviors: it does nothing when run",
+                            "add a `behavior`, or check this file through one that "
+                            "includes it (a file meant only for `include`)"))
 
     def warn_unused_constants(self) -> None:
         for name, decl in self.consts.items():
@@ -493,42 +616,3 @@ class Checker:
             self.error(span, f"{kind} `{name}` needs an index, one of {describe(signal.indices)}",
                        f"write `{kind}.{name}[i]" + (f".{fld}`" if fld else "`"))
         return signal
-
-
-def where(first: Span, here: Span) -> str:
-    """'line 3' in the same file, else 'path:3:1'."""
-    return f"line {first.line}" if first.path == here.path else str(first)
-
-
-def describe(values) -> str:
-    """Short text of a collection for messages: ``1..6`` or ``[1, 3, 5]``."""
-    from pcbl.core.values import format_value
-
-    values = tuple(values)
-    ints = [v for v in values if isinstance(v, int) and not isinstance(v, bool)]
-    if values and len(ints) == len(values) and len(values) > 2 \
-            and list(values) == list(range(values[0], values[0] + len(values))):
-        return f"{values[0]}..{values[-1]}"
-    shown = ", ".join(format_value(v) for v in values[:8])
-    return "[" + shown + (", ..." if len(values) > 8 else "") + "]"
-
-
-_ZERO = {"bool": False, "int": 0, "float": 0.0, "str": "", "list": (), "map": {}}
-
-
-def zero_value(t: str):
-    """The default of an input or register declared with a type but no value."""
-    from pcbl.core.values import Vec
-
-    if t == "vec2":
-        return Vec(0, 0)
-    if t == "vec3":
-        return Vec(0, 0, 0)
-    return _ZERO.get(t)
-
-
-def coerce(value, t: str):
-    """An int stored where a float is declared becomes a float (prints as 1.0)."""
-    if t == "float" and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value

@@ -22,6 +22,7 @@ from pcbl.core.builtins import BUILTINS, arity_text
 from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
 from pcbl.core.source import Span
 from pcbl.lang.typecheck import binary_type, unary_type, value_type
+from pcbl.lang.visitor import Visitor
 from pcbl.core.values import Vec, format_value
 
 
@@ -127,15 +128,12 @@ class ConstEnv:
             return False, None
 
 
-class _Evaluator:
+class _Evaluator(Visitor):
     def __init__(self, env: ConstEnv, bindings: dict[str, Any], depth: int):
         self.env, self.bindings, self.depth = env, bindings, depth
 
     def eval(self, e: ast.Expr) -> Any:
-        method = getattr(self, "_" + type(e).__name__, None)
-        if method is None:
-            raise NotConstant(e.span, f"`{type(e).__name__}`")
-        return method(e)
+        return self.visit(e)
 
     def _Literal(self, e: ast.Literal):
         return e.value

@@ -2,6 +2,8 @@
 
 A PCBL controller is built layer by layer (``layer NAME { ... }``); the layers are
 kept in include/declaration order in :attr:`pcbl.lang.model.LinkedProgram.layers`.
+A layer may span files (each file adds to it with its own ``layer NAME { ... }``
+block); it is one layer, placed where its first block appears, and cut as one.
 :func:`upto` cuts a checked program down to the layers up to and including one of
 them, so each level can be tested alone with the levels above it switched off, as
 the dissertation does with Genghis II (section 3.7.2: "the performance of each level
@@ -29,37 +31,19 @@ What is kept:
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, TypeVar
 
-from pcbl.lang.model import InputEnd, LinkedProgram
 from pcbl.core.source import PCBLError, Span, error, nearest_name
-
-P = TypeVar("P")
-
-
-def names(program: Any) -> tuple[str, ...]:
-    """The layer names of a LinkedProgram or api.Program, bottom layer first."""
-    return tuple(_linked(program).layers)
+from pcbl.lang.model import InputEnd, LinkedProgram
 
 
-def upto(program: P, layer: str) -> P:
-    """``program`` with only the layers up to and including ``layer``.
-
-    ``program`` is a :class:`pcbl.lang.model.LinkedProgram` (a LinkedProgram comes
-    back) or a :class:`pcbl.api.Program` (a compiled Program comes back, ready to
-    bind).  An unknown layer is a :class:`PCBLError` that names the layers there are.
-    """
-    linked = _linked(program)
-    cut = cut_linked(linked, layer)
-    if isinstance(program, LinkedProgram):
-        return cut  # type: ignore[return-value]
-    from pcbl import api
-
-    return api._compile(cut)  # type: ignore[return-value]
+def names(linked: LinkedProgram) -> tuple[str, ...]:
+    """The layer names, bottom layer first."""
+    return tuple(linked.layers)
 
 
-def cut_linked(linked: LinkedProgram, layer: str) -> LinkedProgram:
-    """The LinkedProgram form of :func:`upto`."""
+def upto(linked: LinkedProgram, layer: str) -> LinkedProgram:
+    """``linked`` with only the layers up to and including ``layer``.  An unknown
+    layer is a :class:`PCBLError` that names the layers there are."""
     order = list(linked.layers)
     if layer not in order:
         known = ", ".join(f"`{name}`" for name in order) or "none"
@@ -97,12 +81,3 @@ def cut_linked(linked: LinkedProgram, layer: str) -> LinkedProgram:
     return replace(linked, instances=instances, channels=channels, inhibitions=inhibitions,
                    layers=tuple(name for name in order if name in kept_layers))
 
-
-def _linked(program: Any) -> LinkedProgram:
-    if isinstance(program, LinkedProgram):
-        return program
-    linked = getattr(program, "linked", None)
-    if isinstance(linked, LinkedProgram):
-        return linked
-    raise TypeError(f"layers.upto needs a LinkedProgram or an api.Program, "
-                    f"got {type(program).__name__}")

@@ -28,7 +28,6 @@ import re
 from dataclasses import fields, is_dataclass, replace
 
 from pcbl.lang import ast
-from pcbl.lang.checker import where
 from pcbl.lang.learner_spec import (
     ARBITER_CALL,
     ARBITER_PARAMETERS,
@@ -39,6 +38,7 @@ from pcbl.lang.learner_spec import (
 from pcbl.lang.behaviors import collection_values
 from pcbl.core.source import Span, nearest_name
 from pcbl.core.values import format_value
+from pcbl.lang.pass_helpers import where
 
 #: At most this many action combinations (the arbiter evaluates all of them).
 MAX_COMBINATIONS = 4096

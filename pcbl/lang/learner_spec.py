@@ -1,22 +1,18 @@
 """A checked learner block: what the runtime's arbiter and the exporter trust.
 
-The checker (:mod:`pcbl.lang.learner_lowering`) turns each ``learner`` block (PCBL.md
-section 5) into an ordinary behavior, its wires and one :class:`LearnerSpec`: the
-feature detectors and motors by display name, the parameters of the partial rule
-algorithm and the hand-written rules, all resolved to indices.  The generated behavior
+The checker (:mod:`pcbl.lang.learner_lowering`) turns each ``learner`` block
+(docs/language.md, "Learner blocks") into an ordinary behavior, its wires and one
+:class:`LearnerSpec`: the feature detectors and motors by display name, the parameters
+of the partial rule algorithm and the hand-written rules, all resolved to indices.
+Plain data: :mod:`pcbl.learning.blocks` makes the learning library's objects of it.  The generated behavior
 calls the arbiter through :data:`ARBITER_CALL`, a name no PCBL text can spell (names
 starting with ``__`` are reserved), so a program still never reaches Python.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 from pcbl.core.source import NO_SPAN, Span
-
-if TYPE_CHECKING:  # numpy is imported only when a learner runs, not by every check
-    from pcbl.learning import ActionSpace, FeatureDetectors, PartialRule, PartialRuleConfig
 
 #: The generated call ``__arbiter(decide, reward, feature, ...)`` -> chosen value per motor.
 ARBITER_CALL = "__arbiter"
@@ -44,13 +40,6 @@ class RuleSpec:
     i: int = 0
     span: Span = field(default=NO_SPAN, compare=False)
 
-    def rule(self) -> PartialRule:
-        from pcbl.learning import ElementaryAction, Literal, PartialCommand, PartialRule, PartialView
-
-        view = PartialView(frozenset(Literal(k, p) for k, p in self.literals))
-        command = PartialCommand(frozenset(ElementaryAction(m, v) for m, v in self.actions))
-        return PartialRule(view, command, self.q, self.e, self.i)
-
 
 @dataclass(frozen=True)
 class LearnerSpec:
@@ -71,32 +60,9 @@ class LearnerSpec:
     arbiter: dict = field(default_factory=dict)
     """The :data:`ARBITER_PARAMETERS` given in the block."""
 
-    def detectors(self) -> FeatureDetectors:
-        from pcbl.learning import FeatureDetectors
-
-        return FeatureDetectors(self.features)
-
-    def space(self) -> ActionSpace:
-        from pcbl.learning import ActionSpace, Motor
-
-        return ActionSpace(tuple(Motor(name, values) for name, values in self.motors))
-
-    def config(self) -> PartialRuleConfig:
-        """The algorithm's parameters; a frozen learner's controller is exactly its
-        written rules (no generated initial rules)."""
-        from pcbl.learning import PartialRuleConfig
-
-        config = PartialRuleConfig(**self.parameters)
-        if self.frozen:
-            config = dataclasses.replace(config, initial_rules="empty")
-        return config
-
     def e_bar(self) -> float | None:
         """The starting e-bar written in the block (``None``: the learner's own, 0)."""
         return self.arbiter.get("e_bar")
 
     def greedy(self) -> bool:
         return bool(self.arbiter.get("greedy", False))
-
-    def partial_rules(self) -> list[PartialRule]:
-        return [r.rule() for r in self.rules]

@@ -5,6 +5,10 @@ current directory for text without a file).  A file is identified by its real
 path, so a second include of the same file, and an include cycle, are silently
 ignored.  The included declarations take the place of the ``include``, so the
 merged program reads as if the files had been pasted in.
+
+The loader remembers which ``include`` brought each file in
+(:attr:`Loaded.included_from`), so that a diagnostic in an included file can say
+where it was included from (:meth:`Loaded.annotate`), like a C compiler.
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from typing import Callable
 
 from pcbl.lang import ast
 from pcbl.core.limits import MAX_INCLUDES
-from pcbl.core.source import Diagnostic, PCBLError, Source, error
+from pcbl.core.source import Diagnostic, PCBLError, Source, Span, error
 
 Parse = Callable[[str, str], ast.Program]
 
@@ -28,9 +32,34 @@ class Loaded:
     diagnostics: list[Diagnostic] = field(default_factory=list)
     parse_failed: bool = False
     """Some file did not parse: checking the rest would only add noise."""
+    root: str = ""
+    """The path of the file that was checked (as its spans spell it)."""
+    included_from: dict[str, Span] = field(default_factory=dict)
+    """Each included file's path (as its spans spell it) -> the span of the
+    ``include`` that brought it in (the first one; later ones are skipped)."""
+
+    def include_chain(self, path: str) -> tuple[Span, ...]:
+        """The ``include`` statements that brought ``path`` in, innermost first."""
+        chain: list[Span] = []
+        while path in self.included_from and len(chain) <= len(self.included_from):
+            span = self.included_from[path]
+            chain.append(span)
+            path = span.path
+        return tuple(chain)
+
+    def annotate(self, diagnostic: Diagnostic) -> Diagnostic:
+        """``diagnostic`` with a ``note: included from PATH:LINE:COL`` for each level
+        of inclusion of the file it points into (none in the root file)."""
+        chain = self.include_chain(diagnostic.span.path)
+        notes = tuple(f"included from {span}" for span in chain)
+        if not notes or diagnostic.notes[-len(notes):] == notes:
+            return diagnostic                 # in the root file, or annotated already
+        return diagnostic.with_notes(notes)
 
 
-def _identity(path: str) -> str:
+def file_identity(path: str) -> str:
+    """What makes two paths one file: its real path (a ``<name>`` of text without a
+    file is its own identity)."""
     return path if path.startswith("<") else os.path.realpath(path)
 
 
@@ -44,7 +73,8 @@ class _Loader:
         """Merge an already parsed program (the root)."""
         if source is not None:
             self.out.sources[source.path] = source
-        self.seen.add(_identity(program.path))
+        self.seen.add(file_identity(program.path))
+        self.out.root = program.path
         self._merge(program)
 
     def _merge(self, program: ast.Program) -> None:
@@ -57,7 +87,7 @@ class _Loader:
     def _include(self, inc: ast.Include, including: str) -> None:
         base = "" if including.startswith("<") else os.path.dirname(including)
         path = os.path.normpath(os.path.join(base, inc.path))
-        key = _identity(path)
+        key = file_identity(path)
         if key in self.seen:
             return
         if len(self.seen) > MAX_INCLUDES:
@@ -73,6 +103,7 @@ class _Loader:
                 inc.span, f'cannot include "{inc.path}": {reason}', f"looked for {path}"))
             return
         self.out.sources[source.path] = source
+        self.out.included_from[source.path] = inc.span
         try:
             program = self.parse(source.text, source.path)
         except PCBLError as exc:

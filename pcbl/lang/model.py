@@ -98,7 +98,8 @@ class LinkedProgram:
     channels: tuple[Channel, ...]
     inhibitions: tuple[Inhibition, ...]
     layers: tuple[str, ...]
-    """Layer names in include/declaration order (for ``--upto``)."""
+    """Layer names, bottom first, in include/declaration order (for ``--upto``): each
+    name once, where its first ``layer`` block appears (a layer may span files)."""
     sources: dict[str, Source]
     diagnostics: tuple[Diagnostic, ...] = ()
     """Warnings of a program without errors."""

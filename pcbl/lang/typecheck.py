@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from pcbl.lang import ast
+from pcbl.lang.visitor import Visitor
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform, arity_text
 from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.core.source import Diagnostic, Span, error, nearest_name
@@ -175,7 +176,7 @@ PREDICATE_KINDS = {"received": "input", "expired": "timer", "running": "timer",
                    "active": "monostable"}
 
 
-class ExprTyper:
+class ExprTyper(Visitor):
     """Types expressions in a scope, reporting every problem through ``report``.
 
     ``pure`` is set for def bodies: no ``slice``, sensors or predicates there.
@@ -190,8 +191,7 @@ class ExprTyper:
         """Called with (SensorRef, Signal) for each indexed sensor read (bounds checks)."""
 
     def type_of(self, e: ast.Expr) -> str:
-        method = getattr(self, "_" + type(e).__name__, None)
-        return method(e) if method else "any"
+        return self.visit(e)
 
     def expect(self, e: ast.Expr, expected: str, what: str) -> str:
         """Type ``e`` and report when it is not ``expected``."""

@@ -21,6 +21,7 @@ from pcbl.core.source import warning
 from pcbl.lang.typecheck import compatible, value_type
 from pcbl.core.values import format_value
 from sim2d.robot import signal_key
+from pcbl.lang.pass_helpers import coerce, describe, zero_value
 
 
 class _Stop(Exception):
@@ -69,7 +70,6 @@ def expand_instances(checker) -> list[Instance]:
 
 def _instance_sites(checker, info, bindings, name: str) -> dict[str, Any]:
     """Evaluate the behavior's per-instance expressions; return the initial values."""
-    from pcbl.lang.checker import coerce, zero_value
 
     initial = {m: zero_value(t) for m, t in info.types.items()
                if not isinstance(info.members[m], ast.OutputDecl)}
@@ -94,7 +94,6 @@ def _instance_sites(checker, info, bindings, name: str) -> dict[str, Any]:
         elif site.kind == "for":
             _for_size(checker, site, value, sizes, i)
         elif site.kind == "sensor" and value_key(value) not in {value_key(v) for v in site.signal.indices}:
-            from pcbl.lang.checker import describe
             checker.error(site.expr.span, f"{site.what}[{show(value)}]: index {show(value)} is "
                                           f"not in {describe(site.signal.indices)}{suffix}")
     return initial
@@ -266,7 +265,6 @@ def _instance(checker, info, ref: ast.PortRef, bindings) -> str | None:
 
 def _motor(checker, ref: ast.MotorRef, bindings):
     """(MotorEnd, type, shown name) of a motor end, or None (reported)."""
-    from pcbl.lang.checker import describe
 
     signal = checker.signal("motor", ref.name, ref.field, ref.index, ref.span)
     if signal is None:
@@ -290,7 +288,6 @@ def _motor(checker, ref: ast.MotorRef, bindings):
 
 def _collection_text(info) -> str:
     """``LEGS (1..6)`` for a named collection, ``1..6`` for a literal one."""
-    from pcbl.lang.checker import describe
 
     clause = info.decl.replicate
     if isinstance(clause.collection, ast.Name):
@@ -299,7 +296,6 @@ def _collection_text(info) -> str:
 
 
 def _source_text(info) -> str:
-    from pcbl.lang.checker import describe
 
     clause = info.decl.replicate
     return clause.collection.id if isinstance(clause.collection, ast.Name) else describe(info.values)

@@ -14,25 +14,10 @@ from __future__ import annotations
 
 import os
 
-from pcbl.lang import ast
-from pcbl.learning import PartialRuleLearner
-from pcbl.learning.rules import PartialRule
 from pcbl.core.source import PCBLError, Span, error
-
-
-def view_text(features: tuple[str, ...], rule: PartialRule) -> str:
-    lits = sorted(rule.view.literals, key=lambda l: (l.index, not l.positive))
-    return " and ".join(("" if l.positive else "not ") + features[l.index] for l in lits) or "true"
-
-
-def command_text(motors: tuple[tuple[str, tuple[str, ...]], ...], rule: PartialRule) -> str:
-    acts = sorted(rule.command.actions, key=lambda a: a.motor)
-    return ", ".join(f"{motors[a.motor][0]} = {motors[a.motor][1][a.value]}" for a in acts) or "true"
-
-
-def rule_line(features, motors, rule: PartialRule) -> str:
-    return (f"rule when {view_text(features, rule)} do {command_text(motors, rule)} "
-            f"q {rule.q!r} e {rule.e!r} i {rule.i}")
+from pcbl.lang import ast
+from pcbl.learning.blocks import rule_line
+from pcbl.learning.partial_rule import PartialRuleLearner
 
 
 def rule_lines(features, motors, learner: PartialRuleLearner) -> list[str]:

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from pcbl.lang.learner_spec import LearnerSpec
-from pcbl.learning import PartialRuleLearner
+from pcbl.learning import PartialRuleLearner, blocks
 from pcbl.learning.evaluation import brute_force, rank
 
 
@@ -49,8 +49,8 @@ class Arbiter:
 
     def __init__(self, spec: LearnerSpec, rng: np.random.Generator):
         self.spec = spec
-        self.learner = PartialRuleLearner(spec.detectors(), spec.space(), spec.config(),
-                                          rng=rng, rules=spec.partial_rules())
+        self.learner = PartialRuleLearner(blocks.detectors(spec), blocks.action_space(spec),
+                                          blocks.config(spec), rng=rng, rules=blocks.partial_rules(spec))
         e_bar = spec.e_bar()
         if e_bar is not None:
             self.learner.e_bar = e_bar
