@@ -7,9 +7,10 @@ The embedding API (see ``docs/embedding.md``)::
     session = program.bind("cart")
     session.run(200)
 
-The pipeline, one module per phase: :mod:`pcbl.lang.parser` -> :mod:`pcbl.lang.checker` ->
-:mod:`pcbl.compile.afsm` -> :mod:`pcbl.compile.codegen` -> :mod:`pcbl.runtime.scheduler`; :mod:`pcbl.cli` is
-the ``pcbl`` command.
+The pipeline, one folder per phase (docs/architecture.md): :mod:`pcbl.lang` (parser,
+checker: source to a linked program) -> :mod:`pcbl.compile` (machines, Python) ->
+:mod:`pcbl.runtime` (slices); :mod:`pcbl.api` is the embedding API re-exported here,
+:mod:`pcbl.cli` the ``pcbl`` command.
 """
 from __future__ import annotations
 

@@ -20,28 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from sim2d.robot import RobotSpec, Signal, signal_key
-
-WHEELS = (1, 2)
-SLICE_SECONDS = 0.1
-
-SPEC = RobotSpec(
-    "cart",
-    sensors=(
-        Signal("position", "float", doc="Distance from the start line (m)."),
-        Signal("velocity", "float", doc="Speed along the line (m/s), wheels included."),
-        Signal("bumper", "bool", doc="True while touching the wall at `length`."),
-        Signal("wheel", "float", field="speed", indices=WHEELS, doc="Wheel speed (m/s)."),
-    ),
-    motors=(
-        Signal("force", "float", doc="Force on the body (N); mass is 1 kg."),
-        Signal("wheel", "float", field="target", indices=WHEELS,
-               doc="Target wheel speed (m/s), approached at `wheel_rate` m/s per slice."),
-        Signal("led", "bool", doc="A lamp on top; the summary counts slices it was on."),
-    ),
-    slice_seconds=SLICE_SECONDS,
-    doc="A point of mass on a line with a wall at `length` (default 10 m).",
-)
+from sim2d.robot import signal_key
+from sim2d.specs import CART as SPEC, CART_WHEELS as WHEELS, SLICE_SECONDS
 
 _FORCE = signal_key("force")
 _LED = signal_key("led")

@@ -69,53 +69,9 @@ import numpy as np
 
 from sim2d import terrain as terrains
 from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
-from sim2d.robot import RobotSpec, Signal, bool_option, signal_key
+from sim2d.robot import bool_option, signal_key
+from sim2d.specs import GENGHIS as SPEC
 from sim2d.stability import NO_SUPPORT_MARGIN, equilibrium, stability_margin
-
-SLICE_SECONDS = 0.1
-WHISKERS = (1, 2)
-
-SPEC = RobotSpec(
-    "genghis",
-    sensors=(
-        Signal("leg", "float", field="x", indices=LEGS,
-               doc="Foot advance along the body axis relative to its hip (units, forward +)."),
-        Signal("leg", "float", field="z", indices=LEGS,
-               doc="Foot height relative to the body's underside (units, up +; "
-                   "about -80 on the ground at nominal height)."),
-        Signal("leg", "bool", field="contact", indices=LEGS,
-               doc="The foot is on the ground and carries weight."),
-        Signal("leg", "float", field="load", indices=LEGS,
-               doc="Share of the body weight on this foot (0..1; 0 in the air)."),
-        Signal("leg", "bool", field="collision", indices=LEGS,
-               doc="This slice the foot, moving in the air, hit an obstacle or step edge "
-                   "and stopped there."),
-        Signal("pitch", "float", doc="Inclinometer: body pitch (radians, nose up +)."),
-        Signal("roll", "float", doc="Body roll (radians, left side up +)."),
-        Signal("whisker", "bool", indices=WHISKERS,
-               doc="Front whisker (1 left, 2 right) touches ground or an obstacle ahead."),
-        Signal("odometry", "float",
-               doc="Distance the body centre travelled along its heading (units, signed)."),
-        Signal("heading", "float", doc="Body heading (radians, counter-clockwise +, "
-                                       "not wrapped; 0 at reset)."),
-        Signal("belly", "bool", doc="The body's underside rests on the ground, or its "
-                                    "front or rear edge bumped into a step or obstacle."),
-        Signal("fallen", "bool", doc="The robot fell this slice (and was set down again)."),
-        Signal("stability_margin", "float",
-               doc="Signed distance of the centre of gravity to the support polygon's "
-                   "boundary (units; negative outside; -1000 with no foot down)."),
-    ),
-    motors=(
-        Signal("leg", "vec2", field="target", indices=LEGS,
-               doc="Target (x, z) of the foot, clamped to the workspace (x in [-50, 50], "
-                   "z in [-120, 0]) and reached under speed limits: up and along 100 "
-                   "per slice, down 8 per slice (5 slices from z = -40 to the ground)."),
-    ),
-    slice_seconds=SLICE_SECONDS,
-    doc="Genghis II: six 2-DOF legs (1, 2 front, odd left; circuit 1 2 4 6 5 3), a "
-        "rigid body moved only by its grounded feet; terrains flat, abrupt, step, hole, "
-        "obstacle.",
-)
 
 _TARGET_KEYS = [signal_key("leg", i, "target") for i in LEGS]
 _SENSOR_KEYS = [signal_key("leg", i, f) for i in LEGS

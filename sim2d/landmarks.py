@@ -12,37 +12,37 @@ movement is reached"; moving into the lake or out of the terrain leaves it where
 was.  The reward is 100 on reaching the goal (which ends the trial) and 0 otherwise.
 There are ten binary landmark detectors: five relevant ones (rock, boat, flower, tree,
 bush) that depend on the area, ``water`` which is always active, and four (bird, cow,
-sun, cloud) that "become active at random" (lines 4458-4459).
+sun, cloud) that "become active at random" (section 6.3).
 
 Reconstruction (the figures did not survive in the text; everything below is inferred
 and is an assumption where the text is silent):
 
-* Layout (Figure 6.5's labels read "A5 A6 A7 / A1 A2 A3 / A4", lines 4420-4425): a 3x3 grid,
+* Layout (Figure 6.5's labels read "A5 A6 A7 / A1 A2 A3 / A4", section 6.3): a 3x3 grid,
   north row A5 A6 A7, middle row A4 and the lake (two cells), south row A1 A2 A3::
 
-        A5  A6  A7      <- goal (food, "top right corner", line 4372) in A7
+        A5  A6  A7      <- goal (food, "top right corner", section 6.3) in A7
         A4  ~~  ~~      <- lake
         A1  A2  A3      <- den in A2
 
-  This is the one grid placement consistent with Table 6.1 (lines 4504-4513): from A2 the
+  This is the one grid placement consistent with Table 6.1 (section 6.3): from A2 the
   optimal (W,N) leads to A4, from A4 (E,N) to A6, from A6 (E,-) to the goal, "only three
-  actions are required" (line 4519), and (-,N) from A4 has value 81 (line 4562), i.e.
+  actions are required" (section 6.3), and (-,N) from A4 has value 81 (section 6.3), i.e.
   it leads to A5, two steps from the goal.  Diagonal moves go one cell diagonally.
 * The den is in A2 (trial start, Table 6.1 t = 1); the goal is reaching A7.
 * Visible landmarks per area (Figure 6.6 is lost).  Constraints from Table 6.1: A2 sees
   rock and not boat; A4 sees boat and tree but not rock, and the bush; A6 does not
   see the bush; areas are defined by distinct sets of visible relevant landmarks
-  (line 4463).  The bush in A4: at t = 3 w6 = (v(¬Bush), c(E,-)) has e_w = 0.0 at the
-  top confidence β (lines 4513, 4588-4591), relevance 0.99, so had A4 no bush, w6
+  (section 6.3).  The bush in A4: at t = 3 w6 = (v(¬Bush), c(E,-)) has e_w = 0.0 at the
+  top confidence β (section 6.3), relevance 0.99, so had A4 no bush, w6
   would win (E,-) there; at t = 2 w5 (e_w = 4.58, relevance at most 0.99/5.58) wins it
-  (line 4511).  The rest is our choice: A1 {rock, tree}, A2 {rock}, A3 {rock, flower},
+  (section 6.3).  The rest is our choice: A1 {rock, tree}, A2 {rock}, A3 {rock, flower},
   A4 {boat, tree, bush}, A5 {tree, bush}, A6 {boat, flower}, A7 {flower, bush}.
 * Random detectors are on with probability 1/2 each, independently at every step,
   drawn from the environment's seeded generator.
 * A trial that has not reached the goal after ``max_steps`` steps is truncated
-  (the dissertation runs each trial "until the goal is reached", line 4500).
+  (the dissertation runs each trial "until the goal is reached", section 6.3).
 
-Checked against section 6.3 (lines 4361-4606): ten detectors in the text's order, water
+Checked against section 6.3: ten detectors in the text's order, water
 always on, four random; seven areas with distinct relevant landmarks; two motors of
 three actions, nine combinations; blocked moves (lake, border) stay; reward 100 only
 on reaching the goal, which ends the trial; every trial starts in the den; the
@@ -58,10 +58,10 @@ from typing import Any
 import numpy as np
 
 DETECTORS = ("rock", "boat", "flower", "tree", "bush", "water", "bird", "cow", "sun", "cloud")
-"""The ten landmark detectors in the order of section 6.3 (lines 4380-4455)."""
+"""The ten landmark detectors in the order of section 6.3."""
 RANDOM = ("bird", "cow", "sun", "cloud")
 MOTORS = {"we": ("W", "-", "E"), "ns": ("N", "-", "S")}
-"""Two motors of three elementary actions each: 9 combinations (line 4477)."""
+"""Two motors of three elementary actions each: 9 combinations (section 6.3)."""
 
 #: (column west->east, row south->north) of each area; the lake fills (1, 1) and
 #: (2, 1), which are not areas.

@@ -6,9 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sim2d.robot import RobotSpec
-
-SPEC = RobotSpec("none", doc="No robot: no sensors and no motors; log output only.")
+from sim2d.specs import NONE as SPEC
 
 
 class NoRobot:

@@ -1,7 +1,8 @@
 """Simulators by name, for ``pcbl run --sim NAME`` and for ``robot NAME``.
 
-Each entry names a module and a factory; modules are imported only when used, so
-looking up a robot's spec for the checker stays cheap.
+Each entry names a module and a factory; modules are imported only when used.  The
+built-in robots' specs are in :mod:`sim2d.specs`, so the checker's look-up of a
+robot's sensors and motors imports no simulator.
 """
 from __future__ import annotations
 
@@ -9,12 +10,13 @@ import importlib
 from typing import Any, Callable
 
 from sim2d.robot import Robot, RobotSpec
+from sim2d.specs import BUILT_IN
 
-#: name -> (module, factory function, spec constant) inside the sim2d package.
-_SIMULATORS: dict[str, tuple[str, str, str]] = {
-    "none": ("sim2d.none", "create", "SPEC"),
-    "cart": ("sim2d.cart", "create", "SPEC"),
-    "genghis": ("sim2d.genghis", "create", "SPEC"),
+#: name -> (module, factory function) inside the sim2d package.
+_SIMULATORS: dict[str, tuple[str, str]] = {
+    "none": ("sim2d.none", "create"),
+    "cart": ("sim2d.cart", "create"),
+    "genghis": ("sim2d.genghis", "create"),
 }
 
 
@@ -41,10 +43,7 @@ def robot_spec(name: str) -> RobotSpec | None:
     """The sensors and motors of robot ``name``, or None if there is no such robot."""
     if name in _REGISTERED:
         return _REGISTERED[name][0]
-    entry = _SIMULATORS.get(name)
-    if entry is None:
-        return None
-    return getattr(importlib.import_module(entry[0]), entry[2])
+    return BUILT_IN.get(name)
 
 
 def create(name: str, **options: Any) -> Robot:

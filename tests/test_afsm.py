@@ -1,23 +1,22 @@
-"""The AFSM IR of PCBL.md section 4: machines, states, transitions, channel tables.
+"""The AFSM IR (docs/architecture.md): machines, states, transitions, channel tables.
 
 Golden dumps: ``tests/golden/afsm/*.pcbl`` -> ``.afsm`` (regenerate with
-``PCBL_UPDATE_GOLDEN=1`` and inspect the diff by eye).
+``PCBL_UPDATE_GOLDEN=1`` and inspect the diff by eye; see ``conftest.check_golden``).
 """
 from __future__ import annotations
 
-import os
 import textwrap
 from pathlib import Path
 
 import pytest
 
+from conftest import check_golden, GOLDEN as GOLDEN_ROOT
 from pcbl.compile import afsm
 from pcbl.lang import ast
 from pcbl.lang import checker
 
-GOLDEN = Path(__file__).resolve().parent / "golden" / "afsm"
+GOLDEN = GOLDEN_ROOT / "afsm"
 FIXTURES = sorted(p for p in GOLDEN.glob("*.pcbl") if not p.name.startswith("_"))
-UPDATE = os.environ.get("PCBL_UPDATE_GOLDEN") == "1"
 
 
 def lower(text: str) -> afsm.AfsmProgram:
@@ -28,10 +27,7 @@ def lower(text: str) -> afsm.AfsmProgram:
 def test_golden_dump(source: Path):
     linked = checker.check_file(str(source))
     got = afsm.dump(afsm.lower(linked)).replace(str(GOLDEN) + "/", "")
-    expected_path = source.with_suffix(".afsm")
-    if UPDATE or not expected_path.exists():
-        expected_path.write_text(got)
-    assert got == expected_path.read_text()
+    check_golden(got, source.with_suffix(".afsm"))
 
 
 def test_dump_is_stable():

@@ -1,15 +1,13 @@
 """The embedding API (pcbl.load / loads, Program.bind, Session)."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 import pcbl
+from conftest import CONTROLLERS
 from sim2d.robot import RobotSpec, Signal
 
-ROOT = Path(__file__).resolve().parent.parent
-FOLLOW = ROOT / "controllers" / "examples" / "cart_follow.pcbl"
+FOLLOW = CONTROLLERS / "examples" / "cart_follow.pcbl"
 
 
 
@@ -140,11 +138,17 @@ def test_own_robot_object():
     assert session.summary()["lit"] == lamp.lit
 
 
-def test_register_robot_makes_the_name_known():
+def test_register_robot_makes_the_name_known(robot_registry):
+    from sim2d import registry
+
+    with pytest.raises(pcbl.PCBLError, match="lamp"):
+        pcbl.loads(LAMP_PROGRAM)                          # not known yet
     pcbl.register_robot(Lamp.spec, lambda: Lamp())
+    assert robot_registry["lamp"][0] is Lamp.spec and "lamp" in registry.names()
     session = pcbl.loads(LAMP_PROGRAM).bind(log=None)    # the declared robot, built by name
     session.run(4)
     assert isinstance(session.robot, Lamp)
+    assert session.summary()["lit"] == 2                  # the light followed the switch
 
 
 def test_native_functions():
@@ -240,7 +244,7 @@ def test_declared_robot_without_a_simulator_needs_an_object():
 
 
 def test_upto_keeps_the_lower_layers():
-    program = pcbl.load(ROOT / "controllers" / "examples" / "cart_bumper.pcbl")
+    program = pcbl.load(CONTROLLERS / "examples" / "cart_bumper.pcbl")
     assert program.layers == ["cruise", "avoid"]
     lower = program.upto("cruise")
     assert lower.instances == ["Cruise"] and lower.layers == ["cruise"]

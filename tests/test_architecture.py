@@ -31,7 +31,8 @@ def test_import_linter_contracts_hold():
 
 @pytest.fixture(scope="module")
 def graph():
-    return grimp.build_graph("pcbl", "sim2d", exclude_type_checking_imports=True)
+    return grimp.build_graph("pcbl", "sim2d", exclude_type_checking_imports=True,
+                             cache_dir=None)        # no .grimp_cache in the working directory
 
 
 def test_no_import_circles(graph):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from pcbl.cli import commands as cli
 from pcbl.experiments import benchmarks as bench
 
@@ -22,8 +24,11 @@ def test_bench_json(capsys):
                 "py_trees_us_per_tick", "py_trees_bare_us_per_tick", "ratio", "same_work"):
         assert key in report
     assert report["instances"] == 51 and report["slices"] == 30
+    assert report["pcbl_us_per_slice"] > 0 and report["pcbl_traced_us_per_slice"] > 0
     if report["py_trees_us_per_tick"] is not None:
         assert report["same_work"] is True          # both did the same work
+        assert report["ratio"] == pytest.approx(
+            report["pcbl_us_per_slice"] / report["py_trees_us_per_tick"], abs=1e-3)
 
 
 def test_bench_text(capsys):
@@ -62,3 +67,29 @@ def test_the_simulator_benchmark_replays_the_controllers_walk_exactly():
     assert replayed == recorded.sensors
     report = bench.simulator(slices=60, repeat=2, terrain="abrupt", seed=3)
     assert report["same_run"] is True and report["slices"] == 60
+
+
+@pytest.mark.slow
+def test_bench_compile_reports_its_figures(capsys):
+    """``pcbl bench compile`` with a small learner: the figures are there (their
+    values are not checked: no timed assertions)."""
+    assert cli.main(["bench", "compile", "--repeat", "1", "--rules", "40", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["rules"] == 40 and report["repeat"] == 1
+    assert report["controller"] == "genghis.pcbl" and report["learner_bytes"] > 0
+    for key in ("check_fresh_process_s", "check_in_process_s", "learner_check_fresh_process_s",
+                "learner_compile_fresh_process_s", "learner_check_in_process_s",
+                "learner_check_and_compile_in_process_s"):
+        assert report[key] > 0
+    assert cli.main(["bench", "compile", "--repeat", "1", "--rules", "40"]) == 0
+    text = capsys.readouterr().out
+    assert "pcbl check genghis.pcbl, fresh process" in text and "a learner of 40 rules" in text
+
+
+def test_the_generated_learner_checks():
+    import pcbl
+    from pcbl.experiments.compile_bench import learner_program
+
+    program = pcbl.loads(learner_program(200), path="<learner>")
+    (spec,) = program.linked.learners
+    assert len(spec.rules) == 200 and spec.frozen

@@ -9,33 +9,29 @@ What a file's fixture says, in this order:
   exactly those diagnostics;
 - otherwise (``# W:`` marks, controllers, compiler and trace fixtures): exit 0.
 Files starting with ``_`` are only included by others and are checked through them.
-Regenerate ``.check`` files with ``PCBL_UPDATE_GOLDEN=1``.
+Regenerate ``.check`` files with ``PCBL_UPDATE_GOLDEN=1`` (``conftest.check_golden``:
+only existing ones are rewritten; for a new one, create it empty first).
 """
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import pytest
 
+from conftest import ROOT, check_golden
 from pcbl.cli import commands as cli
-from sim2d import registry
 
 from test_checker_golden import HEXAPOD
 
-ROOT = Path(__file__).resolve().parent.parent
 FILES = sorted(p.relative_to(ROOT).as_posix()
                for top in ("tests", "controllers") for p in (ROOT / top).rglob("*.pcbl")
                if not p.name.startswith("_"))
-UPDATE = os.environ.get("PCBL_UPDATE_GOLDEN") == "1"
 
 
 @pytest.fixture(autouse=True)
-def in_repository_with_test_robot(monkeypatch):
+def in_repository_with_test_robot(monkeypatch, robot_registry):
     """Paths as the fixtures spell them, and the checker fixtures' hexapod known to
-    the registry as a host program would register its own robot."""
+    the registry as a host program would register its own robot (for this test only)."""
     monkeypatch.chdir(ROOT)
-    monkeypatch.setitem(registry._REGISTERED, HEXAPOD.name, (HEXAPOD, None))
+    robot_registry[HEXAPOD.name] = (HEXAPOD, None)
 
 
 @pytest.mark.parametrize("name", FILES)
@@ -49,9 +45,8 @@ def test_pcbl_check_behaves_as_the_fixture_says(name, capsys):
         assert code == 1 and printed.startswith(err.read_text(encoding="utf-8").rstrip("\n"))
     elif "# E:" in path.read_text(encoding="utf-8"):
         assert code == 1
-    elif check.exists() or (UPDATE and code == 1):
-        if UPDATE:
-            check.write_text(printed, encoding="utf-8")
-        assert code == 1 and printed == check.read_text(encoding="utf-8")
+    elif check.exists():
+        assert code == 1, printed
+        check_golden(printed, check)
     else:
         assert code == 0, printed

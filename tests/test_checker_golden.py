@@ -5,7 +5,8 @@ follow each other on one line), as in mypy's test-data; the diagnostics the
 checker reports must be exactly the marked ones: same file, line and severity,
 with the substring in the message.  ``ok_*.pcbl`` fixtures carry no marks and must
 check clean.  Files starting with ``_`` are only included by other fixtures.
-``*.err`` files hold the full rendered output of a fixture (caret and hints).
+``render_*.pcbl`` fixtures have a ``.err`` golden file: their full rendered output
+(caret, hints and notes; ``conftest.check_golden``, so a missing one fails).
 """
 from __future__ import annotations
 
@@ -14,13 +15,14 @@ from pathlib import Path
 
 import pytest
 
+from conftest import GOLDEN, ROOT, check_golden
 from pcbl.lang.checker import check_file
 from pcbl.core.source import ERROR, PCBLError
 from sim2d.robot import RobotSpec, Signal
 
-HERE = Path(__file__).parent / "golden" / "check"
+HERE = GOLDEN / "check"
 FIXTURES = sorted(p for p in HERE.glob("*.pcbl") if not p.name.startswith("_"))
-RENDERED = sorted(HERE.glob("*.err"))
+RENDERED = sorted(HERE.glob("render_*.pcbl"))
 MARK = re.compile(r"#\s*([EW]):\s*(.*?)\s*(?=#\s*[EW]:|$)")
 
 #: A six-legged test robot (the real genghis lives in sim2d; this keeps the
@@ -63,8 +65,8 @@ def rendered(path: Path) -> str:
 
 @pytest.mark.parametrize("path", FIXTURES, ids=lambda p: p.stem)
 def test_fixture(path: Path, monkeypatch):
-    monkeypatch.chdir(HERE.parent.parent.parent)
-    found, sources = diagnostics(path.relative_to(Path.cwd()))
+    monkeypatch.chdir(ROOT)
+    found, sources = diagnostics(path.relative_to(ROOT))
     expected = set()
     for name in sources:
         if not name.startswith("<"):
@@ -91,8 +93,11 @@ def test_enough_distinct_mistakes():
     assert len(marks) >= 25
 
 
-@pytest.mark.parametrize("err", RENDERED, ids=lambda p: p.stem)
-def test_rendered_output(err: Path, monkeypatch):
-    monkeypatch.chdir(HERE.parent.parent.parent)
-    source = err.with_suffix(".pcbl").relative_to(Path.cwd())
-    assert rendered(source) + "\n" == err.read_text()
+def test_every_err_file_belongs_to_a_render_fixture():
+    assert sorted(HERE.glob("*.err")) == [p.with_suffix(".err") for p in RENDERED]
+
+
+@pytest.mark.parametrize("source", RENDERED, ids=lambda p: p.stem)
+def test_rendered_output(source: Path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    check_golden(rendered(source.relative_to(ROOT)) + "\n", source.with_suffix(".err"))

@@ -2,17 +2,17 @@
 from __future__ import annotations
 
 import random
-from pathlib import Path
 
 import pytest
 
+from conftest import GOLDEN
 from pcbl.lang import ast
 from pcbl.lang.checker import Checker, check_file, check_program, check_text
 from pcbl.lang.model import InputEnd, MotorEnd
 from pcbl.core.source import PCBLError
 from pcbl.core.values import Vec
 
-HERE = Path(__file__).parent / "golden" / "check"
+HERE = GOLDEN / "check"
 
 PROGRAM = """
 robot cart

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import pytest
 
+from conftest import ROOT
 from pcbl.cli import commands as cli
 
-
-ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "controllers" / "examples").glob("*.pcbl"))
 FOLLOW = str(ROOT / "controllers" / "examples" / "cart_follow.pcbl")
 
@@ -155,7 +154,8 @@ def test_check_hint_for_misspelled_name(capsys, tmp_path):
     path = write(tmp_path, "typo.pcbl", text)
     assert cli.main(["check", path]) == 1
     err = capsys.readouterr().err
-    assert "cuont" in err and "count" in err.split("cuont", 1)[1]
+    assert f"{path}:3:27: error: unknown name `cuont`" in err
+    assert "    hint: did you mean `count`?" in err
 
 
 def test_check_several_files_worst_code_wins(capsys, tmp_path):
@@ -212,6 +212,7 @@ def test_run_json_summary(capsys):
                 "faults"):
         assert key in summary, key
     assert summary["sim"] == "cart" and summary["slices"] == 200 and summary["seed"] == 0
+    assert summary["slices_per_s"] == pytest.approx(200 / summary["wall_s"], rel=1e-2)
     assert summary["faults"] == [] and summary["falls"] == 0
     assert summary["distance"] > 3.0                  # it followed the goal forward
     assert "caught up" in captured.err                # log lines go to stderr with --json
@@ -235,10 +236,11 @@ def test_run_unknown_sim_or_option_is_usage_error(capsys):
 def test_run_trace_one_object_per_slice(tmp_path, capsys):
     trace = tmp_path / "run.jsonl"
     assert cli.main(["run", FOLLOW, "--slices", "25", "--trace", str(trace)]) == 0
-    lines = trace.read_text().splitlines()
-    assert len(lines) == 25
-    records = [json.loads(line) for line in lines]
-    assert all(isinstance(r, dict) for r in records)
+    records = [json.loads(line) for line in trace.read_text().splitlines()]
+    assert [r["slice"] for r in records] == list(range(25))
+    assert all(set(r) == {"slice", "delivered", "registers", "shared", "logs", "faults"}
+               for r in records)
+    assert any(d["to"] == "motor.force" for r in records for d in r["delivered"])
 
 
 def test_run_is_deterministic(tmp_path, capsys):
@@ -247,7 +249,7 @@ def test_run_is_deterministic(tmp_path, capsys):
         assert cli.main(["run", FOLLOW, "--slices", "60", "--seed", "3",
                          "--trace", str(out), "--option", "noise=0.01"]) == 0
     assert a.read_bytes() == b.read_bytes()
-    assert a.read_bytes()
+    assert len(a.read_text().splitlines()) == 60
 
 
 def test_run_fault_continues_unless_strict(capsys, tmp_path):
@@ -281,6 +283,7 @@ def _installed_pcbl() -> str | None:
     return str(beside) if beside.exists() else shutil.which("pcbl")
 
 
+@pytest.mark.slow
 def test_installed_console_script(tmp_path):
     script = _installed_pcbl()
     if script is None:
@@ -305,11 +308,15 @@ def test_check_warnings_exit_zero(capsys, tmp_path):
     assert f"{path}: ok (1 warning)" in captured.out
 
 
-def test_run_plot_writes_png(tmp_path, capsys):
-    pytest.importorskip("matplotlib", reason="--plot needs the plot extra")
+def test_run_plot_draws_every_numeric_sensor(tmp_path, capsys, saved_figures):
     out = tmp_path / "run.png"
     assert cli.main(["run", FOLLOW, "--slices", "30", "--plot", str(out)]) == 0
-    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (axes,) = saved_figures[out].axes
+    assert out.stat().st_size > 0
+    assert [line.get_label() for line in axes.lines] == [
+        "position", "velocity", "wheel[1].speed", "wheel[2].speed", "bumper"]
+    assert all(len(line.get_xdata()) == 31 for line in axes.lines)   # the start and 30 slices
+    assert axes.get_xlabel() == "slice" and "cart_follow.pcbl" in axes.get_title()
 
 
 def test_run_unwritable_outputs_are_usage_errors(tmp_path, capsys):
@@ -330,12 +337,11 @@ def test_run_on_another_robot_warns(capsys):
     assert json.loads(captured.out)["sim"] == "none"
 
 
-def test_python_dash_m_pcbl():
+def test_python_dash_m_pcbl(tmp_path):
     env = dict(os.environ)
-    root = str(ROOT)
-    env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")])
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
     done = subprocess.run([sys.executable, "-m", "pcbl", "--version"], capture_output=True,
-                          text=True, env=env, timeout=60)
+                          text=True, env=env, timeout=60, cwd=tmp_path)
     assert done.returncode == 0 and done.stdout.startswith("pcbl ")
 
 
@@ -372,6 +378,22 @@ def test_check_follows_includes(capsys, tmp_path):
     no_traceback(captured)
 
 
+#: ``pcbl`` commands run in one process: ``python -c _COMMANDS FILE TRACE`` prints the
+#: output of each, then its exit code.
+_COMMANDS = """
+import contextlib, io, sys
+from pcbl.cli import commands as cli
+path, trace = sys.argv[1:]
+for argv in (["run", path, "--slices", "150", "--trace", trace],
+             ["compile", path, "--emit", "afsm"], ["compile", path, "--emit", "python"]):
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = cli.main(argv)
+    print(out.getvalue(), "exit", code)
+"""
+
+
+@pytest.mark.slow
 def test_outputs_do_not_depend_on_hash_seed(tmp_path):
     """Traces and dumps are the same bytes in processes with different string hashing."""
     bumper = str(ROOT / "controllers" / "examples" / "cart_bumper.pcbl")
@@ -380,17 +402,13 @@ def test_outputs_do_not_depend_on_hash_seed(tmp_path):
         env = dict(os.environ, PYTHONHASHSEED=seed)
         env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
         trace = tmp_path / f"trace{seed}.jsonl"
-        got = []
-        for argv in (["run", bumper, "--slices", "150", "--trace", str(trace)],
-                     ["compile", bumper, "--emit", "afsm"],
-                     ["compile", bumper, "--emit", "python"]):
-            done = subprocess.run([sys.executable, "-m", "pcbl", *argv], capture_output=True,
-                                  text=True, env=env, timeout=120)
-            assert done.returncode == 0, done.stderr
-            got.append(done.stdout)
-        got.append(trace.read_text())
-        outputs.append(got)
+        done = subprocess.run([sys.executable, "-c", _COMMANDS, bumper, str(trace)],
+                              capture_output=True, text=True, env=env, timeout=120, cwd=ROOT)
+        assert done.returncode == 0, done.stderr
+        assert done.stdout.count(" exit 0\n") == 3, done.stdout[-2000:]
+        outputs.append((done.stdout, trace.read_text()))
     assert outputs[0] == outputs[1]
+    assert len(outputs[0][1].splitlines()) == 150
 
 
 def test_run_upto_a_layer(capsys):
@@ -407,23 +425,18 @@ def test_run_upto_a_layer(capsys):
 
 
 @pytest.mark.parametrize("word, value", [("false", False), ("no", False), ("on", True)])
-def test_experiment_bool_parameters_read_words(word, value, capsys):
+def test_experiment_bool_parameters_read_words(word, value, capsys, experiment_registry):
     import dataclasses
-
-    from pcbl import experiments
 
     @dataclasses.dataclass
     class Params:
         fast: bool = True
         """Whether to hurry."""
 
-    experiments.register(experiments.Experiment(
+    experiment_registry.register(experiment_registry.Experiment(
         "tiny-bool", "a test experiment", Params,
         run=lambda p, progress=None: {"fast": p.fast}, format=str))
-    try:
-        assert cli.main(["experiment", "tiny-bool", "--fast", word, "--json", "--quiet"]) == 0
-        assert json.loads(capsys.readouterr().out)["fast"] is value
-        assert cli.main(["experiment", "tiny-bool", "--fast", "maybe"]) == 2
-        assert "not true or false: 'maybe'" in capsys.readouterr().err
-    finally:
-        experiments._REGISTRY.pop("tiny-bool")
+    assert cli.main(["experiment", "tiny-bool", "--fast", word, "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["fast"] is value
+    assert cli.main(["experiment", "tiny-bool", "--fast", "maybe"]) == 2
+    assert "not true or false: 'maybe'" in capsys.readouterr().err

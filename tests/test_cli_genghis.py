@@ -4,17 +4,16 @@ on tiny sizes (no timing assertions)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
+from conftest import CONTROLLERS, drawn_gait_diagram, tick_labels
 from pcbl.cli import commands as cli
 from pcbl.genghis import gait
 
-ROOT = Path(__file__).resolve().parent.parent
-GENGHIS = str(ROOT / "controllers" / "genghis" / "genghis.pcbl")
-FOLLOW = str(ROOT / "controllers" / "examples" / "cart_follow.pcbl")
-PNG = b"\x89PNG\r\n\x1a\n"
+GENGHIS = str(CONTROLLERS / "genghis" / "genghis.pcbl")
+TRIPOD = str(CONTROLLERS / "genghis" / "tripod.pcbl")
+FOLLOW = str(CONTROLLERS / "examples" / "cart_follow.pcbl")
 
 
 def _json(capsys) -> dict:
@@ -32,8 +31,7 @@ def test_run_json_has_the_genghis_figures(capsys):
     assert set(summary["steps_per_leg"]) == {"1", "2", "3", "4", "5", "6"}
 
 
-def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch):
-    pytest.importorskip("matplotlib")
+def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch, saved_figures):
     from pcbl.genghis import gaitplot
 
     drawn = {}
@@ -47,29 +45,40 @@ def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch):
     gait_png, position_png = tmp_path / "gait.png", tmp_path / "pos.png"
     assert cli.main(["run", GENGHIS, "--sim", "genghis", "--slices", "30", "--plot",
                      str(gait_png), "--plot-position", str(position_png)]) == 0
-    assert gait_png.read_bytes()[:8] == PNG and position_png.read_bytes()[:8] == PNG
     assert len(drawn["phases"]) == 30 and set(drawn["phases"][0]) == {1, 2, 3, 4, 5, 6}
     assert drawn["state"] is not None and gait.ccn(drawn["state"]) == 3   # CCN adjusted
+    diagram = saved_figures[gait_png]
+    assert drawn_gait_diagram(diagram) == {
+        row.leg: list(row.segments) for row in gait.gait_diagram(drawn["phases"])}
+    assert any(s.phase is gait.Phase.STEP for row in drawn_gait_diagram(diagram).values()
+               for s in row)                                        # it walked
+    (axes,) = diagram.axes
+    assert axes.get_title() == "Gait diagram: genghis.pcbl on genghis"
+    assert len(axes.texts) == len(gait.step_starts(drawn["phases"])) > 0   # gait types
+    (position,) = saved_figures[position_png].axes
+    odometry = position.lines[0].get_ydata()
+    assert len(odometry) == 31 and odometry[-1] > odometry[0]        # the start and 30 slices
+    assert position.get_title() == "Position: genghis.pcbl on genghis"
 
 
-def test_the_tripod_controller_has_no_token_state(capsys):
-    from pcbl import api
+def test_the_tripod_controller_has_no_token_state(compiled):
     from pcbl.genghis.phases import token_state
 
-    session = api.load(str(ROOT / "controllers" / "genghis" / "tripod.pcbl")).bind(log=None)
+    session = compiled(TRIPOD).bind(log=None)
     session.run(2)
     assert token_state(session) is None
 
 
-def test_run_plot_keeps_the_sensor_plot_for_other_sims(tmp_path, capsys, monkeypatch):
-    pytest.importorskip("matplotlib")
-    called = []
-    monkeypatch.setattr(cli, "_plot_gait", lambda *a: called.append(a))
-    out = tmp_path / "cart.png"
+def test_run_plot_keeps_the_sensor_plot_for_other_sims(tmp_path, capsys, saved_figures):
+    out, position = tmp_path / "cart.png", tmp_path / "cartpos.png"
     assert cli.main(["run", FOLLOW, "--slices", "20", "--plot", str(out),
-                     "--plot-position", str(tmp_path / "cartpos.png")]) == 0
-    assert out.read_bytes()[:8] == PNG and not called
-    assert (tmp_path / "cartpos.png").read_bytes()[:8] == PNG
+                     "--plot-position", str(position)]) == 0
+    (axes,) = saved_figures[out].axes
+    assert "position" in [line.get_label() for line in axes.lines]     # sensors, not legs
+    assert not axes.get_title().startswith("Gait diagram")
+    (axes,) = saved_figures[position].axes
+    assert axes.get_title().startswith("Position: cart_follow.pcbl on cart")
+    assert len(axes.lines[0].get_ydata()) == 21
 
 
 def test_plot_position_needs_a_position_sensor(tmp_path, capsys):
@@ -91,8 +100,8 @@ def test_experiment_needs_a_name(capsys):
     assert "--list" in capsys.readouterr().err
 
 
-def test_experiment_gait_speed_json_and_plot(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
+@pytest.mark.slow
+def test_experiment_gait_speed_json_and_plot(tmp_path, capsys, saved_figures):
     out = tmp_path / "speed.png"
     argv = ["experiment", "gait-speed", "--terrain", "abrupt", "--postures", "2",
             "--slices", "40", "--seed", "5", "--json", "--plot", str(out)]
@@ -103,7 +112,12 @@ def test_experiment_gait_speed_json_and_plot(tmp_path, capsys):
     assert report["parameters"]["terrain"] == "abrupt"
     assert set(report["summary"]) == {"tripod", "tokens", "tokens_no_ccn"}
     assert all(set(r) >= {"posture", "sim_seed", "state", "ccn"} for r in report["runs"])
-    assert out.read_bytes()[:8] == PNG
+    (axes,) = saved_figures[out].axes
+    assert tick_labels(axes.get_xticklabels()) == ["tripod", "tokens", "tokens_no_ccn"]
+    assert [bar.get_height() for bar in axes.patches] == pytest.approx(
+        [report["summary"][name]["mean"] for name in ("tripod", "tokens", "tokens_no_ccn")],
+        abs=1e-3)
+    assert "abrupt" in axes.get_title() and "2 postures x 40 slices" in axes.get_title()
 
 
 def test_experiment_text_and_quiet(capsys):
@@ -163,18 +177,22 @@ def test_run_scenario_text_and_exit_code_1_when_its_check_fails(capsys):
 
 def test_run_scenario_overrides_seed_slices_and_options(capsys):
     assert cli.main(["run", GENGHIS, "--scenario", "abrupt", "--seed", "3", "--slices", "30",
-                     "--option", "roughness=5", "--json"]) in (0, 1)
+                     "--option", "roughness=5", "--json"]) == cli.ERRORS
     report = _json(capsys)
+    assert report["passed"] is False              # 30 slices are too few for its check
     assert report["seeds"] == [3] and report["slices"] == 30
     assert report["options"]["roughness"] == 5 and report["options"]["terrain"] == "abrupt"
 
 
-def test_run_scenario_plot_draws_the_gait_diagram(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
+def test_run_scenario_plot_draws_the_gait_diagram(tmp_path, capsys, saved_figures):
     out = tmp_path / "inversion.png"
     assert cli.main(["run", GENGHIS, "--scenario", "inversion", "--slices", "120",
-                     "--plot", str(out)]) in (0, 1)
-    assert out.read_bytes()[:8] == PNG
+                     "--plot", str(out)]) == cli.ERRORS       # too short to walk back
+    assert capsys.readouterr().out.rstrip().endswith("inversion: FAILED")
+    rows = drawn_gait_diagram(saved_figures[out])
+    assert sorted(rows) == list(gait.LEGS)
+    assert all(sum(s.stop - s.start for s in row) == 120 for row in rows.values())
+    assert all(any(s.phase is gait.Phase.STEP for s in row) for row in rows.values())
 
 
 @pytest.mark.parametrize("argv,message", [
@@ -190,6 +208,5 @@ def test_run_scenario_bad_usage(argv, message, capsys):
 
 
 def test_run_scenario_inversion_needs_a_heading_layer(capsys):
-    tripod = str(ROOT / "controllers" / "genghis" / "tripod.pcbl")
-    assert cli.main(["run", tripod, "--scenario", "inversion"]) == cli.USAGE
+    assert cli.main(["run", TRIPOD, "--scenario", "inversion"]) == cli.USAGE
     assert "HeadingControl.command" in capsys.readouterr().err

@@ -6,11 +6,11 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import ROOT
+
 DOCS = ROOT / "docs"
 FENCE = re.compile(r"^```pcbl\n(.*?)^```", re.S | re.M)
 
@@ -127,14 +127,17 @@ def test_readme_starts_with_the_two_commands():
     lines = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
     start = lines.index("```")
     run, test = lines[start + 1], lines[start + 2]
+    assert lines[start + 3] == "```"                  # exactly two commands
     assert run.startswith("python3 -m venv .venv && .venv/bin/pip install ")
     assert " && .venv/bin/pcbl run controllers/" in run
-    assert test.endswith(".venv/bin/python -m pytest -q")
     for path in re.findall(r"controllers/\S+\.pcbl", run):
         assert (ROOT / path).exists(), path
-    extras = re.search(r'pip install (".\[[a-z,]+\]")', test).group(1)
+    install, pytest_command = re.fullmatch(
+        r'python3 -m venv \.venv && \.venv/bin/pip install (".\[[a-z,]+\]") && '
+        r'\.venv/bin/python (-m pytest -q -n auto)', test).groups()
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "-m pytest -q" in ci and extras in ci     # CI installs what the README says
+    assert f'pip" install --quiet {install}' in ci     # CI installs what the README says
+    assert f'/bin/python" {pytest_command} ||' in ci  # and runs its command, all of it
 
 
 def _logs_of(marker: str, slices: int) -> list[str]:

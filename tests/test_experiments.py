@@ -6,6 +6,7 @@ import dataclasses
 
 import pytest
 
+from conftest import tick_labels, untimed
 from pcbl import experiments
 from pcbl.genghis import gait
 from pcbl.experiments import gait_speed
@@ -25,21 +26,17 @@ def tiny_report():
     return gait_speed.run(TINY)
 
 
-def _numbers(report: dict) -> dict:
-    return {k: v for k, v in report.items() if k not in ("compile_s", "wall_s", "slices_per_s")}
-
-
 # -- registry ---------------------------------------------------------------------
 
 def test_registry_has_gait_speed():
     known = experiments.experiments()
     assert "gait-speed" in known
-    assert known["gait-speed"].plot is not None
+    assert known["gait-speed"].plot is gait_speed.plot
     with pytest.raises(KeyError, match="gait-speed"):
         experiments.get("no-such-experiment")
 
 
-def test_register_a_new_experiment():
+def test_register_a_new_experiment(experiment_registry):
     @dataclasses.dataclass
     class Params:
         size: int = 2
@@ -48,16 +45,15 @@ def test_register_a_new_experiment():
     added = experiments.register(experiments.Experiment(
         "tiny-test", "a test experiment", Params,
         run=lambda p, progress=None: {"size": p.size}, format=str))
-    try:
-        assert experiments.get("tiny-test") is added
-        assert experiments.field_docs(Params) == {"size": "How many."}
-    finally:
-        experiments._REGISTRY.pop("tiny-test")
+    assert experiments.get("tiny-test") is added
+    assert list(experiments.experiments()).count("tiny-test") == 1
+    assert experiments.field_docs(Params) == {"size": "How many."}
 
 
-def test_register_needs_a_dataclass():
+def test_register_needs_a_dataclass(experiment_registry):
     with pytest.raises(TypeError):
         experiments.register(experiments.Experiment("bad", "", dict, run=dict, format=str))
+    assert "bad" not in experiments.experiments()
 
 
 def test_parameters_are_documented():
@@ -98,9 +94,10 @@ def test_the_robot_walks_forward(tiny_report):
     assert all(s["mean"] > 0 for s in tiny_report["summary"].values())
 
 
+@pytest.mark.slow
 def test_same_seed_same_numbers(tiny_report):
     again = gait_speed.run(TINY)
-    assert _numbers(again) == _numbers(tiny_report)
+    assert untimed(again) == untimed(tiny_report)
 
 
 def test_strategies_meet_the_same_postures_and_terrain():
@@ -151,10 +148,17 @@ def test_the_default_holes_are_the_simulators():
     assert gait_speed.GaitSpeedParameters().holes == GenghisOptions().hole_fraction > 0
 
 
-def test_plot_writes_png(tiny_report, tmp_path):
-    pytest.importorskip("matplotlib")
+def test_plot_draws_the_speed_of_every_strategy(tiny_report, tmp_path, saved_figures):
     out = gait_speed.plot(tiny_report, str(tmp_path / "speed.png"))
-    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (axes,) = saved_figures[out].axes
+    names = list(gait_speed.STRATEGIES)
+    assert tick_labels(axes.get_xticklabels()) == names
+    assert [bar.get_height() for bar in axes.patches] == pytest.approx(
+        [tiny_report["summary"][name]["mean"] for name in names], abs=1e-3)
+    dots = [line for line in axes.lines if line.get_marker() == "."]
+    assert [list(d.get_ydata()) for d in dots] == [
+        [run[name]["speed"] for run in tiny_report["runs"]] for name in names]
+    assert axes.get_title() == "Average speed on flat terrain (3 postures x 60 slices)"
 
 
 def test_format_report(tiny_report):

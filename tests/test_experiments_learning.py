@@ -8,6 +8,7 @@ import json
 
 import pytest
 
+from conftest import untimed
 from pcbl import experiments
 from pcbl.cli import commands as cli
 from pcbl.experiments import landmarks, tree_vs_brute
@@ -20,13 +21,10 @@ def report():
     return landmarks.run(TINY)
 
 
-def _numbers(report: dict) -> dict:
-    return {k: v for k, v in report.items() if k not in ("wall_s", "steps_per_s")}
-
-
 def test_registered():
     known = experiments.experiments()
-    assert known["landmarks"].plot is not None and known["tree-vs-brute"].plot is not None
+    assert known["landmarks"].plot is landmarks.plot
+    assert known["tree-vs-brute"].plot is tree_vs_brute.plot
     for cls in (landmarks.LandmarksParameters, tree_vs_brute.TreeVsBruteParameters):
         assert set(experiments.field_docs(cls)) == {f.name for f in dataclasses.fields(cls)}
 
@@ -54,7 +52,7 @@ def test_runs_use_the_seeds_of_the_tests(report):
 
 
 def test_same_seed_same_report(report):
-    assert _numbers(landmarks.run(TINY)) == _numbers(report)
+    assert untimed(landmarks.run(TINY)) == untimed(report)
 
 
 def test_trace_is_one_trial_to_the_goal(report):
@@ -87,6 +85,7 @@ def test_bad_parameters(module, change):
         module.check(dataclasses.replace(params, **change))
 
 
+@pytest.mark.slow
 def test_tree_and_brute_force_agree_as_void_motors_are_added():
     params = tree_vs_brute.TreeVsBruteParameters(void_motors=3, trials=2, seed=1)
     out = tree_vs_brute.run(params)
@@ -97,11 +96,25 @@ def test_tree_and_brute_force_agree_as_void_motors_are_added():
     assert "identical" in tree_vs_brute.format_report(out)
 
 
-def test_plots_write_png(report, tmp_path):
-    pytest.importorskip("matplotlib")
-    assert landmarks.plot(report, str(tmp_path / "c.png")).read_bytes()[:4] == b"\x89PNG"
+def test_landmarks_plot_draws_the_curve_and_the_optimum(report, tmp_path, saved_figures):
+    (axes,) = saved_figures[landmarks.plot(report, str(tmp_path / "c.png"))].axes
+    curve, optimum = axes.lines
+    assert list(curve.get_xdata()) == list(range(1, 9))
+    assert list(curve.get_ydata()) == pytest.approx(report["curve"])
+    assert list(optimum.get_ydata()) == [3, 3] and optimum.get_linestyle() == ":"
+    assert axes.get_yscale() == "log"
+    assert axes.get_title() == "Landmark navigation, average over 2 runs"
+
+
+def test_tree_vs_brute_plot_draws_both_evaluators(tmp_path, saved_figures):
     out = tree_vs_brute.run(tree_vs_brute.TreeVsBruteParameters(void_motors=1, trials=1))
-    assert tree_vs_brute.plot(out, str(tmp_path / "t.png")).read_bytes()[:4] == b"\x89PNG"
+    (axes,) = saved_figures[tree_vs_brute.plot(out, str(tmp_path / "t.png"))].axes
+    brute, tree = axes.lines
+    assert [line.get_label() for line in axes.lines] == ["brute force", "tree"]
+    assert list(brute.get_xdata()) == list(tree.get_xdata()) == [9, 18]
+    assert list(brute.get_ydata()) == [r["learning_brute_s"] for r in out["rows"]]
+    assert list(tree.get_ydata()) == [r["learning_tree_s"] for r in out["rows"]]
+    assert axes.get_xscale() == "log" and "1 runs x 1 trials" in axes.get_title()
 
 
 def test_command_line_json(capsys):

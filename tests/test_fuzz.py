@@ -2,29 +2,37 @@
 
 Random text and mutations of the golden fixtures (characters or tokens deleted,
 duplicated or swapped) go to ``parse``; the only exception allowed is PCBLError, and
-every diagnostic must point inside the text.  The second test runs the same inputs
-through the whole checker (``pcbl.lang.checker.check_text``) once that exists.
+every diagnostic must point inside the text.  Nearly all of these inputs are syntax
+errors, as they should be for the parser.  The second test gives the whole checker
+(``pcbl.lang.checker.check_text``) generated programs (``conftest.programs``), which
+check, and the same programs mutated, which mostly do not: more than half of its
+inputs are accepted, and the rest exercise its diagnostics past the parser
+(``--hypothesis-show-statistics`` shows the events).
 """
 from __future__ import annotations
 
+import os
 import re
-from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+import pytest
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from pcbl.lang.parser import parse
+from conftest import GOLDEN, programs
 from pcbl.core.source import PCBLError
+from pcbl.lang.checker import check_text
+from pcbl.lang.parser import parse
 
-GOLDEN = Path(__file__).resolve().parent / "golden" / "parse"
-FIXTURES = [p.read_text(encoding="utf-8") for p in sorted(GOLDEN.glob("**/*.pcbl"))]
+FIXTURES = [p.read_text(encoding="utf-8") for p in sorted((GOLDEN / "parse").glob("**/*.pcbl"))]
 TOKEN = re.compile(r'"[^"\n]*"|[A-Za-z_][A-Za-z0-9_]*|\d+(?:\.\d+)?|\.\.|<-|->|\S|\s+')
 ALPHABET = st.sampled_from(list('{}()[];:,.=<>-+*/%"#\\ \n\t_aeiouxyz019') +
                            ["whenever", "if", "else", "for", "in", "behavior", "..", "<-",
                             "connect", "->", "input", "combine", "wait", "until", "\r",
                             "é", "\x00"])
-SETTINGS = settings(max_examples=int(__import__("os").environ.get("PCBL_FUZZ_EXAMPLES", "200")), deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+#: Examples of the parser test (PCBL_FUZZ_EXAMPLES=5000 for a long fuzzing session); the
+#: checker test's inputs are whole programs, several times the parser's work each, and
+#: it gets half as many.
+EXAMPLES = int(os.environ.get("PCBL_FUZZ_EXAMPLES", "200"))
 
 
 @st.composite
@@ -32,6 +40,13 @@ def mutated_fixtures(draw) -> str:
     """A golden fixture with a few tokens or characters deleted, duplicated, swapped
     or inserted."""
     return _mutate(draw(st.sampled_from(FIXTURES)), draw)
+
+
+@st.composite
+def mutated_programs(draw) -> str:
+    """A generated program with a few tokens or characters deleted, duplicated,
+    swapped or inserted."""
+    return _mutate(draw(programs()), draw)
 
 
 def _mutate(text: str, draw) -> str:
@@ -71,29 +86,30 @@ def _assert_diagnostics_point_inside(exc: PCBLError, text: str, path: str) -> No
     exc.render()
 
 
-@SETTINGS
+@settings(max_examples=EXAMPLES)
 @given(inputs)
 def test_parser_raises_only_pcbl_errors(text):
     try:
         parse(text, "fuzz.pcbl")
     except PCBLError as exc:
+        event("a syntax error")
         _assert_diagnostics_point_inside(exc, text, "fuzz.pcbl")
+        return
+    event("parsed")
 
 
 # ---- the whole front end ------------------------------------------------------------
 
-def _check_text():
-    from pcbl.lang import checker
-
-    return checker.check_text
-
-
-@SETTINGS
-@given(inputs)
+@pytest.mark.slow
+@settings(max_examples=EXAMPLES // 2)
+@given(st.one_of(programs(), mutated_programs()))
 def test_checker_raises_only_pcbl_errors(text):
-    check_text = _check_text()
     try:
-        check_text(text, "fuzz.pcbl")
+        linked = check_text(text, "fuzz.pcbl")
     except PCBLError as exc:
-        assert exc.diagnostics
-        exc.render()
+        event("rejected by the checker")
+        assert any(d.is_error for d in exc.diagnostics), exc.diagnostics
+        assert "internal error" not in exc.render()
+        return
+    event("accepted by the checker")
+    assert not [d for d in linked.diagnostics if d.is_error]

@@ -15,7 +15,7 @@ from pcbl.genghis.gait import CIRCUIT, LEGS
 
 CCN3 = {"A": "<<<>>>", "B": "<<><>>", "C": "<<>><>", "D": "<><><>"}
 
-# Table 3.1, transcribed from lines 1448-1460: "Gait states (modulo cyclic permutations)
+# Table 3.1, transcribed from section 3.6.1: "Gait states (modulo cyclic permutations)
 # classified by type and CCN".  Rows are CCN 1..5, columns types A..D.
 TABLE_3_1 = {
     1: {"A": ("<>>>>>",)},
@@ -29,7 +29,7 @@ consistent = st.sampled_from(gait.consistent_states())
 
 
 def test_state_reads_around_the_clockwise_circuit():
-    # Lines 1433-1439: "<><><>" represents "1 < 2 > 4 < 6 > 5 < 3 > 1".
+    # Section 3.6.1: "<><><>" represents "1 < 2 > 4 < 6 > 5 < 3 > 1".
     pairs = list(zip(CIRCUIT, CIRCUIT[1:] + CIRCUIT[:1]))
     assert pairs == [(1, 2), (2, 4), (4, 6), (6, 5), (5, 3), (3, 1)]
     assert [gait.relation("<><><>", a, b) for a, b in pairs] == list("<><><>")
@@ -39,21 +39,21 @@ def test_state_reads_around_the_clockwise_circuit():
 
 
 def test_token_of_a_less_than_b_is_held_by_b():
-    # Lines 1427-1429: "a < b ... means that leg b owns the token shared between a and b".
+    # Section 3.6.1: "a < b ... means that leg b owns the token shared between a and b".
     assert gait.token_holder("<><><>", 1, 2) == 2
     assert gait.token_holder("<><><>", 2, 4) == 2
     assert gait.token_holder("<><><>", 3, 1) == 3
 
 
 def test_only_legs_between_a_less_greater_pair_protract():
-    # Lines 1442-1444, including the wrap-around for leg 1.
+    # Section 3.6.1, including the wrap-around for leg 1.
     assert gait.protractable_legs("<><><>") == (2, 6, 3)
     assert gait.protractable_legs(">>>>><") == (1,)
     assert gait.protractable_legs("<>>>>>") == (2,)
 
 
 def test_ccn_counts_less_than_and_extremes_are_inconsistent():
-    # Lines 1468-1474.
+    # Section 3.6.1.
     assert gait.ccn("<><><>") == 3 and gait.ccn("<<<<<>") == 5
     assert not gait.is_consistent(">>>>>>") and not gait.is_consistent("<<<<<<")
     with pytest.raises(ValueError, match="inconsistent"):
@@ -91,7 +91,7 @@ def test_type_b_legs_share_a_neighbour_and_type_c_legs_do_not():
 
 @pytest.mark.parametrize("state", gait.consistent_states())
 def test_allowed_protractions_keep_ccn_and_rule_3_1(state):
-    # Lines 1474-1476: an allowed protraction replaces <> by ><, so the CCN is invariant.
+    # Section 3.6.1: an allowed protraction replaces <> by ><, so the CCN is invariant.
     for group, after in gait.successors(state).items():
         assert gait.ccn(after) == gait.ccn(state)
         assert gait.rule_3_1_holds(group)
@@ -99,7 +99,7 @@ def test_allowed_protractions_keep_ccn_and_rule_3_1(state):
 
 @pytest.mark.parametrize("state", gait.consistent_states())
 def test_steps_not_allowed_are_vertical_transitions(state):
-    # Lines 1485-1486: non allowed protractions give rise to vertical transitions.
+    # Section 3.6.1: non allowed protractions give rise to vertical transitions.
     for leg in set(LEGS) - set(gait.protractable_legs(state)):
         assert abs(gait.ccn(gait.forced_step(state, leg)) - gait.ccn(state)) <= 1
         with pytest.raises(ValueError, match="rule 3.2"):
@@ -135,7 +135,7 @@ def test_transition_graph_for_ccn_3():
         ("C", "A"): {1}, ("C", "B"): {2}, ("C", "D"): {1},
         ("D", "B"): {1}, ("D", "C"): {2}, ("D", "D"): {3},
     }
-    # Lines 1487-1488: from type A with CCN 3 one leg protracts and the result is type B.
+    # Section 3.6.1: from type A with CCN 3 one leg protracts and the result is type B.
     assert [b for a, b in graph if a == "A"] == ["B"]
 
 
@@ -146,7 +146,7 @@ def test_transition_graphs_stay_within_their_ccn_row():
 
 
 def test_wave_gait_offsets_give_the_named_simultaneous_legs():
-    # Lines 1522 and 1528-1529.
+    # Section 3.6.1.
     three_quarters = gait.wave_gait_offsets("3/4")
     assert three_quarters[1] == three_quarters[6] and three_quarters[2] == three_quarters[5]
     tripod = gait.wave_gait_offsets("1/2")
@@ -159,10 +159,10 @@ def _one_cycle_is_a_rotation_of(beta, expected):
 
 
 @pytest.mark.parametrize("beta, expected", [
-    ("5/6", "ABCABC"), ("9/10", "ABCABC"), ("4/5", "ABCABC"),   # lines 1507-1509
-    ("3/4", "BCBC"),                                            # lines 1521-1523
-    ("2/3", "BCDBCD"), ("7/10", "BCDBCD"), ("3/5", "BCDBCD"),   # lines 1525-1526
-    ("1/2", "DD"),                                              # lines 1528-1529
+    ("5/6", "ABCABC"), ("9/10", "ABCABC"), ("4/5", "ABCABC"),   # section 3.6.1
+    ("3/4", "BCBC"),                                            # section 3.6.1
+    ("2/3", "BCDBCD"), ("7/10", "BCDBCD"), ("3/5", "BCDBCD"),   # section 3.6.1
+    ("1/2", "DD"),                                              # section 3.6.1
 ])
 def test_wave_gait_type_sequences(beta, expected):
     assert _one_cycle_is_a_rotation_of(beta, expected)
@@ -170,14 +170,14 @@ def test_wave_gait_type_sequences(beta, expected):
 
 @pytest.mark.parametrize("beta", ["1/2", "3/5", "2/3", "3/4", "5/6", "11/12"])
 def test_all_wave_gaits_have_ccn_3(beta):
-    # Line 1531: "all wave gaits have a CCN = 3".
+    # Section 3.6.1: "all wave gaits have a CCN = 3".
     offsets = gait.wave_gait_offsets(beta)
     assert gait.ccn(gait.state_from_steps({leg: t - 1 for leg, t in offsets.items()})) == 3
 
 
 @pytest.mark.parametrize("state", CCN3.values())
 def test_equal_transfer_times_converge_to_tripod(state):
-    # Lines 1541-1543.
+    # Section 3.6.1.
     types = [gait.gait_type(s) for s in gait.greedy_sequence(state, 4)]
     assert types[2:] == ["D", "D", "D"]
 

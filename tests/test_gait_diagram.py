@@ -24,7 +24,7 @@ def tripod_record():
 
 
 def test_rows_put_neighbours_next_to_each_other():
-    # Lines 1504-1506 and 2217-2218: adjacent lines correspond to neighbouring legs.
+    # Sections 3.6.1 and 3.7.2: adjacent lines correspond to neighbouring legs.
     rows = gait.gait_diagram(tripod_record())
     order = [row.leg for row in rows]
     assert order == [2, 4, 6, 5, 3, 1]
@@ -47,7 +47,7 @@ def test_phase_synonyms_and_bad_phases():
 
 
 def test_relations_between_rows_start_with_leg_1_against_leg_2():
-    # Line 1506-1507: "The symbols on top of leg 2 correspond to its relationship with leg 1."
+    # Section 3.6.1: "The symbols on top of leg 2 correspond to its relationship with leg 1."
     assert gait.diagram_relations("<<>>><") == "<>>><<"
 
 
@@ -81,14 +81,14 @@ def test_token_gait_on_irregular_terrain_keeps_rule_3_1_and_ccn(state, delays):
 
 @pytest.mark.parametrize("state", [s for s in gait.consistent_states() if gait.ccn(s) == 3])
 def test_token_gait_with_ccn_3_becomes_the_tripod(state):
-    # Lines 1593-1595 and 2299-2300 (Figure 3.29): on flat terrain the tripod emerges.
+    # Sections 3.6.1 and 3.7.2 (Figure 3.29): on flat terrain the tripod emerges.
     groups = [legs for _t, legs in gait.step_starts(gait.token_gait_phases(state, 60))]
     assert set(groups[-4:]) == set(gait.TRIPODS)
 
 
 @pytest.mark.parametrize("state", [s for s in gait.consistent_states() if gait.ccn(s) != 3])
 def test_without_adjustment_never_more_than_two_steps_at_once(state):
-    # Lines 2302-2305 (Figure 3.30): with CCN 2 no more than 2 steps simultaneously.
+    # Section 3.7.2 (Figure 3.30): with CCN 2 no more than 2 steps simultaneously.
     steps = gait.step_starts(gait.token_gait_phases(state, 60))
     assert max(len(legs) for _t, legs in steps) <= 2
     tripod = gait.step_starts(gait.token_gait_phases(gait.adjust_ccn(state)[0], 60))
@@ -96,7 +96,7 @@ def test_without_adjustment_never_more_than_two_steps_at_once(state):
 
 
 def test_average_speed_and_summary():
-    # Line 2290: every tripod advances 50 units, about 8 units per slice on average.
+    # Section 3.7.2: every tripod advances 50 units, about 8 units per slice on average.
     positions = [50 * (t // 6) for t in range(61)]
     assert gait.average_speed(positions) == pytest.approx(500 / 60)
     summary = gait.speed_summary({"tripod": [8.0, 8.5, 7.5], "single": [3.0]})

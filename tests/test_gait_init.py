@@ -15,7 +15,7 @@ positions = st.fixed_dictionaries({leg: st.integers(0, 3) for leg in LEGS})
 
 
 def test_token_goes_to_the_leg_more_behind():
-    # Lines 1558-1560: "the token shared between each couple of neighboring legs is
+    # Section 3.6.1: "the token shared between each couple of neighboring legs is
     # assigned to the leg that is more behind".
     advance = {1: 5.0, 2: 1.0, 3: 0.0, 4: 2.0, 5: 3.0, 6: 4.0}
     state = gait.tokens_from_positions(advance)
@@ -25,7 +25,7 @@ def test_token_goes_to_the_leg_more_behind():
 
 
 def test_ties_favour_legs_1_4_5():
-    # Line 1582 (footnote 2): "In the case of ties, we favor legs 1, 4, and 5."
+    # Section 3.6.1 (footnote 2): "In the case of ties, we favor legs 1, 4, and 5."
     state = gait.tokens_from_positions({leg: 0.0 for leg in LEGS})
     assert state == "><><><"
     assert set(gait.protractable_legs(state)) == {1, 4, 5}
@@ -43,7 +43,7 @@ def test_position_assignment_is_always_consistent(advance, tolerance):
 
 
 def test_increase_rule_example():
-    # Line 1565: ". . . >>< . . . => . . . ><< . . ." applied to <<>>>> (CCN 2, type A).
+    # Section 3.6.1: ". . . >>< . . . => . . . ><< . . ." applied to <<>>>> (CCN 2, type A).
     assert gait.adjustment_sites("<<>>>>") == (5,)
     state, moves = gait.adjust_ccn("<<>>>>")
     assert state == "<<>>><" and gait.canonical(state) == "<<<>>>"
@@ -51,7 +51,7 @@ def test_increase_rule_example():
 
 
 def test_decrease_rule_example():
-    # Line 1569: ". . . ><< . . . => . . . >>< . . ." applied to <<<<>> (CCN 4, type A).
+    # Section 3.6.1: ". . . ><< . . . => . . . >>< . . ." applied to <<<<>> (CCN 4, type A).
     state, moves = gait.adjust_ccn("<<<<>>")
     assert state == "><<<>>" and moves == [TokenMove(giver=2, taker=1)]
 
@@ -67,7 +67,7 @@ def test_several_adjustments_may_be_possible():
 
 @pytest.mark.parametrize("state", gait.consistent_states())
 def test_adjustment_reaches_ccn_3_and_keeps_type(state):
-    # Lines 1571-1574, and 1578-1580: it "never modifies subsequences <>".
+    # Section 3.6.1: it "never modifies subsequences <>".
     for adjusted in {gait.adjust_ccn(state)[0]} | gait.adjusted_states(state):
         assert gait.ccn(adjusted) == 3
         assert gait.gait_type(adjusted) == gait.gait_type(state)
@@ -76,7 +76,7 @@ def test_adjustment_reaches_ccn_3_and_keeps_type(state):
 
 @pytest.mark.parametrize("state", gait.consistent_states())
 def test_each_adjustment_is_a_virtual_step(state):
-    # Lines 1574-1575: each rule application is the virtual execution of a step that
+    # Section 3.6.1: each rule application is the virtual execution of a step that
     # does not satisfy rule 3.2; the giver is the leg that "steps".
     current = state
     for move in gait.adjust_ccn(state)[1]:

@@ -39,7 +39,7 @@ def test_detectors_and_action_sets_have_the_dissertations_sizes():
 
 
 def test_lifts_that_keep_rule_3_1_stand_and_all_others_fall_at_once():
-    # rule 3.1 is necessary and sufficient for stability (line 1379): every lift of two
+    # rule 3.1 is necessary and sufficient for stability (section 3.6.1): every lift of two
     # neighbours is -50 in its own slice, and the robot is down again before the next action
     env = GaitLearning()
     for seed in range(4):

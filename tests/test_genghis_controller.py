@@ -7,37 +7,42 @@ module docstrings of the .pcbl files); they catch a controller that stops walkin
 falls, or breaks a gait rule."""
 from __future__ import annotations
 
-import functools
 import itertools
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
+from conftest import CONTROLLERS
 from pcbl import api
-from pcbl.lang import checker
 from pcbl.genghis import gait
 from pcbl.lang import layers
 from pcbl.core.source import PCBLError
 from pcbl.core.values import Vec
 
-HERE = Path(__file__).resolve().parent.parent / "controllers" / "genghis"
+HERE = CONTROLLERS / "genghis"
 FILES = sorted(p.name for p in HERE.glob("*.pcbl"))
 PROGRAMS = ("genghis.pcbl", "tripod.pcbl", "tokens_no_ccn.pcbl")
 NEIGHBOURS = {leg: gait.neighbours(leg) for leg in gait.LEGS}
 
 
-@functools.cache
-def program(name: str) -> api.Program:
-    return api.load(HERE / name)
+@pytest.fixture
+def program(compiled) -> Callable[..., api.Program]:
+    """``program(name, upto=None)``: controllers/genghis/NAME (cut to the layers up to
+    ``upto``), compiled once per session (``conftest.compiled``)."""
+    return lambda name, upto=None: compiled(HERE / name, upto)
 
 
-def run(name: str, slices: int, seed: int = 0, upto: str | None = None, **options):
-    p = program(name)
-    if upto is not None:
-        p = p.upto(upto)
-    session = p.bind(seed=seed, log=None, **options)
-    session.run(slices)
-    return session
+@pytest.fixture
+def run(program) -> Callable[..., api.Session]:
+    """``run(name, slices, seed=0, upto=None, **options)``: a session of the program
+    on its robot (with simulator ``options``), run for ``slices``."""
+    def run_program(name: str, slices: int, seed: int = 0, upto: str | None = None,
+                    **options) -> api.Session:
+        session = program(name, upto).bind(seed=seed, log=None, **options)
+        session.run(slices)
+        return session
+
+    return run_program
 
 
 def contacts(sensors) -> dict[int, bool]:
@@ -53,18 +58,18 @@ def test_all_the_controller_files_are_there():
 
 
 @pytest.mark.parametrize("name", FILES)
-def test_every_controller_file_checks_without_errors(name):
-    linked = checker.check_file(str(HERE / name))
+def test_every_controller_file_checks_without_errors(name, program):
+    linked = program(name).linked          # pcbl.load: checked (no errors) and compiled
     assert linked.robot is not None and linked.robot.name == "genghis"
 
 
 @pytest.mark.parametrize("name", PROGRAMS)
-def test_the_complete_controllers_have_no_warnings(name):
-    linked = checker.check_file(str(HERE / name))
+def test_the_complete_controllers_have_no_warnings(name, program):
+    linked = program(name).linked
     assert [d.render(linked.sources) for d in linked.diagnostics] == []
 
 
-def test_the_layers_in_include_order():
+def test_the_layers_in_include_order(program):
     assert program("genghis.pcbl").layers == [
         "legs", "posture2dof", "posture", "terrain", "gait", "heading", "path"]
     assert program("tripod.pcbl").layers == ["legs", "posture2dof", "posture", "terrain", "tripod"]
@@ -73,7 +78,7 @@ def test_the_layers_in_include_order():
 # -- walking -----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_the_token_gait_walks_forward_without_falls_on_flat_ground(seed):
+def test_the_token_gait_walks_forward_without_falls_on_flat_ground(seed, run):
     s = run("genghis.pcbl", 300, seed)
     summary = s.summary()
     assert summary["falls"] == 0 and not s.faults
@@ -81,7 +86,7 @@ def test_the_token_gait_walks_forward_without_falls_on_flat_ground(seed):
     assert abs(summary["heading"]) < 0.1
 
 
-def test_on_flat_ground_the_token_gait_is_as_fast_as_the_tripod_gait():
+def test_on_flat_ground_the_token_gait_is_as_fast_as_the_tripod_gait(run):
     """A tripod cycle is 7 slices: the lift, 5 slices of descent under the servo's
     speed limit, and one slice for the gait's decision to reach Step (one hop): 48 to
     50 units per cycle, near 7 units a slice (the dissertation: 6 slices, ~8)."""
@@ -93,7 +98,7 @@ def test_on_flat_ground_the_token_gait_is_as_fast_as_the_tripod_gait():
 
 
 @pytest.mark.parametrize("name", ["genghis.pcbl", "tripod.pcbl"])
-def test_both_gaits_walk_on_abrupt_terrain_without_falls(name):
+def test_both_gaits_walk_on_abrupt_terrain_without_falls(name, run):
     """Seeds 0-7, 200 slices each: no fall at all, and at least 1.8 units a slice
     (issue 3, item 7; the 20-seed, 500-slice measurement is in docs/results.md)."""
     falls = distance = 0.0
@@ -106,7 +111,7 @@ def test_both_gaits_walk_on_abrupt_terrain_without_falls(name):
     assert distance > 1.8 * 200 * 8
 
 
-def test_on_flat_ground_the_token_gait_becomes_a_tripod_gait():
+def test_on_flat_ground_the_token_gait_becomes_a_tripod_gait(program):
     """After a few steps the legs of each tripod step together (Figure 3.29); now
     and then one leg goes a slice ahead of the other two of its tripod (a free gait:
     it steps as soon as its neighbours are down, Figure 3.24 mark C)."""
@@ -125,7 +130,7 @@ def test_on_flat_ground_the_token_gait_becomes_a_tripod_gait():
         assert frozenset().union(*(g for g in lifts if g <= tripod)) == tripod
 
 
-def test_the_tripod_controller_alternates_the_two_tripods():
+def test_the_tripod_controller_alternates_the_two_tripods(program):
     s = program("tripod.pcbl").bind(seed=1, log=None)
     lifts, before = [], contacts(s.sensors)
     for _ in range(150):
@@ -142,7 +147,7 @@ def test_the_tripod_controller_alternates_the_two_tripods():
 
 
 @pytest.mark.parametrize("terrain", ["flat", "abrupt"])
-def test_rule_3_1_the_token_managers_never_step_two_neighbours_at_once(terrain):
+def test_rule_3_1_the_token_managers_never_step_two_neighbours_at_once(terrain, program):
     """A token manager is stepping from its trigger until its leg is down again;
     no two neighbours ever are (Rule 3.1); on flat ground no two neighbouring feet
     are ever off the ground together either."""
@@ -157,7 +162,7 @@ def test_rule_3_1_the_token_managers_never_step_two_neighbours_at_once(terrain):
 
 
 @pytest.mark.parametrize("seed", [0, 3, 7, 11])
-def test_the_initial_tokens_are_those_of_pcbl_gait(seed):
+def test_the_initial_tokens_are_those_of_pcbl_gait(seed, program):
     """Tokens by leg position (ties to 1, 4, 5), then the CCN adjustment; without
     the adjustment in tokens_no_ccn.pcbl."""
     for name, adjust in (("genghis.pcbl", True), ("tokens_no_ccn.pcbl", False)):
@@ -170,7 +175,8 @@ def test_the_initial_tokens_are_those_of_pcbl_gait(seed):
             assert gait.ccn(state) == 3
 
 
-def test_without_the_ccn_adjustment_the_gait_is_slower_when_the_ccn_is_not_3():
+@pytest.mark.slow
+def test_without_the_ccn_adjustment_the_gait_is_slower_when_the_ccn_is_not_3(program, run):
     slower = 0
     for seed in range(12):
         s = program("genghis.pcbl").bind(seed=seed, log=None)
@@ -184,7 +190,7 @@ def test_without_the_ccn_adjustment_the_gait_is_slower_when_the_ccn_is_not_3():
     assert slower >= 4
 
 
-def test_the_same_seed_gives_the_same_run_bit_for_bit():
+def test_the_same_seed_gives_the_same_run_bit_for_bit(run):
     a = run("genghis.pcbl", 150, 5, terrain="abrupt").summary()
     b = run("genghis.pcbl", 150, 5, terrain="abrupt").summary()
     assert a == b
@@ -193,16 +199,16 @@ def test_the_same_seed_gives_the_same_run_bit_for_bit():
 
 # -- layer by layer (--upto) ---------------------------------------------------------------
 
-def test_upto_legs_stands_still():
+def test_upto_legs_stands_still(program, run):
     s = run("genghis.pcbl", 60, 2, upto="legs")
     start = program("genghis.pcbl").bind(seed=2, log=None).sensors
     assert s.summary()["distance"] == 0.0 and s.summary()["falls"] == 0
     assert all(s.sensors[f"leg[{l}].x"] == start[f"leg[{l}].x"] for l in gait.LEGS)
-    assert sorted(i.split("[")[0] for i in program("genghis.pcbl").upto("legs").instances) \
+    assert sorted(i.split("[")[0] for i in program("genghis.pcbl", "legs").instances) \
         == ["LegPosition"] * 6
 
 
-def test_upto_posture_balances_the_body_over_its_feet():
+def test_upto_posture_balances_the_body_over_its_feet(program, run):
     start = program("genghis.pcbl").bind(seed=2, log=None).sensors
     s = run("genghis.pcbl", 60, 2, upto="posture")
 
@@ -215,7 +221,7 @@ def test_upto_posture_balances_the_body_over_its_feet():
     assert s.summary()["steps_per_leg"] == {l: 0 for l in gait.LEGS}
 
 
-def test_upto_terrain_accommodates_a_foot_over_a_hole():
+def test_upto_terrain_accommodates_a_foot_over_a_hole(run):
     """Leg 1 starts over a hole out of its reach: it descends to the bottom of its
     workspace, searches for a foothold nearby and settles on it; no walking."""
     s = run("genghis.pcbl", 120, 0, upto="terrain", terrain="hole", posture="neutral",
@@ -225,12 +231,12 @@ def test_upto_terrain_accommodates_a_foot_over_a_hole():
     assert abs(s.summary()["distance"]) < 30
 
 
-def test_a_foot_without_ground_descends_at_one_speed_the_servos():
+def test_a_foot_without_ground_descends_at_one_speed_the_servos(program):
     """Released over a hole, leg 1's foot descends to the bottom of its workspace
     at the servo's descent speed, one speed all the way (the dissertation's
     simulated step descends "until it touches the ground" in 5 slices: 40 at 8 a
     slice, section 3.7.2)."""
-    s = program("genghis.pcbl").upto("terrain").bind(
+    s = program("genghis.pcbl", "terrain").bind(
         seed=0, log=None, terrain="hole", posture="released", feature_at=100.0,
         hole_length=150.0, hole_depth=80.0)
     zs = []
@@ -243,27 +249,27 @@ def test_a_foot_without_ground_descends_at_one_speed_the_servos():
 
 
 @pytest.mark.parametrize("layer", ["gait", "heading", "path"])
-def test_upto_gait_and_above_walk(layer):
+def test_upto_gait_and_above_walk(layer, run):
     s = run("genghis.pcbl", 200, 1, upto=layer)
     assert s.summary()["distance"] > 6.0 * 200 and s.summary()["falls"] == 0
 
 
-def test_upto_an_unknown_layer_names_the_layers():
+def test_upto_an_unknown_layer_names_the_layers(program):
     with pytest.raises(PCBLError) as info:
         layers.upto(program("genghis.pcbl").linked, "gaits")
     text = info.value.render()
     assert "unknown layer `gaits`" in text and "`gait`" in text and "`path`" in text
 
 
-def test_upto_drops_a_top_level_switch_of_a_dropped_layer():
-    cut = program("tokens_no_ccn.pcbl").upto("terrain")
+def test_upto_drops_a_top_level_switch_of_a_dropped_layer(program):
+    cut = program("tokens_no_ccn.pcbl", "terrain")
     assert "NoCCNAdjustment" not in cut.instances and "TokenAssignment" not in cut.instances
-    assert "NoCCNAdjustment" in program("tokens_no_ccn.pcbl").upto("gait").instances
+    assert "NoCCNAdjustment" in program("tokens_no_ccn.pcbl", "gait").instances
     assert layers.upto(program("genghis.pcbl").linked, "posture").layers == (
         "legs", "posture2dof", "posture")
 
 
-def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped():
+def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped(run):
     """A foothold search (or a retract) re-steps a leg in the air; once its foot is
     on the ground the re-step is dropped, as its neighbours may be lifting now
     (Rule 3.1).  The search's advance is for that one step: the next step of the
@@ -295,7 +301,7 @@ def test_a_re_step_of_a_leg_that_found_the_ground_is_dropped():
     assert steps == 3 and not contact and x > 20.0
 
 
-def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs():
+def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs(run):
     """Abrupt ground of gait-speed seed 2: leg 2 is asked to step again (a foothold
     search or a retract) in a slice its foot is on the ground; the re-step is
     dropped.  (Before re-steps were dropped, posture 97, with the leg descent at 4
@@ -311,7 +317,7 @@ def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs():
 
 # -- heading control and scenarios --------------------------------------------------------
 
-def test_a_direction_inversion_walks_back():
+def test_a_direction_inversion_walks_back(program):
     """Legs in the air get both tokens and undo their step (Figure 3.26)."""
     s = program("genghis.pcbl").bind(seed=0, log=None)
     s.run(100)
@@ -324,7 +330,7 @@ def test_a_direction_inversion_walks_back():
     assert s.register("TokenAssignment", "assignments") == 2
 
 
-def test_opposite_strokes_turn_in_place():
+def test_opposite_strokes_turn_in_place(program):
     s = program("genghis.pcbl").bind(seed=0, log=None)
     s.inject("HeadingControl", "command", Vec(1.0, -1.0))     # left forward, right back
     s.run(200)
@@ -332,7 +338,7 @@ def test_opposite_strokes_turn_in_place():
     assert abs(s.summary()["distance"]) < 60 and s.summary()["falls"] == 0
 
 
-def test_an_obstacle_at_the_left_makes_left_legs_retract():
+def test_an_obstacle_at_the_left_makes_left_legs_retract(run):
     s = run("genghis.pcbl", 500, 0, terrain="obstacle")
     retracts = {l: s.register(f"Retract[{l}]", "count") for l in gait.LEGS}
     assert sum(retracts[l] for l in (1, 3, 5)) >= 2
@@ -340,7 +346,7 @@ def test_an_obstacle_at_the_left_makes_left_legs_retract():
     assert s.summary()["collisions"] > 0 and s.summary()["distance"] > 400
 
 
-def test_the_controllers_robot_constants_agree_with_the_simulator():
+def test_the_controllers_robot_constants_agree_with_the_simulator(program):
     """body.pcbl (and the 2-DOF posture layer) hold the robot's dimensions and leg
     stiffness as a controller of the real robot knows them; they must be those of
     the simulated robot (sim2d.genghis defaults)."""

@@ -74,9 +74,12 @@ def test_a_learner_drives_the_gymnasium_env():
     assert len(steps) == 3 and min(steps) >= 3
 
 
-def test_register_and_make():
+def test_register_and_make(gym_registry):
+    ids = {"pcbl/LandmarkNavigation-v0", "pcbl/GaitLearning-v0"}
+    assert not ids & set(gym_registry)
     register()
     register()                                   # idempotent
+    assert ids <= set(gym_registry)
     env = gymnasium.make("pcbl/LandmarkNavigation-v0")
     obs, _ = env.reset(seed=1)
     assert env.observation_space.contains(obs)

@@ -50,7 +50,7 @@ def test_lake_and_borders_keep_the_agent_in_place():
     assert transition("A4", (E, STAY)) == "A4"          # lake
     assert transition("A1", (W, STAY)) == "A1"          # out of the terrain
     assert transition("A5", (STAY, N)) == "A5"
-    assert transition("A4", (STAY, N)) == "A5"          # (-, N) from A4 is worth 81 (line 4562)
+    assert transition("A4", (STAY, N)) == "A5"          # (-, N) from A4 is worth 81 (section 6.3)
     assert transition("A2", (STAY, STAY)) == "A2"
 
 
@@ -69,7 +69,7 @@ def test_detectors_follow_section_6_3_and_table_6_1():
 
 
 def test_table_6_1_winners_at_a4():
-    """Table 6.1 (lines 4505-4513, 4588-4591): with w6 = (v(¬Bush), c(E,-)) at q 100, e 0
+    """Table 6.1 (section 6.3): with w6 = (v(¬Bush), c(E,-)) at q 100, e 0
     and confidence β, the winner of (E,-) in A4 is still w5 = (v(¬Rock,Boat), c(E)), of
     error 4.58: A4 sees the bush.  In A6 w6 wins (E,-), and in A4 w4 wins (E,N)."""
     fd, space = FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS)
@@ -97,6 +97,7 @@ def _landmark_runs(seeds, trials=50):
     return np.array(runs)
 
 
+@pytest.mark.slow
 def test_partial_rule_learner_learns_the_landmark_task():
     """Section 6.3 parameters (gamma 0.9, beta 0.99, eta 5, alpha 0.1, tau 5, mu 200,
     lambda 0.95), Algorithm 6.1.  Measured (``pcbl experiment landmarks --runs 20``):

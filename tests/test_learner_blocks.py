@@ -1,4 +1,4 @@
-"""Learner blocks (PCBL.md section 5): parsing, checking, lowering to a behavior with
+"""Learner blocks (docs/language.md section 11): parsing, checking, lowering to a behavior with
 an arbiter, learning runs, the export of learned rules as PCBL and frozen runs."""
 from __future__ import annotations
 
@@ -192,8 +192,8 @@ def test_cli_learn_writes_a_program_that_runs(tmp_path, capsys):
     assert main(["learn", str(out), "--out", str(tmp_path / "y.pcbl")]) == 2
 
 
-def test_learned_genghis_gait_runs_deterministically(tmp_path):
-    program = api.load("controllers/genghis/learned_gait.pcbl")
+def test_learned_genghis_gait_runs_deterministically(tmp_path, compiled):
+    program = compiled("controllers/genghis/learned_gait.pcbl")
     (spec,) = program.linked.learners
     assert spec.features[:1] + spec.features[6:7] == ("in_air[1]", "advanced[1]")
     assert len(spec.features) == 12 and blocks.action_space(spec).n_combinations == 18   # section 6.4.4
@@ -211,7 +211,8 @@ def test_learned_genghis_gait_runs_deterministically(tmp_path):
     assert learned.linked.learners[0].frozen and "Step[6]" in learned.instances
 
 
-def test_learned_genghis_gait_walks_when_exported(tmp_path):
+@pytest.mark.slow
+def test_learned_genghis_gait_walks_when_exported(tmp_path, compiled):
     """`pcbl learn` for 1500 slices, then a frozen run of the export as long as the
     learner's `final` window: it walks about as far as the learner did at the end
     (here it has found the tripod gait), more than half as far as tripod.pcbl, and
@@ -219,13 +220,13 @@ def test_learned_genghis_gait_walks_when_exported(tmp_path):
     from pcbl.cli.learn import FINAL_SLICES
     from pcbl.cli.learn import learn as learn_command
 
-    program = api.load("controllers/genghis/learned_gait.pcbl")
+    program = compiled("controllers/genghis/learned_gait.pcbl")
     out = str(tmp_path / "learned.pcbl")
     _, summary = learn_command(program, "genghis", {}, 1500, 1, out, None)
     assert summary["falls"] == 0 and summary["final"]["slices"] == FINAL_SLICES
     frozen = api.load(out).bind("genghis", seed=1, log=None)
     frozen.run(FINAL_SLICES)
-    tripod = api.load("controllers/genghis/tripod.pcbl").bind("genghis", seed=1, log=None)
+    tripod = compiled("controllers/genghis/tripod.pcbl").bind("genghis", seed=1, log=None)
     tripod.run(FINAL_SLICES)
     walked = frozen.summary()["distance"]
     assert walked >= 0.75 * summary["final"]["distance"] > 0

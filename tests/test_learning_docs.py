@@ -7,9 +7,9 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import ROOT
+
 DOC = ROOT / "docs" / "learning.md"
 
 
@@ -27,7 +27,7 @@ def test_learning_example_runs_and_learns():
     assert out.rstrip().endswith("loaded learner continues identically: True")
 
 
-def test_python_snippets_run_in_order():
+def test_python_snippets_run_in_order(gym_registry):
     blocks = re.findall(r"^```python\n(.*?)^```", DOC.read_text(encoding="utf-8"), re.DOTALL | re.MULTILINE)
     assert len(blocks) >= 6
     namespace: dict = {}

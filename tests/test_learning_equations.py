@@ -60,7 +60,7 @@ def test_similarity_of_intervals():
 
 
 def test_confidence_is_s_shaped():
-    """"sigmoid-like" (line 3951): convex then concave on [0, eta], flat where it meets beta."""
+    """"sigmoid-like" (section 6.2): convex then concave on [0, eta], flat where it meets beta."""
     x = np.linspace(0, 10, 201)
     c = eq.confidence(x, beta=0.99, eta=10)
     curvature = np.diff(c, 2)

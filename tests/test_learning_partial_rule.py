@@ -68,7 +68,7 @@ def test_statistics_update_of_one_step_follows_algorithm_6_3():
 
 
 def test_q_in_interval_is_tested_after_the_update():
-    """Algorithm 6.3 tests q ∈ I_w with the updated q_w, e_w (lines 4136-4146).  Here the
+    """Algorithm 6.3 tests q ∈ I_w with the updated q_w, e_w (section 6.2.2).  Here the
     prediction before the update, [0 - 2ε, 0 + 2ε] with ε = ē (1 - c(1)) = 8.97, misses
     q = 30; the updated interval, around q_w = 15 with e_w = 7.5, holds it: i_w 1 -> 2."""
     fd = FeatureDetectors(("a",))
@@ -89,7 +89,7 @@ def test_q_in_interval_is_tested_after_the_update():
 
 def test_first_update_always_confirms():
     """At i_w = 0, m_w = 1: q_w = q, e_w = 0, q ∈ I_w whatever the initial q_w, e_w and ē
-    (lines 4159-4161), so a miss needs i_w >= 1 and min(η-1, i_w-1) stays >= 0."""
+    (section 6.2.2), so a miss needs i_w >= 1 and min(η-1, i_w-1) stays >= 0."""
     fd = FeatureDetectors(("a",))
     space = ActionSpace.of({"m": ["0", "1"]})
     rule = PartialRule(PartialView.of(fd, "a"), PartialCommand.of(space, m="1"), q=-500.0, e=80.0, i=0)

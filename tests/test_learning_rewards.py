@@ -34,6 +34,7 @@ def test_combination_with_the_largest_sum_is_executed_and_each_system_learns_its
         L.learn([1.0], obs, terminated=True)
 
 
+@pytest.mark.slow
 def test_two_signals_learn_the_landmark_task():
     """Food (100 at the goal) and bumps (-1 when a move hits the lake or the border)."""
     fd, space = FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS)

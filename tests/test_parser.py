@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import GOLDEN, parse_body as body, parse_expr as expr, parse_members as members
 from pcbl.lang import ast
 from pcbl.core import limits
 from pcbl.lang.ast import (Assign, Behavior, Binary, Call, Conditional, ConstDecl, Connect,
@@ -18,23 +19,6 @@ from pcbl.lang.ast import (Assign, Behavior, Binary, Call, Conditional, ConstDec
                       Wait, WaitUntil, Whenever)
 from pcbl.lang.parser import keywords, parse
 from pcbl.core.source import PCBLError
-
-
-def expr(text: str):
-    """The AST of one expression."""
-    (decl,) = parse(f"const X = {text}").decls
-    return decl.value
-
-
-def body(text: str):
-    """The statements of an `on start` body."""
-    (behavior,) = parse(f"behavior B {{\n on start {{\n{text}\n}}\n}}").decls
-    return behavior.members[0].body
-
-
-def members(text: str):
-    (behavior,) = parse(f"behavior B {{\n{text}\n}}").decls
-    return behavior.members
 
 
 def errors(text: str) -> list[str]:
@@ -365,8 +349,8 @@ def test_spans():
 
 def test_every_node_has_a_span():
     from dataclasses import fields, is_dataclass
-    from pathlib import Path
-    text = Path(__file__).parent.joinpath("golden/parse/pcbl_md_example.pcbl").read_text()
+
+    text = (GOLDEN / "parse" / "pcbl_md_example.pcbl").read_text()
     todo = [parse(text, "x.pcbl")]
     while todo:
         node = todo.pop()

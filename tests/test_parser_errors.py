@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import ROOT
 from pcbl.lang import parse_messages as _parse_messages
 from pcbl.lang.parser import build_lark, grammar_text, parse
 from pcbl.core.source import PCBLError
@@ -15,8 +16,7 @@ def test_grammar_builds_strictly_without_cache():
 
 
 def test_grammar_is_the_repository_file():
-    from pathlib import Path
-    repo = Path(__file__).resolve().parent.parent / "grammar" / "pcbl.lark"
+    repo = ROOT / "grammar" / "pcbl.lark"
     assert grammar_text() == repo.read_text(encoding="utf-8")
 
 
@@ -26,7 +26,7 @@ def _first(text: str):
     return caught.value.diagnostics[0]
 
 
-#: (source, words in the message, words in the hint or None)
+#: (source, words in the message, words in the hint or None for no hint)
 MISTAKES = [
     ("behavior B {\n  whenever true\n    x = 1\n  }\n}\n",
      "expected `{` to open the body of `whenever`", "same line"),
@@ -51,8 +51,9 @@ MISTAKES = [
     ("const = 1", "expected a name, found `=`", None),
     ("const X = ", "expected an expression, found the end of the file", None),
     ("behavior B { input a combine average }", "unknown combine mode", "`any`"),
-    ("behavior B { whenever active(1) { } }", "`active` takes the name", None),
-    ('const S = "\\d"', "unknown escape", None),
+    ("behavior B { whenever active(1) { } }", "`active` takes the name",
+     "write `active(name)` with the name of a monostable"),
+    ('const S = "\\d"', "unknown escape", "write `\\\\` for a backslash"),
 ]
 
 
@@ -61,15 +62,35 @@ def test_common_mistakes(text, message, hint):
     diagnostic = _first(text)
     assert message in diagnostic.message
     if hint is None:
-        assert diagnostic.hint is None or diagnostic.hint
+        assert diagnostic.hint is None
     else:
-        assert diagnostic.hint and hint in diagnostic.hint
+        assert hint in (diagnostic.hint or ""), diagnostic.hint
+
+
+#: The hint each documented common mistake gets (pcbl.lang.parse_messages.EXAMPLES).
+EXAMPLE_HINTS = {
+    "missing `{` after a condition": "put the `{` on the same line",
+    "`=` instead of `==`": "to compare two values write `==`",
+    "`<-` instead of `=`": "`<-` sends on an output; here write `=`",
+    "`else if`": "write `elif` for another condition",
+    "chained comparison": "comparisons do not chain: write `a < b and b < c`",
+    "keyword as a name": "`if` is a reserved word; it cannot be used as a name",
+    "missing `in`": "write `for NAME in COLLECTION`",
+    "statement outside a rule": "statements go inside a rule: `whenever COND { ... }`",
+    "unclosed `{`": "the `{` at line 2, column 12 is still open",
+    "unmatched `}`": "there is no `{` open here",
+}
+
+
+def test_every_documented_example_has_its_hint_pinned():
+    assert sorted(EXAMPLE_HINTS) == sorted(_parse_messages.EXAMPLES)
 
 
 @pytest.mark.parametrize("label", sorted(_parse_messages.EXAMPLES))
-def test_documented_examples_are_errors(label):
+def test_documented_examples_are_errors_with_their_hint(label):
     diagnostic = _first(_parse_messages.EXAMPLES[label])
-    assert diagnostic.is_error and diagnostic.span.line >= 1
+    assert diagnostic.is_error
+    assert EXAMPLE_HINTS[label] in (diagnostic.hint or ""), diagnostic.hint
 
 
 def test_errors_render_with_caret_and_hint():

@@ -3,11 +3,11 @@ option (with its default), so the reference cannot fall behind the simulator."""
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
+from conftest import ROOT
 from sim2d.genghis import SPEC, GenghisOptions, create
 
-DOC = (Path(__file__).resolve().parent.parent / "docs" / "robots.md").read_text(encoding="utf-8")
+DOC = (ROOT / "docs" / "robots.md").read_text(encoding="utf-8")
 SECTION = DOC[DOC.index("## `genghis`"):]
 
 

@@ -1,31 +1,27 @@
 """The runtime's API, tracing, code generation and golden traces.
 
 Golden traces: ``tests/golden/trace/*.pcbl`` -> ``.jsonl``, the first 20 slices with no
-robot (regenerate with ``PCBL_UPDATE_GOLDEN=1`` and inspect by eye).
+robot (regenerate with ``PCBL_UPDATE_GOLDEN=1`` and inspect by eye; see
+``conftest.check_golden``).
 """
 from __future__ import annotations
 
 import io
 import json
 import os
-import textwrap
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from pcbl.compile import afsm
+from conftest import GOLDEN as GOLDEN_ROOT, ROOT, check_golden, compile_text as build
 from pcbl.experiments import benchmarks as bench
-from pcbl.lang import checker
-from pcbl.compile import codegen
 from pcbl.runtime.scheduler import Runtime
 from pcbl.runtime.trace import JsonlTracer, ListTracer
 
-GOLDEN = Path(__file__).parent / "golden" / "trace"
-UPDATE = os.environ.get("PCBL_UPDATE_GOLDEN") == "1"
-
-
-def build(text: str, path: str = "t.pcbl"):
-    return codegen.generate(afsm.lower(checker.check_text(textwrap.dedent(text), path)))
+GOLDEN = GOLDEN_ROOT / "trace"
 
 
 @pytest.mark.parametrize("source", sorted(GOLDEN.glob("*.pcbl")), ids=lambda p: p.stem)
@@ -34,10 +30,7 @@ def test_golden_trace(source: Path):
     rt = Runtime(build(source.read_text(), source.name), tracer=JsonlTracer(buf),
                  log=lambda line: None)
     rt.run(20)
-    expected_path = source.with_suffix(".jsonl")
-    if UPDATE or not expected_path.exists():
-        expected_path.write_text(buf.getvalue())
-    assert buf.getvalue() == expected_path.read_text()
+    check_golden(buf.getvalue(), source.with_suffix(".jsonl"))
 
 
 def _observe(compiled, slices: int, tracer):
@@ -127,10 +120,9 @@ def test_generated_python_never_uses_user_names_as_python_names():
         """)
     src = compiled.python_source
     assert "_f_eval(" in src and "_b_len(" in src and "l0_exec" in src
-    for word in ("eval(", "exec", "open", "print"):
-        for line in src.splitlines():
-            code = line.split("#")[0]
-            assert f" {word}" not in code.replace("_", " _") or word == "exec"
+    for line in src.splitlines():
+        code = line.split("#")[0]              # a comment may quote the PCBL source
+        assert not re.search(r"(?<![\w.])(eval|exec|open|print)\b", code), line
     assert compiled.namespace["__builtins__"] == {}
     assert "# t.pcbl:6" in src
     rt = Runtime(compiled, log=lambda line: None)
@@ -139,14 +131,14 @@ def test_generated_python_never_uses_user_names_as_python_names():
 
 
 def test_replication_and_sensor_keys_are_specialized_per_instance():
-    compiled = codegen.generate(afsm.lower(checker.check_text(textwrap.dedent("""
+    compiled = build("""
         robot cart
         behavior W[i in 1..2] {
           output t: float
           whenever true { t <- sensor.wheel[i].speed * i }
         }
         connect W[i].t -> motor.wheel[i].target for i in 1..2
-        """), "w.pcbl")))
+        """, "w.pcbl")
     src = compiled.python_source
     assert "_mul(sensors['wheel[1].speed'], 1)" in src and "_mul(sensors['wheel[2].speed'], 2)" in src
 
@@ -168,8 +160,8 @@ def test_fault_in_a_def_is_reported_at_the_calling_statement():
 
 
 def test_missing_sensor_without_a_robot_is_a_fault():
-    compiled = codegen.generate(afsm.lower(checker.check_text(
-        "robot cart\nbehavior A {\n  whenever sensor.bumper { log 1 }\n}\n", "s.pcbl")))
+    compiled = build("robot cart\nbehavior A {\n  whenever sensor.bumper { log 1 }\n}\n",
+                     "s.pcbl")
     lines: list[str] = []
     rt = Runtime(compiled, log=lines.append)
     rt.run(2)
@@ -204,15 +196,12 @@ sys.stdout.write(buf.getvalue())
 """
 
 
+@pytest.mark.slow
 def test_traces_do_not_depend_on_the_hash_seed():
-    import subprocess
-    import sys
-
     def trace(seed: str) -> str:
-        env = dict(os.environ, PYTHONHASHSEED=seed,
-                   PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+        env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
         return subprocess.run([sys.executable, "-c", _SCRIPT, HASHY], env=env, check=True,
-                              capture_output=True, text=True).stdout
+                              capture_output=True, text=True, cwd=ROOT, timeout=120).stdout
 
     first = trace("1")
     assert '"logs":["t=0 H: pitchrollxyawzyawxpitch {pitch, roll, x, yaw, z}' in first
@@ -251,14 +240,13 @@ def test_native_functions_are_called_through_the_table_and_can_fault():
             raise ValueError("gain saturated")
         return 10 * x
 
-    linked = checker.check_text(textwrap.dedent("""
+    compiled = build("""
         behavior A {
           register n: int = 0
           register g: int = 0
           whenever true { n = n + 1; g = gain(n) }
         }
-        """), "n.pcbl", natives={"gain": gain})
-    compiled = codegen.generate(afsm.lower(linked))
+        """, "n.pcbl", natives={"gain": gain})
     assert "_n_gain(" in compiled.python_source
     lines: list[str] = []
     rt = Runtime(compiled, log=lines.append)

@@ -4,22 +4,22 @@ switched off, or the wrong controller), and the criteria read the run correctly.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
+from conftest import CONTROLLERS
 from pcbl import api
 from pcbl.genghis import scenarios
 from pcbl.core.values import Vec
 
-HERE = Path(__file__).resolve().parent.parent / "controllers" / "genghis"
 
-
-@functools.cache
-def program(name: str = "genghis.pcbl") -> api.Program:
-    return api.load(HERE / name)
+@pytest.fixture
+def program(compiled) -> Callable[..., api.Program]:
+    """``program(name="genghis.pcbl")``: controllers/genghis/NAME, compiled once per
+    session (``conftest.compiled``)."""
+    return lambda name="genghis.pcbl": compiled(CONTROLLERS / "genghis" / name)
 
 
 def failed(report: scenarios.Report) -> dict:
@@ -30,19 +30,20 @@ def failed(report: scenarios.Report) -> dict:
 
 @pytest.mark.parametrize("name", ["step-climb", "settle-step", "settle-hole", "obstacle",
                                   "inversion"])
-def test_the_scenario_passes_with_the_complete_controller(name):
+def test_the_scenario_passes_with_the_complete_controller(name, program):
     report = scenarios.run(program(), scenarios.get(name))
     assert report.passed, failed(report)
     assert all(run.summary["falls"] == 0 for run in report.runs)
 
 
-def test_walking_on_20_seeds_of_abrupt_terrain_never_falls():
+@pytest.mark.slow
+def test_walking_on_20_seeds_of_abrupt_terrain_never_falls(program):
     report = scenarios.run(program(), scenarios.get("abrupt"))
     assert [run.seed for run in report.runs] == list(range(20))
     assert report.passed, failed(report)
 
 
-def test_the_step_is_one_leg_length_and_the_robot_goes_up_and_down_it():
+def test_the_step_is_one_leg_length_and_the_robot_goes_up_and_down_it(program):
     report = scenarios.run(program(), scenarios.get("step-climb"))
     assert report.options["step_height"] == 80.0
     heights = [f.height for f in report.runs[0].frames]
@@ -52,14 +53,14 @@ def test_the_step_is_one_leg_length_and_the_robot_goes_up_and_down_it():
 
 # -- each check can fail --------------------------------------------------------------
 
-def test_without_the_walking_layers_the_step_is_not_climbed():
+def test_without_the_walking_layers_the_step_is_not_climbed(program):
     report = scenarios.run(program(), scenarios.get("step-climb"), upto="posture")
     assert set(failed(report)) == {"highest underside", "final x"}
     assert report.to_json()["upto"] == "posture"          # what ran, not the scenario's
     assert "layers up to posture" in scenarios.format_report(report)
 
 
-def test_released_on_a_block_the_leg_layer_alone_leaves_a_foot_at_its_limit():
+def test_released_on_a_block_the_leg_layer_alone_leaves_a_foot_at_its_limit(program):
     """Released, leg 1 stands on the block at the top of its workspace; the posture
     balances (and the terrain layer) move the body so that it has room again."""
     report = scenarios.run(program(), scenarios.get("settle-step"), upto="legs")
@@ -67,13 +68,13 @@ def test_released_on_a_block_the_leg_layer_alone_leaves_a_foot_at_its_limit():
     assert report.runs[0].frames[-1].sensors["leg[1].z"] == 0.0
 
 
-def test_released_over_a_hole_the_posture_layer_alone_leaves_a_foot_hanging():
+def test_released_over_a_hole_the_posture_layer_alone_leaves_a_foot_hanging(program):
     report = scenarios.run(program(), scenarios.get("settle-hole"), upto="posture")
     assert "feet down at the end" in failed(report)
     assert not report.runs[0].frames[-1].sensors["leg[1].contact"]
 
 
-def test_released_over_a_hole_one_foot_hangs_and_ends_at_its_bottom():
+def test_released_over_a_hole_one_foot_hangs_and_ends_at_its_bottom(program):
     report = scenarios.run(program(), scenarios.get("settle-hole"))
     first, last = report.runs[0].frames[0], report.runs[0].frames[-1]
     assert [first.sensors[f"leg[{leg}].contact"] for leg in range(1, 7)] == [False] + [True] * 5
@@ -83,7 +84,7 @@ def test_released_over_a_hole_one_foot_hangs_and_ends_at_its_bottom():
 
 @pytest.mark.parametrize("length", [150.0, 175.0, 200.0])
 @pytest.mark.parametrize("at", [80.0, 90.0, 100.0, 110.0])
-def test_over_any_hole_too_wide_to_step_out_of_the_foot_ends_at_its_bottom(at, length):
+def test_over_any_hole_too_wide_to_step_out_of_the_foot_ends_at_its_bottom(at, length, program):
     """Leg 1's foot (world x 150) over holes from ``at`` to ``at + length``: its
     foothold searches (36 at most either way) cannot step out of them, and the
     settling works wherever the hole's edges lie, not in the scenario's geometry
@@ -93,7 +94,7 @@ def test_over_any_hole_too_wide_to_step_out_of_the_foot_ends_at_its_bottom(at, l
     assert report.passed, failed(report)
 
 
-def test_over_a_hole_the_whiskers_touch_the_ground_ahead_and_the_body_stays_down():
+def test_over_a_hole_the_whiskers_touch_the_ground_ahead_and_the_body_stays_down(program):
     """The body lowered and pitched for the foot in the hole brings the whiskers to
     the ground ahead; ObstacleClimbing does not raise the body then (it would take
     the foot off the bottom it reached, and the descent would start again)."""
@@ -105,12 +106,12 @@ def test_over_a_hole_the_whiskers_touch_the_ground_ahead_and_the_body_stays_down
     assert max(f.height for f in run.frames[touching[0]:]) < 80.0 - 20.0
 
 
-def test_the_tripod_controller_cannot_take_a_direction_inversion():
+def test_the_tripod_controller_cannot_take_a_direction_inversion(program):
     with pytest.raises(ValueError, match="HeadingControl.command"):
         scenarios.run(program("tripod.pcbl"), scenarios.get("inversion"))
 
 
-def test_an_inversion_given_late_in_a_step_is_not_undone():
+def test_an_inversion_given_late_in_a_step_is_not_undone(program):
     """The heading command needs slices to reach the token managers: legs about to
     touch down land forward; the undo criterion sees it."""
     base = scenarios.get("inversion")
@@ -121,7 +122,7 @@ def test_an_inversion_given_late_in_a_step_is_not_undone():
         in failed(report)
 
 
-def test_legs_in_the_air_at_the_inversion_undo_their_step():
+def test_legs_in_the_air_at_the_inversion_undo_their_step(program):
     report = scenarios.run(program(), scenarios.get("inversion"))
     run = report.runs[0]
     k = run.inject_slice
@@ -131,7 +132,7 @@ def test_legs_in_the_air_at_the_inversion_undo_their_step():
     assert run.session.register("TokenAssignment", "assignments") == 2
 
 
-def test_the_obstacle_makes_only_the_left_legs_retract():
+def test_the_obstacle_makes_only_the_left_legs_retract(program):
     report = scenarios.run(program(), scenarios.get("obstacle"))
     events = scenarios.retract_events(report.runs[0])
     assert all(events[leg] >= 1 for leg in (1, 3, 5))
@@ -153,7 +154,7 @@ def test_foothold_tilt_of_one_raised_foot():
     assert roll == pytest.approx(math.atan(80.0 * 130.0 / (6 * 130.0 ** 2)))
 
 
-def test_the_same_scenario_gives_the_same_report():
+def test_the_same_scenario_gives_the_same_report(program):
     a = scenarios.run(program(), scenarios.get("obstacle")).to_json()
     b = scenarios.run(program(), scenarios.get("obstacle")).to_json()
     assert a == b and a["passed"] and a["sim"] == "genghis"
@@ -164,7 +165,7 @@ def test_unknown_scenario_names_the_scenarios():
         scenarios.get("stairs")
 
 
-def test_the_report_text_says_what_passed(capsys):
+def test_the_report_text_says_what_passed(capsys, program):
     report = scenarios.run(program(), scenarios.get("step-climb"), slices=50)
     text = scenarios.format_report(report)
     assert "[pass] falls: 0" in text and "[FAIL] final x" in text

@@ -1,4 +1,4 @@
-"""The slice semantics of PCBL.md section 3, one test per rule.
+"""The slice semantics of docs/language.md section 7, one test per rule.
 
 Programs are checked from source text, lowered, generated and run with no robot (or
 a tiny fake robot defined here); what the program observes is read back through
@@ -7,22 +7,14 @@ a tiny fake robot defined here); what the program observes is read back through
 from __future__ import annotations
 
 import io
-import textwrap
 
 import pytest
 
-from pcbl.compile import afsm
-from pcbl.lang import checker
-from pcbl.compile import codegen
+from conftest import compile_text as build
 from pcbl.runtime.scheduler import Runtime
 from pcbl.core.source import RuntimeFault
 from pcbl.runtime.trace import JsonlTracer, ListTracer
 from sim2d.robot import RobotSpec, Signal
-
-
-def build(text: str, path: str = "t.pcbl", robots=None):
-    linked = checker.check_text(textwrap.dedent(text), path, robots=robots)
-    return codegen.generate(afsm.lower(linked))
 
 
 def run(text: str, slices: int, robot=None, robots=None, **options):

@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+from conftest import ROOT
 from sim2d import registry
 from sim2d.robot import Robot
 
@@ -142,11 +143,9 @@ def test_any_commands_keep_the_cart_sane(commands, length):
 
 
 def test_robots_doc_lists_every_cart_option_and_signal():
-    from pathlib import Path
-
     from sim2d.cart import SPEC, CartOptions
 
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "robots.md").read_text()
+    doc = (ROOT / "docs" / "robots.md").read_text()
     for name, f in CartOptions.__dataclass_fields__.items():
         default = "none" if f.default is None else str(f.default)
         assert f"| `{name}` | {default} |" in doc, name

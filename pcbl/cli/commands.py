@@ -1,7 +1,7 @@
 """The ``pcbl`` command: check, compile, run and benchmark PCBL programs, and run the
 dissertation's experiments (``pcbl experiment --list``, :mod:`pcbl.experiments`).
 
-Exit codes (PCBL.md section 6): 0 success (warnings allowed), 1 errors in the
+Exit codes (docs/language.md section 10): 0 success (warnings allowed), 1 errors in the
 program (diagnostics, or a run-time fault with ``--strict``), 2 bad usage (unknown
 option, missing file, unknown simulator or simulator option), 3 an internal error of
 PCBL itself (with ``--debug`` for the traceback).  A user's mistake is never shown as
@@ -17,15 +17,10 @@ import time
 import traceback
 from typing import Any, Sequence
 
-from pcbl.cli import learn as learn_command
+from pcbl.cli import learn as learn_command, plots
+from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
 from pcbl.core.source import PCBLError, RuntimeFault
 from sim2d.robot import bool_option
-
-OK, ERRORS, USAGE, INTERNAL = 0, 1, 2, 3
-
-
-class UsageError(Exception):
-    """A mistake in how ``pcbl`` was called (exit code 2)."""
 
 
 # ----------------------------------------------------------------------------
@@ -37,7 +32,10 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message}\n{self.format_usage().strip()}")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
+    """The command line's parser; ``with_experiments`` adds each experiment's options
+    (``pcbl experiment NAME --help``), which import every experiment module, numpy and
+    the learners, and read their sources: more than the rest of a short ``pcbl check``."""
     parser = _Parser(prog="pcbl", description="PCBL: a behavior language for robot "
                      "controllers. Exit codes: 0 ok, 1 program errors, 2 bad usage, "
                      "3 internal error.")
@@ -84,40 +82,48 @@ def build_parser() -> argparse.ArgumentParser:
                           "when its check fails")
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
-                           "Genghis simulator alone, or the Genghis controller on it")
-    bench.add_argument("what", choices=("scheduler", "sim", "genghis"),
+                           "Genghis simulator alone, the Genghis controller on it, or "
+                           "how long checking and compiling take")
+    bench.add_argument("what", choices=("scheduler", "sim", "genghis", "compile"),
                        help="scheduler: 51 instances vs py_trees; sim: the Genghis "
-                            "simulator alone; genghis: the full controller on it")
+                            "simulator alone; genghis: the full controller on it; "
+                            "compile: pcbl check of it and of a generated learner")
     bench.add_argument("--slices", type=_count, default=None, metavar="N",
                        help="slices per run (default: scheduler 2000, sim 20000, "
                             "genghis 2000)")
     bench.add_argument("--repeat", type=_count, default=None, metavar="R",
-                       help="runs, best one reported (default: scheduler 5, others 3)")
+                       help="runs, the best one reported, for compile the median "
+                            "(default: scheduler and compile 5, others 3)")
     bench.add_argument("--terrain", default="flat", metavar="NAME",
                        help="sim, genghis: the terrain (default flat)")
     bench.add_argument("--controller", metavar="FILE",
-                       help="genghis: the controller (default controllers/genghis/genghis.pcbl)")
+                       help="genghis, compile: the controller (default "
+                            "controllers/genghis/genghis.pcbl)")
+    bench.add_argument("--rules", type=_count, default=None, metavar="N",
+                       help="compile: the rules of the generated learner (default 5000)")
     bench.add_argument("--json", action="store_true")
 
     learn_command.add_parser(sub, _count)
-    _add_experiment_parser(sub)
+    _add_experiment_parser(sub, with_experiments)
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
     sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
     return parser
 
 
-def _add_experiment_parser(sub) -> None:
+def _add_experiment_parser(sub, with_experiments: bool) -> None:
     """``pcbl experiment NAME [options]``: one sub-command per registered experiment,
     its options made from the experiment's parameter dataclass."""
-    import dataclasses
-
-    from pcbl import experiments
-
     parser = sub.add_parser("experiment", help="run an experiment of the dissertation "
                             "(`pcbl experiment --list`)")
     parser.add_argument("--list", action="store_true", help="list the experiments")
     names = parser.add_subparsers(dest="experiment", parser_class=_Parser, metavar="NAME")
+    if not with_experiments:
+        return
+    import dataclasses
+
+    from pcbl import experiments
+
     for name, experiment in experiments.experiments().items():
         one = names.add_parser(name, help=experiment.summary, description=experiment.summary)
         docs = experiments.field_docs(experiment.parameters)
@@ -181,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = [a for a in argv if a != "--debug"]
     try:
         try:
-            args = build_parser().parse_args(argv)
+            args = build_parser(with_experiments="experiment" in argv).parse_args(argv)
         except SystemExit as exit_:          # --help
             return int(exit_.code or 0)
         if args.version:
@@ -352,7 +358,7 @@ def cmd_run(args) -> int:
                               tracer=api.JsonlTracer(trace_file) if trace_file else None)
         plotting = bool(args.plot or args.plot_position)
         if plotting:
-            _check_matplotlib()
+            plots.require_matplotlib()
         result = _run_session(session, args.slices, record=plotting)
     finally:
         if trace_file:
@@ -361,12 +367,9 @@ def cmd_run(args) -> int:
         print(session.render_fault(fault), file=sys.stderr)
     title = f"{os.path.basename(path)} on {sim}"
     if args.plot:
-        if _has_six_legs(result["sensors"]):
-            _plot_gait(result["sensors"], args.plot, title, result["gait_state"])
-        else:
-            _plot_sensors(result["sensors"], args.plot, title)
+        plots.plot_run(result["sensors"], args.plot, title, result["gait_state"])
     if args.plot_position:
-        _plot_position(result["sensors"], args.plot_position, title)
+        plots.plot_position(result["sensors"], args.plot_position, title)
     if args.json:
         print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
     failed = result["fault"] is not None or (args.strict and session.faults)
@@ -392,7 +395,7 @@ def _run_scenario(args, path: str, options: dict) -> int:
     if args.sim is not None and args.sim != scenario.sim:
         raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, not {args.sim}")
     if args.plot:
-        _check_matplotlib()
+        plots.require_matplotlib()
     program = api.load(path)
     _print_warnings(program)
     try:
@@ -407,8 +410,8 @@ def _run_scenario(args, path: str, options: dict) -> int:
             print(run.session.render_fault(fault), file=sys.stderr)
     if args.plot:
         first = report.runs[0]
-        _plot_gait([f.sensors for f in first.frames], args.plot,
-                   f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}")
+        plots.plot_gait([f.sensors for f in first.frames], args.plot,
+                        f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}")
     print(json.dumps(report.to_json(), sort_keys=True) if args.json
           else scenarios.format_report(report))
     return OK if report.passed else ERRORS
@@ -480,87 +483,6 @@ def _run_session(session, slices: int, record: bool = False) -> dict:
     return {"wall_s": wall, "fault": fault, "sensors": sensors, "gait_state": gait_state}
 
 
-def _check_matplotlib() -> None:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise UsageError("--plot needs matplotlib: pip install 'pcbl[plot]'") from None
-
-
-def _plot_sensors(history: list[dict], path: str, title: str) -> None:
-    """A PNG of every numeric sensor over the slices of the run."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    keys = [k for k, v in (history[0] if history else {}).items()
-            if isinstance(v, (int, float))]
-    figure = Figure(figsize=(8.0, 4.5), dpi=100)
-    FigureCanvasAgg(figure)
-    axes = figure.add_subplot()
-    for key in keys:
-        axes.plot(range(len(history)), [float(s.get(key, 0.0)) for s in history],
-                  label=key, linewidth=1)
-    axes.set_xlabel("slice")
-    axes.set_title(title if keys else f"{title}: no numeric sensors")
-    if keys:
-        axes.legend(fontsize="small", ncol=max(1, len(keys) // 8))
-    figure.tight_layout()
-    try:
-        figure.savefig(path, format="png")
-    except OSError as exc:
-        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
-
-
-def _has_six_legs(history: list[dict]) -> bool:
-    """Whether the sensors are those of a six-legged robot (genghis): a gait diagram."""
-    first = history[0] if history else {}
-    return all(f"leg[{leg}].{field}" in first for leg in range(1, 7)
-               for field in ("contact", "x", "z"))
-
-
-def _plot_gait(history: list[dict], path: str, title: str, state: str | None = None) -> None:
-    """The gait diagram of the run (Figures 3.24-3.26), legs read by
-    :mod:`pcbl.genghis.phases`.  With the controller's initial gait ``state``
-    the gait type (A-D) after each group of steps is written above it, as long as
-    every step the phases show is one rule 3.2 allows from that state."""
-    from pcbl.genghis import gait
-    from pcbl.genghis.phases import leg_phases
-    from pcbl.genghis.gaitplot import plot_gait_diagram
-
-    phases = leg_phases(history)
-    if not phases:
-        raise UsageError("--plot needs at least one slice")
-    if state is not None:
-        try:
-            gait.states_along(phases, state)
-        except ValueError:          # a step outside the token protocol: no types
-            state = None
-    _save_plot(plot_gait_diagram, phases, path, title=f"Gait diagram: {title}",
-               initial_state=state)
-
-
-def _plot_position(history: list[dict], path: str, title: str) -> None:
-    """Position against slice, average speed dashed (Figures 3.28-3.30): the
-    ``odometry`` sensor (genghis) or ``position`` (cart)."""
-    from pcbl.genghis.gaitplot import plot_position
-
-    key = next((k for k in ("odometry", "position") if history and k in history[0]), None)
-    if key is None:
-        raise UsageError("--plot-position needs a robot with an 'odometry' or 'position' "
-                         "sensor (genghis, cart)")
-    if len(history) < 2:
-        raise UsageError("--plot-position needs at least one slice")
-    positions = [float(record[key]) for record in history]
-    _save_plot(plot_position, positions, path, title=f"Position: {title}")
-
-
-def _save_plot(draw, data, path: str, **options) -> None:
-    try:
-        draw(data, path, **options)
-    except OSError as exc:
-        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
-
-
 def _summary(session, sim: str, args, result: dict) -> dict:
     from pcbl.core.values import to_json
 
@@ -590,6 +512,14 @@ def cmd_bench(args) -> int:
     elif args.what == "sim":
         report = _bench_genghis(bench.simulator, args, slices=_given(args.slices, 20000))
         text = bench.format_genghis_report
+    elif args.what == "compile":
+        from pcbl.experiments import compile_bench
+
+        controller = _readable(args.controller) if args.controller else None
+        report = compile_bench.compile_speed(repeat=_given(args.repeat, 5),
+                                             rules=_given(args.rules, compile_bench.RULES),
+                                             controller=controller)
+        text = compile_bench.format_report
     else:
         controller = _readable(args.controller) if args.controller else None
         report = _bench_genghis(bench.genghis, args, slices=_given(args.slices, 2000),
@@ -626,7 +556,7 @@ def cmd_experiment(args) -> int:
               for f in dataclasses.fields(experiment.parameters)}
     plot_path = getattr(args, "plot", None)
     if plot_path:
-        _check_matplotlib()
+        plots.require_matplotlib()
     parameters = experiment.parameters(**values)
     try:
         experiment.check(parameters)
@@ -638,7 +568,7 @@ def cmd_experiment(args) -> int:
         if not args.quiet:
             _end_progress()
     if plot_path:
-        _save_plot(experiment.plot, report, plot_path)
+        plots.save(experiment.plot, report, plot_path)
     print(json.dumps(report, sort_keys=True) if args.json else experiment.format(report))
     return OK
 

@@ -1,4 +1,4 @@
-"""``pcbl learn FILE --sim NAME --slices N --seed S --out LEARNED.pcbl`` (PCBL.md
+"""``pcbl learn FILE --sim NAME --slices N --seed S --out LEARNED.pcbl`` (docs/language.md
 section 6): run a program with its learner blocks learning, then write the learned
 controller as PCBL (:mod:`pcbl.learning.export`): the learner's file with the learned
 rules, marked ``frozen``, so that ``pcbl run LEARNED.pcbl`` follows the learned policy

@@ -1,9 +1,9 @@
 """The AFSM intermediate representation: each rule of each instance as a machine.
 
-PCBL.md section 4: "Each rule becomes one machine: a test state for its condition and
-one state per body segment between waits; a behavior is the product of its rule
-machines plus its registers, timers and monostables; the wiring becomes channel tables
-with priorities, suppression and inhibition timers."
+Each rule becomes one machine: a test state for its condition and one state per body
+segment between waits; a behavior is the product of its rule machines plus its
+registers, timers and monostables; the wiring becomes channel tables with priorities,
+suppression and inhibition timers.
 
 :func:`lower` turns a checked :class:`pcbl.lang.model.LinkedProgram` into an
 :class:`AfsmProgram`:
@@ -213,6 +213,8 @@ class _Resolver:
             return self.name(e)
         if isinstance(e, (ast.Literal, ast.SliceNow, ast.Predicate, Const, Local)) or e is None:
             return e
+        if isinstance(e, ast.Comprehension):
+            return self.comprehension(e)
         changes = {}
         for f in e.__dataclass_fields__:
             if f == "span":
@@ -224,6 +226,21 @@ class _Resolver:
             elif not isinstance(v, (str, int, float, bool)) and v is not None:
                 changes[f] = self.expr(v)
         return replace(e, **changes)
+
+    def comprehension(self, e: ast.Comprehension) -> ast.Comprehension:
+        """``var`` is bound in the element and the condition only, with a name unique in
+        the rule like a local's; it is not one of the rule's locals (nothing keeps it
+        across a wait: the generated comprehension binds it)."""
+        collection = self.expr(e.collection)
+        n = self.counts.get(e.var, 0) + 1
+        self.counts[e.var] = n
+        var = e.var if n == 1 else f"{e.var}#{n}"
+        self.scopes.append({e.var: var})
+        try:
+            return replace(e, var=var, collection=collection, element=self.expr(e.element),
+                           cond=self.expr(e.cond))
+        finally:
+            self.scopes.pop()
 
     def block(self, stmts) -> tuple:
         self.scopes.append({})
@@ -253,6 +270,8 @@ class _Resolver:
                           ast.StartTimer)):
             changes = {f: x(getattr(s, f)) for f in ("value", "slices", "cond")
                        if hasattr(s, f)}
+            if isinstance(s, ast.Assign) and s.path is not None:
+                changes["path"] = tuple(p if isinstance(p, str) else x(p) for p in s.path)
             if isinstance(s, ast.Log):
                 changes["args"] = tuple(x(a) for a in s.args)
             return replace(s, **changes)
@@ -272,7 +291,7 @@ def const_collection(e) -> tuple | None:
 
 
 def iteration_items(value) -> tuple:
-    """Deterministic iteration order of a collection value (PCBL.md section 3: no
+    """Deterministic iteration order of a collection value (docs/language.md section 7: no
     dependence on hash order): lists and ranges in order, map keys in insertion order,
     sets sorted by type then value."""
     if isinstance(value, frozenset | set):
@@ -375,7 +394,7 @@ def _lower_instance(linked: LinkedProgram, inst) -> AfsmInstance:
             monos.append((m.name, res.expr(m.duration)))
         else:
             rules.append(m)
-    # PCBL.md section 3: `on start` bodies in slice 0 first, then the rules in order.
+    # docs/language.md section 7: `on start` bodies in slice 0 first, then the rules in order.
     rules.sort(key=lambda r: not isinstance(r, ast.OnStart))
     machines = tuple(_lower_rule(i, r, res) for i, r in enumerate(rules))
     return AfsmInstance(inst.name, inst.behavior.name, inst.layer, inst.bindings,
@@ -407,7 +426,7 @@ def _tables(linked: LinkedProgram, instances: tuple[AfsmInstance, ...]) -> tuple
 
 
 def lower(linked: LinkedProgram) -> AfsmProgram:
-    """The AFSM form of a checked program (PCBL.md section 4)."""
+    """The AFSM form of a checked program (docs/architecture.md)."""
     instances = tuple(_lower_instance(linked, inst) for inst in linked.instances)
     functions = {name: _lower_function(linked, d) for name, d in linked.functions.items()}
     return AfsmProgram(linked.path, linked, instances, functions,
@@ -487,6 +506,10 @@ class _ExprText(Visitor):
     def _RangeLit(self, e: ast.RangeLit):
         return f"{text(e.lo, 6)}..{text(e.hi, 6)}", 5
 
+    def _Comprehension(self, e: ast.Comprehension):
+        cond = "" if e.cond is None else f" if {text(e.cond, 1)}"
+        return f"[{text(e.element)} for {e.var} in {text(e.collection, 1)}{cond}]", 9
+
 
 _EXPR_TEXT = _ExprText()
 
@@ -534,7 +557,8 @@ class _StmtText(Visitor):
         return f"{s.port} <- {text(s.value)}"
 
     def _Assign(self, s: ast.Assign):
-        return f"{s.name} = {text(s.value)}"
+        path = "".join(f".{p}" if isinstance(p, str) else f"[{text(p)}]" for p in s.path or ())
+        return f"{s.name}{path} = {text(s.value)}"
 
     def _Let(self, s: ast.Let):
         return f"let {s.name} = {text(s.value)}"

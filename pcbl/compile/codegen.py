@@ -1,7 +1,7 @@
 """Code generation: each AFSM state becomes Python code, generated from the AST.
 
-PCBL.md section 4: "Code generation turns each state into a Python function (generated
-from the AST, never from user text), so the scheduler loop only dispatches."
+Each state becomes Python code generated from the AST, never from user text, so the
+scheduler loop only dispatches.
 
 Every instance gets one generated function ``run(t, sensors)`` that runs all its rule
 machines for slice ``t`` inline (one Python call per instance per slice).  Its state
@@ -12,9 +12,15 @@ with constant indices.  The layout makes the predicates of section 3 single comp
 ``S[b] < t < S[e]``, ``active(m)`` is ``t < S[m]``.
 
 User names never become Python names: registers and inputs are list slots, locals are
-``l<n>_<name>``, defs ``_f_<name>``, built-ins ``_b_<name>`` and natives ``_n_<name>``
-bound from tables, constants folded to ``repr`` literals or ``_k<n>`` table entries.
-The module runs with an empty ``__builtins__`` plus the few helpers it needs.
+``l<n>_<name>``, comprehension variables ``c<n>_<name>``, defs ``_f_<name>``, built-ins
+``_b_<name>`` and natives ``_n_<name>`` bound from tables, constants folded to ``repr``
+literals or ``_k<n>`` table entries.  The module runs with an empty ``__builtins__``
+plus the few helpers it needs.
+
+A list comprehension is a Python list comprehension made a tuple; its collection goes
+through ``_each``, which charges its work to ``W``, the budget (limits.MAX_LOOP_WORK)
+of the comprehensions an instance runs in one slice: a list made afresh by each ``run``
+that has comprehensions, and passed on to the defs that have some.
 
 Each generated line is one PCBL statement (or condition); :attr:`CompiledProgram.spans`
 maps line numbers back to ``.pcbl`` spans, so the runtime locates a fault from the
@@ -22,6 +28,7 @@ traceback's line number at no cost while nothing fails.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -31,10 +38,12 @@ from pcbl.lang import ast
 from pcbl.lang.visitor import Visitor
 from pcbl.compile.afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
 from pcbl.lang.learner_spec import ARBITER_CALL
-from pcbl.core.limits import MAX_INT_BITS, MAX_VALUE_LENGTH
+from pcbl.core.limits import MAX_INT_BITS, MAX_LOOP_WORK, MAX_VALUE_LENGTH
 from pcbl.lang.model import MotorEnd
 from pcbl.core.source import PCBLError, Span, error
-from pcbl.core.values import ValueTooLarge, Vec, is_finite, type_name
+from pcbl.core.values import BadIndex, ValueTooLarge, Vec, is_finite, type_name
+from pcbl.lang.behaviors import comprehension_work, def_call_costs, sub_nodes
+from pcbl.lang.typecheck import NO_KEY, part_type
 from sim2d.robot import signal_key
 
 _FIELDS = {"x": 0, "y": 1, "z": 2}
@@ -188,7 +197,12 @@ class _InstanceGen(Visitor):
         return f"({self.expr(e.then)} if {self.expr(e.cond)} else {self.expr(e.otherwise)})"
 
     def _Call(self, e: ast.Call) -> str:
-        return f"{self.g.function(e.func, e.span)}({', '.join(self.expr(a) for a in e.args)})"
+        args = [self.expr(a) for a in e.args]
+        if e.func in self.g.budgeted:       # a def with comprehensions: the slice's budget
+            args.insert(0, "W")
+        if e.func in self.g.sensing:        # a def that reads this slice's sensors
+            args.insert(0, "sensors")
+        return f"{self.g.function(e.func, e.span)}({', '.join(args)})"
 
     def _Predicate(self, e: ast.Predicate) -> str:
         if e.kind == "received":
@@ -220,6 +234,34 @@ class _InstanceGen(Visitor):
     def _RangeLit(self, e: ast.RangeLit) -> str:
         return f"tuple(range({self.expr(e.lo)}, {self.expr(e.hi)} + 1))"
 
+    def _Comprehension(self, e: ast.Comprehension) -> str:
+        """A Python list comprehension, made a tuple (lists are tuples).  Its variable is
+        ``c<n>_<name>``.  ``_each`` hands it the collection's elements in the order of
+        `for` once it has charged their work to ``W``, the budget of the comprehensions
+        the instance runs in this slice (limits.MAX_LOOP_WORK), before any is computed."""
+        work = comprehension_work(e, self.g.def_costs)
+        items = afsm.const_collection(e.collection)
+        if items is not None:
+            source = f"_each(W, {self.em.value(items)}, {work})"
+        elif isinstance(e.collection, ast.RangeLit):     # sized before it is built
+            source = (f"_each_range(W, {self.expr(e.collection.lo)}, "
+                      f"{self.expr(e.collection.hi)}, {work})")
+        else:
+            source = f"_each(W, {self.expr(e.collection)}, {work})"
+        var = f"c{self.g.comprehensions}_{e.var.replace('#', '_')}"
+        self.g.comprehensions += 1
+        outer = self.locals.get(e.var)
+        self.locals[e.var] = var
+        try:
+            element = self.expr(e.element)
+            cond = "" if e.cond is None else f" if {self.expr(e.cond)}"
+        finally:
+            if outer is None:
+                del self.locals[e.var]
+            else:
+                self.locals[e.var] = outer
+        return f"tuple([{element} for {var} in {source}{cond}])"
+
     # -- statements --------------------------------------------------------
     def code(self, stmts, ind: int, m: Machine) -> None:
         for s in stmts:
@@ -241,12 +283,41 @@ class _InstanceGen(Visitor):
 
     def _Assign(self, s: ast.Assign, ind: int, m: Machine) -> None:
         if s.name in self.lay.registers:
-            value = self.stored(s.value, self.port_types[s.name])
-            self.em.line(ind, f"S[{self.lay.registers[s.name]}] = {value}", s.span)
+            slot, t = f"S[{self.lay.registers[s.name]}]", self.port_types[s.name]
+            initial = self.g.initial[self.inst.name].get(s.name)
+            value = self.update(slot, s, t, initial) if s.path else self.stored(s.value, t)
+            self.em.line(ind, f"{slot} = {value}", s.span)
         else:
             k = self.g.shared[s.name]
-            value = self.stored(s.value, self.g.shared_types.get(s.name, "any"))
+            t = self.g.shared_types.get(s.name, "any")
+            initial = self.g.program.linked.shared.get(s.name)
+            value = self.update(f"SH[{k}]", s, t, initial) if s.path else self.stored(s.value, t)
             self.em.line(ind, f"SHN[{k}] = {value}; shw({k})", s.span)
+
+    def update(self, whole: str, s: ast.Assign, t: str, initial) -> str:
+        """``r[i].x = v``: the new value of ``r`` (``_upd``), with the part's type as
+        the checker found it (typecheck.part_type): an int into a float part becomes
+        a float, as an int initial value of a float register does."""
+        kinds, keys, samples = "", [], (initial,)
+        whole_type = t
+        for step in s.path:
+            whole_type = t
+            if isinstance(step, str):
+                kinds, key = kinds + "f", str(_FIELDS[step])
+            else:
+                kinds, key = kinds + "i", self.expr(step)
+            keys.append(key)
+            if isinstance(step, str):
+                t, samples, _, _ = part_type(t, samples, step)
+            else:     # the same key as the checker's: a literal or a named constant
+                known = isinstance(step, ast.Literal) or isinstance(step, Const) and step.name
+                t, samples, _, _ = part_type(t, samples, None, step.value if known else NO_KEY)
+        value = self.stored(s.value, t)
+        if t == "float" and whole_type not in ("vec2", "vec3") and not _is_float_literal(s.value):
+            number = s.value.value if isinstance(s.value, (Const, ast.Literal)) else None
+            value = (self.em.value(float(number)) if number.__class__ is int
+                     else f"_flt({value})")
+        return f"_upd({whole}, {kinds!r}, ({''.join(k + ', ' for k in keys)}), {value})"
 
     def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
         self.em.line(ind, f"{self.target(s.name)} = {self.stored(s.value, 'any')}", s.span)
@@ -375,6 +446,8 @@ class _InstanceGen(Visitor):
         em.line(0, f"# S: {safe(legend)}")
         em.line(0, f"def _init_{i}():")
         em.line(1, f"S = [-1] * {lay.size}")
+        if self.g.needs_budget(p.init for p in (*self.inst.registers, *self.inst.inputs)):
+            em.line(1, f"W = [{MAX_LOOP_WORK}]  # work left to the comprehensions")
         for p in self.inst.registers:
             value = self.expr(p.init) if p.init is not None else em.value(type_default(p.type))
             em.line(1, f"S[{lay.registers[p.name]}] = {value}", p.span)
@@ -393,6 +466,8 @@ class _InstanceGen(Visitor):
         arbiter = ", arb" if self.inst.name in self.g.learners else ""   # pcbl.runtime.arbiter
         em.line(0, f"def _make_{i}(S, OV, snd, SH, SHN, shw, log{arbiter}):")
         em.line(1, f"def run(t, sensors):  # {safe(self.inst.name)}")
+        if self.g.needs_budget((*self.inst.machines, *self.inst.monostables)):
+            em.line(2, f"W = [{MAX_LOOP_WORK}]  # work left to this slice's comprehensions")
         for m in self.inst.machines:
             self.machine(m)
         em.line(2, "return")
@@ -411,6 +486,16 @@ class _Generator:
         self.learners = {spec.name for spec in linked.learners}
         self.motor_outputs: set[int] = set()
         self.outputs: list[tuple[str, str]] = []
+        self.sensing = sensing_defs(program.functions)
+        """Defs that read sensors (directly or through other defs): they take the
+        slice's ``sensors`` as their first argument."""
+        self.def_costs = def_call_costs(linked.functions)
+        self.budgeted = comprehension_defs(program.functions)
+        """Defs with comprehensions (directly or in the defs they call): they take the
+        caller's budget ``W`` (``_each``) as their first argument after ``sensors``."""
+        self.comprehensions = 0
+        """Comprehensions generated so far (their variables are numbered)."""
+        self.initial = {inst.name: inst.initial for inst in linked.instances}
 
     def function(self, name: str, span: Span) -> str:
         from pcbl.core.builtins import BUILTINS
@@ -427,11 +512,19 @@ class _Generator:
             return f"_b_{name}"
         raise PCBLError([error(span, f"internal: unknown function `{name}`")])
 
+    def needs_budget(self, nodes) -> bool:
+        """Whether some expression inside ``nodes`` runs a comprehension."""
+        return any(isinstance(node, ast.Comprehension)
+                   or isinstance(node, ast.Call) and node.func in self.budgeted
+                   for root in nodes for node in _expression_nodes(root))
+
     def defs(self) -> None:
         for name, (params, body) in self.program.functions.items():
             gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
             gen.locals = {p: f"p_{p}" for p in params}
-            self.em.line(0, f"def _f_{name}({', '.join('p_' + p for p in params)}):")
+            names = ["sensors"] * (name in self.sensing) + ["W"] * (name in self.budgeted) \
+                + ["p_" + p for p in params]
+            self.em.line(0, f"def _f_{name}({', '.join(names)}):")
             self.em.line(1, f"return {gen.expr(body)}", body.span)
             self.em.line(0, "")
 
@@ -471,7 +564,7 @@ _EMPTY = AfsmInstance("<def>", "<def>", None, (), (), (), (), (), (), ())
 
 
 def _fin(value):
-    """A value sent on a channel to a motor must be finite (PCBL.md: a fault)."""
+    """A value sent on a channel to a motor must be finite (docs/language.md section 8: a fault)."""
     if not is_finite(value):
         raise ValueError(f"non-finite value {value!r} sent to a motor")
     return value
@@ -517,6 +610,168 @@ def _sized(value):
     return value
 
 
+def sensing_defs(functions: dict) -> set[str]:
+    """The defs (name -> (params, body)) that read a sensor, in their body or through
+    the defs they call."""
+    calls: dict[str, set[str]] = {}
+    sensing: set[str] = set()
+    for name, (_params, body) in functions.items():
+        stack, calls[name] = [body], set()
+        while stack:
+            node = stack.pop()
+            if isinstance(node, ast.SensorRef):
+                sensing.add(name)
+            elif isinstance(node, ast.Call) and node.func in functions:
+                calls[name].add(node.func)
+            stack.extend(sub_nodes(node))
+    grown = True
+    while grown:
+        more = {n for n, called in calls.items() if n not in sensing and called & sensing}
+        sensing |= more
+        grown = bool(more)
+    return sensing
+
+
+def comprehension_defs(functions: dict) -> set[str]:
+    """The defs (name -> (params, body)) that run a comprehension, in their body or
+    through the defs they call."""
+    calls: dict[str, set[str]] = {}
+    found: set[str] = set()
+    for name, (_params, body) in functions.items():
+        calls[name] = set()
+        for node in _expression_nodes(body):
+            if isinstance(node, ast.Comprehension):
+                found.add(name)
+            elif isinstance(node, ast.Call) and node.func in functions:
+                calls[name].add(node.func)
+    grown = True
+    while grown:
+        more = {n for n, called in calls.items() if n not in found and called & found}
+        found |= more
+        grown = bool(more)
+    return found
+
+
+def _expression_nodes(root):
+    """Every AST/IR node inside ``root`` (any tree of dataclasses and tuples), but not
+    inside folded constants."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, tuple):
+            stack.extend(node)
+            continue
+        if isinstance(node, Const) or not dataclasses.is_dataclass(node):
+            continue
+        yield node
+        stack.extend(sub_nodes(node))
+
+
+def _each(W, value, work: int) -> tuple:
+    """The elements of a comprehension's collection, in the order of `for` (a list's,
+    a map's keys, a set sorted), once ``len * work`` is charged to the budget ``W``: a
+    fault, before anything is computed, over limits.MAX_VALUE_LENGTH elements or when
+    the comprehensions of the instance would do more than limits.MAX_LOOP_WORK work in
+    the slice."""
+    cls = value.__class__
+    if cls is not tuple and cls is not dict and cls is not frozenset:
+        what = "nothing (no value yet)" if value is None else f"a {type_name(value)}"
+        raise TypeError(f"a comprehension iterates over a list, a set or a map, not {what}")
+    _charge(W, len(value), work)
+    return value if cls is tuple else afsm.iteration_items(value)
+
+
+def _each_range(W, lo, hi, work: int) -> tuple:
+    """``lo..hi`` for a comprehension, charged (as ``_each``) before it is built."""
+    if lo.__class__ is not int or hi.__class__ is not int:
+        raise TypeError(f"range bounds must be ints, got {type_name(lo)} and {type_name(hi)}")
+    _charge(W, max(0, hi - lo + 1), work)
+    return tuple(range(lo, hi + 1))
+
+
+def _charge(W, n: int, work: int) -> None:
+    if n > MAX_VALUE_LENGTH:
+        raise ValueTooLarge(f"a comprehension over {n} elements: more than "
+                            f"{MAX_VALUE_LENGTH}")
+    W[0] -= n * work
+    if W[0] < 0:
+        raise ValueTooLarge(f"the comprehensions of this slice would make more than "
+                            f"{MAX_LOOP_WORK} steps of work (this one: {n} elements"
+                            + (f", each calling defs {work - 1} times)" if work > 1 else ")"))
+
+
+def _flt(value):
+    """An int kept in a float part of a value (``gains[i] = 1``) becomes a float."""
+    return float(value) if value.__class__ is int else value
+
+
+def _upd(whole, kinds: str, keys: tuple, value):
+    """``whole`` with the part at ``keys`` replaced by ``value`` (``r[i].x = v``): a new
+    list, map or vector at each level, as values are never changed in place.  ``kinds``
+    has one letter per key: ``i`` an index (or map key), ``f`` a field (0, 1, 2 for
+    .x .y .z).  A list index must be in range, a map key on the way must exist, and a
+    map that gains a key stays within limits.MAX_VALUE_LENGTH."""
+    parts = [whole]
+    for kind, key in zip(kinds[:-1], keys):
+        parts.append(_part(parts[-1], kind, key))
+    for part, kind, key in zip(reversed(parts), reversed(kinds), reversed(keys)):
+        value = _with(part, kind, key, value)
+    return value
+
+
+def _part(whole, kind: str, key):
+    if whole.__class__ is dict and kind == "i":
+        return whole[_map_key(key)]
+    return whole[_position(whole, kind, key)]
+
+
+def _with(whole, kind: str, key, value):
+    cls = whole.__class__
+    if cls is dict and kind == "i":
+        new = dict(whole)
+        new[_map_key(key)] = value
+        if len(new) > MAX_VALUE_LENGTH:
+            raise ValueTooLarge(f"a map of {len(new)} elements is longer than {MAX_VALUE_LENGTH}")
+        return new
+    k = _position(whole, kind, key)
+    if cls is Vec:
+        if value.__class__ not in (int, float):
+            raise TypeError(f"a vector component must be a number, got {type_name(value)}")
+        return Vec(*whole[:k], value, *whole[k + 1:])
+    return whole[:k] + (value,) + whole[k + 1:]
+
+
+def _position(whole, kind: str, key) -> int:
+    """The checked position of a list index or vector field in ``whole``."""
+    cls = whole.__class__
+    if kind == "f":
+        if cls is Vec and key < len(whole):
+            return key
+        raise TypeError(f"a {type_name(whole)} has no field `{'xyz'[key]}`")
+    if cls is not tuple and cls is not Vec:
+        kind = type_name(whole)
+        what = "a character of a str" if cls is str else \
+            "part of an unset value" if whole is None else \
+            ("part of an " if kind[0] in "aeiou" else "part of a ") + kind
+        raise TypeError(f"cannot update {what}")
+    if key.__class__ is not int:
+        raise TypeError(f"an index must be an int, got {type_name(key)}")
+    if not 0 <= key < len(whole):
+        size = f"0..{len(whole) - 1}" if whole else "the list is empty"
+        raise BadIndex(f"index {key} is out of range ({size}; lists are 0-based)"
+                       if cls is tuple else f"index {key} is out of range for a "
+                       f"vec{len(whole)} ({size})")
+    return key
+
+
+def _map_key(key):
+    try:
+        hash(key)
+    except TypeError:
+        raise TypeError(f"a {type_name(key)} cannot be a map key") from None
+    return key
+
+
 def _wait(n):
     if n < 1:
         raise ValueError(f"wait needs at least 1 slice, got {n!r}")
@@ -537,6 +792,7 @@ def _items(value) -> tuple:
 
 _HELPERS: dict[str, Callable] = {
     "_fin": _fin, "_wait": _wait, "_mul": _mul, "_pow": _pow, "_sized": _sized, "_field": _field, "_items": _items, "_skey": signal_key,
+    "_upd": _upd, "_flt": _flt, "_each": _each, "_each_range": _each_range,
     "tuple": tuple, "range": range, "frozenset": frozenset,
 }
 

@@ -13,7 +13,13 @@ import math
 
 
 class ValueTooLarge(OverflowError):
-    """A run-time value over limits.MAX_INT_BITS or limits.MAX_VALUE_LENGTH."""
+    """A run-time value over limits.MAX_INT_BITS or limits.MAX_VALUE_LENGTH, or the
+    comprehensions of a slice over limits.MAX_LOOP_WORK (pcbl.compile.codegen)."""
+
+
+class BadIndex(IndexError):
+    """An element update's index outside its list or vector; the message says which
+    index and the range (a fault, like other index errors)."""
 
 
 class Vec(tuple):

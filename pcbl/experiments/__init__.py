@@ -8,7 +8,14 @@ each experiment's options from its dataclass (``--postures 100`` for a field
 ``postures: int = 100``), so a new experiment needs no change to :mod:`pcbl.cli`.
 
 Modules listed in :data:`MODULES` are imported on first use of the registry; a new
-experiment module registers itself at import and is added to that tuple.
+experiment module registers itself at import and is added to that tuple.  Besides
+the experiments: the benchmarks of ``pcbl bench`` (:mod:`~pcbl.experiments.benchmarks`,
+:mod:`~pcbl.experiments.compile_bench`, :mod:`~pcbl.experiments.learning_bench`) and
+the Gymnasium wrappers of the learning
+tasks (:mod:`~pcbl.experiments.gym`).
+
+May use: :mod:`pcbl.genghis`, :mod:`pcbl.api` and everything below, :mod:`sim2d`;
+only the CLI imports it.
 """
 from __future__ import annotations
 

@@ -63,7 +63,7 @@ class GaitLearningParameters:
     """true: a step command lifts a leg already in the air again (it can hover); false: only
     legs on the ground step (see pcbl.genghis.gait_task, option restep)."""
     falls: str = "rule"
-    """rule: two neighbouring legs in the air is a fall at once (rule 3.1, line 1379);
+    """rule: two neighbouring legs in the air is a fall at once (rule 3.1, section 3.6.1);
     physics: only the simulator's centre-of-gravity test (see pcbl.genghis.gait_task)."""
 
 

@@ -3,10 +3,10 @@ Figure 6.18).
 
 Figure 6.18 shows "the time taken in the execution of 10 repetitions of 50 learning
 trials in the toy example described in section 6.3" with "some void motors or motors
-whose actions have no effect in the environment" (lines 5305-5310): the whole learning,
+whose actions have no effect in the environment" (section 6.5.1): the whole learning,
 not the evaluation alone.  Here the landmark task of section 6.3 gets ``n`` void
 motors (two values each, never reaching the world), so the learner evaluates 9 x 2^n
-combinations, under Algorithm 6.5 (section 6.5.1 assumes it, line 4990: one action
+combinations, under Algorithm 6.5 (section 6.5.1 assumes it: one action
 evaluation per slice).  For every ``n`` from 0 to ``void_motors`` and every run:
 
 * **learning time, same decisions**: the learning run with the tree (Algorithms
@@ -18,7 +18,7 @@ evaluation per slice).  For every ``n`` from 0 to ``void_motors`` and every run:
   checks the steps of every trial and the rules' q, e, i); their CPU times are the
   whole learning (act + learn + the environment), so their ratio is Figure 6.18's;
 * **learning time, Algorithm 6.2**: the learner's own brute force, one guess per
-  *combination* as Algorithm 6.2 draws them (lines 4016-4019); its runs make other
+  *combination* as Algorithm 6.2 draws them (section 6.2); its runs make other
   choices, so it is compared per learning step;
 * **evaluator time on identical inputs**: a further run of :class:`SameDraws` that, at
   every evaluation, gives both evaluators the same ranked active rules and guesses,

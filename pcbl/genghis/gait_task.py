@@ -43,11 +43,10 @@ Reward: -50 when the robot falls in the slice, else the distance the body advanc
 
 Falls.  The learning simulator "is able to detect when the robot is in an unstable
 position" (section 6.4.1), and the text takes rule 3.1 as "a necessary and sufficient
-condition for stability" for a six-legged robot with its lower layers active (line
-1379): two neighbouring legs stepping together make the robot fall "independent of
-any sensor value" (line 3790), a leg lifted next to one in the air is worth -50 "with
+condition for stability" for a six-legged robot with its lower layers active (section 3.6.1): two neighbouring legs stepping together make the robot fall "independent of
+any sensor value" (section 5.3.5), a leg lifted next to one in the air is worth -50 "with
 confidence 1" (the hand-made rules of section 6.4.4), and rules of order 2 and 3
-predict those falls as highly relevant (lines 4836-4858).  So with ``falls="rule"``
+predict those falls as highly relevant (section 6.4.3).  So with ``falls="rule"``
 (the default) a slice that leaves two neighbours in the air -- a leg stepping next to
 one in the air (still descending) or to another stepping leg -- is a fall at once:
 reward -50, then the terrain layer's leg descent sets the lifted legs down before the
@@ -287,7 +286,7 @@ class GaitLearning:
         self.sensors = self.robot.step(self._commands(legs))
         self.t += 1
         fallen = bool(self.sensors["fallen"])
-        # rule 3.1 as the test of stability (line 1379; "Falls" in the module docstring)
+        # rule 3.1 as the test of stability (section 3.6.1; "Falls" in the module docstring)
         if not fallen and self.config.falls == "rule" and not gaits.rule_3_1_holds(raised):
             fallen = True
             self._recover()

@@ -1,1 +1,20 @@
-"""TODO"""
+"""The language: from PCBL text to a checked, linked program.
+
+The parser (:mod:`~pcbl.lang.parser`, with :mod:`~pcbl.lang.parse_tree` and
+:mod:`~pcbl.lang.parse_messages`; it, :mod:`~pcbl.lang.grammar_tables` (the LALR
+tables, precomputed) and :mod:`~pcbl.lang.rule_lines` (learner rule lines a line at a
+time) are the only modules that import lark) makes the AST
+(:mod:`~pcbl.lang.ast`, dumped by :mod:`~pcbl.lang.astdump`); the checker
+(:mod:`~pcbl.lang.checker`) merges includes (:mod:`~pcbl.lang.loader`), evaluates
+constants (:mod:`~pcbl.lang.consteval`), types expressions (the type checker,
+:mod:`~pcbl.lang.typecheck`), checks behavior members and statements
+(:mod:`~pcbl.lang.behaviors`), lowers learner blocks to behaviors
+(:mod:`~pcbl.lang.learner_lowering`, :mod:`~pcbl.lang.learner_spec`) and expands
+replication and wires (:mod:`~pcbl.lang.wiring`) into the
+:class:`~pcbl.lang.model.LinkedProgram` that the compiler trusts;
+:mod:`~pcbl.lang.layers` cuts one to its lower layers (``--upto``).  Passes share
+:mod:`~pcbl.lang.visitor` (node dispatch) and :mod:`~pcbl.lang.pass_helpers`.
+
+May use: :mod:`pcbl.core` and :mod:`sim2d`'s robot interface and registry (robot
+specs); never the compiler, the runtime, learning (numpy), experiments or the CLI.
+"""

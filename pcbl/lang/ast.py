@@ -20,7 +20,7 @@ def _span() -> Span:
 # Types
 # ----------------------------------------------------------------------------
 
-#: The names a type annotation may use (PCBL.md section 2; issue 2).
+#: The names a type annotation may use (docs/language.md section 1).
 TYPE_NAMES = ("bool", "int", "float", "vec2", "vec3", "str", "list", "map", "any")
 
 
@@ -110,7 +110,7 @@ class Call:
     span: Span = _span()
 
 
-#: Predicates on a behavior's own declarations (PCBL.md section 2).
+#: Predicates on a behavior's own declarations (docs/language.md section 3).
 PREDICATES = ("received", "expired", "running", "active")
 
 
@@ -171,8 +171,21 @@ class RangeLit:
     span: Span = _span()
 
 
+@dataclass(frozen=True)
+class Comprehension:
+    """``[element for var in collection if cond]``: a list; ``cond`` is None when there
+    is no ``if``.  ``var`` is visible in ``element`` and ``cond`` only; the collection
+    (a list, range, set or map: its keys) is iterated in the order of ``for``."""
+
+    element: "Expr"
+    var: str
+    collection: "Expr"
+    cond: "Expr | None" = None
+    span: Span = _span()
+
+
 Expr = Union[Literal, Name, SliceNow, SensorRef, Unary, Binary, Conditional, Call,
-             Predicate, Index, Field, ListLit, SetLit, MapLit, RangeLit]
+             Predicate, Index, Field, ListLit, SetLit, MapLit, RangeLit, Comprehension]
 
 
 # ----------------------------------------------------------------------------
@@ -191,10 +204,16 @@ class Send:
 @dataclass(frozen=True)
 class Assign:
     """``name = value``: write a register (immediate) or a shared register
-    (seen by everyone next slice)."""
+    (seen by everyone next slice).
+
+    With a ``path``, an element or field update: ``r[i] = v``, ``r.x = v``,
+    ``r[i].x = v`` (``path`` is ``(Name i,)``, ``("x",)``, ``(Name i, "x")``: an
+    expression is an index, a string a vector field).  It writes ``r`` a new value
+    equal to ``r`` but for that part (values are immutable); None for a plain write."""
 
     name: str
     value: Expr
+    path: "tuple[Expr | str, ...] | None" = None
     span: Span = _span()
 
 
@@ -283,7 +302,7 @@ Block = tuple[Stmt, ...]
 # Behavior members
 # ----------------------------------------------------------------------------
 
-#: How an input merges several surviving messages of one slice (PCBL.md section 3).
+#: How an input merges several surviving messages of one slice (docs/language.md section 7).
 COMBINE_MODES = ("last", "sum", "min", "max", "any", "all")
 
 
@@ -479,7 +498,7 @@ class Layer:
 
 
 # ----------------------------------------------------------------------------
-# Learners (PCBL.md section 5)
+# Learners (docs/language.md section 11)
 # ----------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -591,7 +610,7 @@ LearnerItem = Union[Member, Feature, LearnerMotor, Reward, Decide, Parameters,
 @dataclass(frozen=True)
 class Learner:
     """``learner Name { items }``: a behavior whose actions the partial rule algorithm
-    chooses (PCBL.md section 5); ``items`` in source order."""
+    chooses (docs/language.md section 11); ``items`` in source order."""
 
     name: str
     items: tuple[LearnerItem, ...]

@@ -18,7 +18,10 @@ from pcbl.lang import ast
 from pcbl.lang.visitor import Visitor
 from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.core.source import Span, nearest_name, warning
-from pcbl.lang.typecheck import ExprTyper, Symbol, combine_error, compatible, element_type, member_kind
+from pcbl.lang.typecheck import (COMPREHENSION_COLLECTION, VECTORS, ExprTyper, Symbol,
+                                 combine_error, compatible, element_type, member_kind, NO_KEY,
+                                 part_type)
+from pcbl.core.values import format_value
 from pcbl.lang.pass_helpers import where
 
 
@@ -30,7 +33,8 @@ class Site:
     ``positive`` (must be a constant int >= 1: durations, periods, ``wait N``),
     ``optional`` (``start t N``: checked when constant), ``for`` (a constant
     collection; ``parent`` is the enclosing for site), ``sensor`` (an index
-    checked against ``signal.indices`` when constant).
+    checked against ``signal.indices`` when constant), ``element`` (an index of an
+    element update, checked against the length of what it indexes when constant).
     """
 
     kind: str
@@ -43,6 +47,14 @@ class Site:
     """The names visible where the expression stands (for messages)."""
     work: int = 1
     """``for``: the work of one pass through the body (1 + the def calls it makes)."""
+    calls: tuple = ()
+    """``sensor`` inside a def: the chain of calls (:class:`ast.Call`) from the rule to
+    the def that reads the sensor; ``expr`` is evaluated with that def's parameters."""
+    length: int | None = None
+    """``element`` (the index of an element update ``r[i] = v``, checked when
+    constant): the length of the vector indexed, or None for a list (its length is
+    that of register ``name``'s initial value when ``fixed``, else only i >= 0)."""
+    fixed: bool = False
 
 
 def replication_values(checker, info) -> None:
@@ -123,6 +135,15 @@ class _Body(Visitor):
         typer = ExprTyper(self.c, scope or self.scope, self.c.report, members=self.info.members)
         typer.on_sensor = lambda e, signal: self.site(
             "sensor", e.index, f"sensor.{e.name}", scope or self.scope, name=e.name, signal=signal)
+        # A def that reads sensor.leg[i] with i a parameter: checked at each call.
+        typer.on_def_sensor = lambda call, calls, e, signal: self.site(
+            "sensor", e.index, f"sensor.{e.name}", scope or self.scope, name=e.name,
+            signal=signal, calls=(call, *calls))
+        # A comprehension over a constant collection: its work, per instance.
+        typer.on_comprehension = lambda e: self.site(
+            "comprehension", e.collection, COMPREHENSION_COLLECTION, scope or self.scope,
+            parent=self.for_stack[-1] if self.for_stack else None,
+            work=comprehension_work(e, self.c.def_costs))
         return typer
 
     def site(self, kind, expr, what, scope=None, **extra) -> int:
@@ -230,14 +251,93 @@ class _Body(Visitor):
             near = nearest_name(s.name, names + list(self.c.shared_types))
             self.c.error(s.span, f"unknown register `{s.name}`",
                          f"did you mean `{near}`?" if near else
-                         f"declare it: `register {s.name}: {t} = ...`")
+                         f"declare it: `register {s.name}: {t} = ...`" if s.path is None else
+                         f"declare it with its initial value: `register {s.name} = ...`")
             return
         if sym.kind not in ("register", "shared"):
-            self.c.error(s.span, f"cannot assign to {_ASSIGN_WHAT.get(sym.kind, sym.kind)} "
-                                 f"`{s.name}`", _ASSIGN_HINT.get(sym.kind, "").format(s.name) or None)
+            verb = "assign to" if s.path is None else "update part of"
+            hint = _ASSIGN_HINT.get(sym.kind, "").format(s.name) or None
+            if s.path is not None and sym.kind == "const":
+                hint = (f"a constant is fixed; keep a copy in a register "
+                        f"(`register r: {self.c.const_type(s.name)} = {s.name}`) and update that")
+            self.c.error(s.span, f"cannot {verb} {_ASSIGN_WHAT.get(sym.kind, sym.kind)} "
+                                 f"`{s.name}`", hint)
             return
-        if not compatible(sym.type, t):
+        if s.path is not None:
+            self._update(s, sym, t, scope)
+        elif not compatible(sym.type, t):
             self.c.error(s.value.span, f"cannot assign {t} to {sym.kind} `{s.name}` of type {sym.type}")
+
+    def _update(self, s: ast.Assign, sym, value_type: str, scope) -> None:
+        """``r[i] = v``, ``r.x = v``, ``r[i].x = v``: each step must fit the part it
+        updates, and ``v`` the part's type (typecheck.part_type)."""
+        typer = self.typer(scope)
+        t, samples = sym.type, self._initial_values(sym)
+        shown, from_values = s.name, False
+        for depth, step in enumerate(s.path):
+            if isinstance(step, str):
+                part, parts, _key, problem = part_type(t, samples, step)
+                if problem:
+                    hint = "a vec2 has fields .x and .y" if t == "vec2" else \
+                        "only the fields .x .y .z of vectors can be updated"
+                    self.c.error(s.span, f"`{shown}.{step}`: {problem}", hint)
+                    return
+                shown += "." + step
+            else:
+                part, parts, key, problem = part_type(t, samples, None, self._key(step, scope))
+                if problem:
+                    problem = problem.replace(f"a {t}", _a(t))
+                    self.c.error(s.span, f"`{shown}[...]`: {problem}",
+                                 f"only lists, maps and vectors have parts to update; write "
+                                 f"the whole {t}: `{shown} = ...`")
+                    return
+                kt = typer.type_of(step)
+                if not compatible(key, kt):
+                    what = "a key of" if t == "map" else "an index of"
+                    self.c.error(step.span, f"{what} `{shown}` must be {key}, got {kt}",
+                                 f"the keys of `{shown}` are {key}" if t == "map" else None)
+                elif t in ("list",) + VECTORS:
+                    self._element_site(s, sym, step, t, shown if depth else None, scope)
+                shown += f"[{_index_text(step)}]"
+            from_values = t in ("list", "map")
+            t, samples = part, parts
+        if not compatible(t, value_type):
+            hint = (f"`{shown}` is {t} in the initial value of `{s.name}`, and an update "
+                    "keeps that type" if from_values else None)
+            self.c.error(s.value.span, f"cannot assign {value_type} to `{shown}`, which is {t}",
+                         hint)
+
+    def _key(self, index, scope):
+        """The value of an index written as a literal or a constant's name (else
+        NO_KEY): a map's entry at such a key has the type of its initial entry."""
+        if isinstance(index, ast.Literal):
+            return index.value
+        sym = scope.lookup(index.id) if isinstance(index, ast.Name) else None
+        ok, value = self.c.env.try_eval(index) if sym and sym.kind == "const" else (False, None)
+        return value if ok else NO_KEY
+
+    def _element_site(self, s, sym, index, t: str, inner: str | None, scope) -> None:
+        """A constant index is checked per instance: against the vector's length, or
+        the register's initial value when nothing writes the register as a whole
+        (``inner`` is the text of a list inside the register's value, else None)."""
+        if t in VECTORS:
+            self.site("element", index, f"a {t}", scope, length=int(t[-1]))
+            return
+        fixed = inner is None and s.name not in whole_writes(
+            self.c, self.info.decl.name if sym.kind == "register" else None)
+        self.site("element", index, f"`{inner or s.name}`", scope, name=s.name, fixed=fixed)
+
+    def _initial_values(self, sym) -> tuple:
+        """The register's initial value (of the first instance), when known."""
+        if sym.kind == "shared":
+            return (self.c.shared[sym.name],) if sym.name in self.c.shared else ()
+        init = sym.decl.init if isinstance(sym.decl, ast.RegisterDecl) else None
+        if init is None:
+            return ()
+        clause, values = self.info.decl.replicate, self.info.values
+        bindings = {clause.var: values[0]} if clause and values else {}
+        ok, value = self.c.env.try_eval(init, bindings)
+        return (value,) if ok else ()
 
     def _Let(self, s: ast.Let, scope, rule):
         t = self.typer(scope).type_of(s.value)
@@ -354,6 +454,49 @@ def _a(word: str) -> str:
     return ("an " if word[:1] in "aeiou" else "a ") + word
 
 
+def _index_text(e) -> str:
+    """An index as written, for messages: ``i``, ``2``, ``"k"``, else ``...``."""
+    if isinstance(e, ast.Name):
+        return e.id
+    if isinstance(e, ast.Literal):
+        return format_value(e.value) if not isinstance(e.value, str) else f'"{e.value}"'
+    return "..."
+
+
+def whole_writes(checker, behavior: str | None) -> set[str]:
+    """The names that the rules of ``behavior`` write as a whole (``r = v``), or that
+    any behavior does (None: for shared registers).  An update ``r[i] = v`` keeps a
+    list's length, so without such writes a list register keeps its initial length."""
+    if checker.plain_writes is None:
+        checker.plain_writes = {
+            name: {n.name for n in _all_nodes(info.decl.members)
+                   if isinstance(n, ast.Assign) and n.path is None}
+            for name, info in checker.behaviors.items()}
+    if behavior is None:
+        return set().union(*checker.plain_writes.values())
+    return checker.plain_writes.get(behavior, set())
+
+
+def expression_nodes(expr):
+    """Every node of an expression (iterative), except inside a node that binds a name
+    of its own (a ``var``): there a name may mean something else than outside."""
+    stack = [expr]
+    while stack:
+        node = stack.pop()
+        yield node
+        if not hasattr(node, "var"):
+            stack.extend(sub_nodes(node))
+
+
+def _all_nodes(roots):
+    """Every AST node under ``roots`` (iterative)."""
+    stack = [n for r in roots for n in _nodes_in(r)]
+    while stack:
+        node = stack.pop()
+        yield node
+        stack.extend(sub_nodes(node))
+
+
 def _required_receives(cond) -> list[str]:
     """Inputs whose ``received`` must hold for ``cond`` to hold (through ``and``)."""
     if isinstance(cond, ast.Predicate) and cond.kind == "received":
@@ -388,6 +531,14 @@ def calls_in(expr) -> list[str]:
             out.append(node.func)
         stack.extend(sub_nodes(node))
     return out
+
+
+def comprehension_work(e: ast.Comprehension, costs: dict[str, int]) -> int:
+    """The work of one element of ``[element for x in C if cond]`` (limits.MAX_LOOP_WORK):
+    1, plus the def calls its element and condition make (``costs``: def_call_costs).
+    The checker and the generated code count the same way."""
+    parts = (e.element,) if e.cond is None else (e.element, e.cond)
+    return 1 + sum(costs.get(c, 0) for part in parts for c in calls_in(part))
 
 
 def call_graph_cycles(defs: dict) -> list[list[str]]:

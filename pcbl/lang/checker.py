@@ -18,9 +18,9 @@ from typing import Any, Callable
 
 from pcbl.lang import ast
 from pcbl.core.builtins import BUILTINS
-from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned
+from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned, SensorInDef
 from pcbl.core.limits import MAX_DEF_CALLS, MAX_DEF_DEPTH
-from pcbl.lang.loader import load
+from pcbl.lang.loader import file_identity, load
 from pcbl.lang.model import LinkedProgram
 from pcbl.lang.pass_helpers import coerce, describe, where
 from pcbl.core.source import NO_SPAN, Diagnostic, PCBLError, Source, Span, error, nearest_name, warning
@@ -84,7 +84,6 @@ def check_files(paths, natives: dict[str, Callable] | None = None, *,
     A diagnostic that an earlier program already reported (a file included by both)
     is not in ``fresh``.  Each file is parsed once.
     """
-    from pcbl.lang.loader import file_identity
     from pcbl.lang.parser import parse as parse_text
 
     parsed: dict[tuple[str, str], ast.Program] = {}
@@ -129,8 +128,6 @@ def check_files(paths, natives: dict[str, Callable] | None = None, *,
 
 def _include_closure(path: str, parse) -> set[str]:
     """The identities of ``path`` and of every file it includes (as far as they parse)."""
-    from pcbl.lang.loader import file_identity
-
     try:
         source = Source.from_path(path)
         program = parse(source.text, path)
@@ -216,6 +213,10 @@ class Checker:
         self.def_costs: dict[str, int] = {}
         """Def calls one call of each def makes (see check_def_costs)."""
         self._def_depth = 0
+        self._sensor_reads: dict[str, list] = {}
+        """Memo of def_sensor_reads."""
+        self.plain_writes: dict[str, set[str]] | None = None
+        """Behavior -> the names its rules write as a whole (pcbl.lang.behaviors.whole_writes)."""
         self.where: Span = NO_SPAN
 
     # -- reporting ------------------------------------------------------------
@@ -417,12 +418,25 @@ class Checker:
         if isinstance(exc, RecursionError):
             self.error(self.where, f"{context} is nested too deeply")
             return
-        if isinstance(exc, NotConstant) and exc.name is not None:
+        if isinstance(exc, SensorInDef):
+            self._sensor_in_def(exc, context)
+        elif isinstance(exc, NotConstant) and exc.name is not None:
             self._not_constant(exc, context, bindings, scope)
         elif isinstance(exc, NotConstant) and context != "a constant":
             self.error(exc.span, f"{context} must be a compile-time constant, but {exc.what} is not")
         else:
             self.error(exc.span, exc.message, exc.hint)
+
+    def _sensor_in_def(self, exc: SensorInDef, context: str) -> None:
+        """``const X = foot_x(1)`` with ``def foot_x(i) = sensor.leg[i].x``: reported
+        at the call, with a note at the sensor read."""
+        through = f" (through `{exc.reader}`)" if exc.reader != exc.func else ""
+        sensor = f"sensor.{exc.ref.name}"
+        self.report(error(exc.span, f"a def that reads a sensor is not constant: {context} "
+                                    f"cannot call `{exc.func}`, which reads `{sensor}`{through}",
+                          "call it from a rule, where sensors have values (constants are "
+                          "computed before the robot runs)")
+                    .with_notes((f"`{sensor}` is read here: {exc.ref.span}",)))
 
     def _not_constant(self, exc: NotConstant, context: str, bindings, scope) -> None:
         name = exc.name
@@ -506,9 +520,48 @@ class Checker:
                     self.error(decl.span, f"parameter `{p}` of `{name}` appears twice")
                 scope.names[p] = Symbol(p, "param", "any", decl.span)
             before = sum(d.is_error for d in self.diagnostics)
-            ExprTyper(self, scope, self.report, pure=True).type_of(decl.body)
+            typer = ExprTyper(self, scope, self.report, pure=True)
+            typer.on_sensor = self._def_sensor_index
+            typer.type_of(decl.body)
             if sum(d.is_error for d in self.diagnostics) > before:
                 self._broken_defs.add(name)
+
+    def _def_sensor_index(self, ref: ast.SensorRef, signal: Signal) -> None:
+        """A sensor index in a def body that is constant by itself is checked there
+        (one that depends on the parameters, at each call: def_sensor_reads)."""
+        from pcbl.lang.wiring import sensor_index_problem
+
+        ok, value = self.env.try_eval(ref.index)
+        problem = sensor_index_problem(f"sensor.{ref.name}", value, signal) if ok else None
+        if problem:
+            self.error(ref.index.span, problem)
+
+    def def_sensor_reads(self, name: str, depth: int = 0) -> list:
+        """The indexed sensor reads in def ``name`` whose index depends on parameters,
+        in its body or in the defs it calls: ``(calls, SensorRef, Signal)``, ``calls``
+        the chain of calls from its body down to the def that reads.  A rule's call of
+        ``name`` checks them with its arguments when they are constant
+        (pcbl.lang.behaviors, ``sensor`` sites); other indices are checked at run time."""
+        from pcbl.lang.behaviors import expression_nodes
+
+        if name in self._sensor_reads:
+            return self._sensor_reads[name]
+        self._sensor_reads[name] = []          # guards against re-entry
+        out: list = []
+        if name in self._broken_defs or self.robot is None or depth >= MAX_DEF_DEPTH:
+            return out
+        for node in expression_nodes(self.defs[name].body):
+            if isinstance(node, ast.SensorRef) and node.index is not None:
+                signal = self.robot.find("sensor", node.name, node.field)
+                if signal is not None and signal.indices is not None \
+                        and not self.env.try_eval(node.index)[0]:
+                    out.append(((), node, signal))
+            elif isinstance(node, ast.Call) and node.func in self.defs \
+                    and len(node.args) == len(self.defs[node.func].params):
+                out += [((node, *calls), ref, signal)
+                        for calls, ref, signal in self.def_sensor_reads(node.func, depth + 1)]
+        self._sensor_reads[name] = out
+        return out
 
     def check_def_costs(self) -> None:
         """Bounded work per slice also holds through defs (limits.MAX_DEF_CALLS)."""

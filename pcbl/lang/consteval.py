@@ -21,9 +21,12 @@ from pcbl.lang import ast
 from pcbl.core.builtins import BUILTINS, arity_text
 from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
 from pcbl.core.source import Span
-from pcbl.lang.typecheck import binary_type, unary_type, value_type
+from pcbl.lang.typecheck import (COLLECTION_HINT, COMPREHENSION_COLLECTION,
+                                 COMPREHENSION_CONDITION, CONDITION_HINT, SHADOW_HINT,
+                                 already_defined, binary_type, collection_error, unary_type,
+                                 value_type)
 from pcbl.lang.visitor import Visitor
-from pcbl.core.values import Vec, format_value
+from pcbl.core.values import Vec, format_value, type_name
 
 
 class ConstError(Exception):
@@ -38,6 +41,26 @@ class NotConstant(ConstError):
     def __init__(self, span: Span, what: str, name: str | None = None):
         super().__init__(span, f"{what} is not a compile-time constant")
         self.what, self.name = what, name
+
+
+class SensorRead(NotConstant):
+    """A sensor is read (``ref``, a :class:`pcbl.lang.ast.SensorRef`)."""
+
+    def __init__(self, ref):
+        super().__init__(ref.span, f"`sensor.{ref.name}`")
+        self.ref = ref
+
+
+class SensorInDef(SensorRead):
+    """A call of a def that reads a sensor where a constant is needed: ``span`` is the
+    call, ``func`` the def called there, ``ref`` the sensor read and ``reader`` the def
+    whose body reads it (``func`` itself, or a def it calls)."""
+
+    def __init__(self, span: Span, func: str, ref, reader: str):
+        super().__init__(ref)
+        self.span, self.what = span, f"`{func}(...)`"
+        self.message = "a def that reads a sensor is not constant"
+        self.func, self.reader = func, reader
 
 
 class Poisoned(Exception):
@@ -58,6 +81,11 @@ class _OverBudget(Exception):
     """limits.MAX_DEF_CALLS was reached; reported at the whole expression."""
 
 
+class _OverWork(Exception):
+    """Comprehensions computed more than limits.MAX_COLLECTION elements (the most a
+    constant collection holds); reported at the whole expression."""
+
+
 class ConstEnv:
     """The constants and defs of a program, evaluated lazily and memoised."""
 
@@ -73,6 +101,9 @@ class ConstEnv:
         self._stack: list[str] = []
         self.def_calls = 0
         """Def calls made by the evaluation under way (limits.MAX_DEF_CALLS)."""
+        self.steps = 0
+        """Comprehension elements computed by the evaluation under way
+        (limits.MAX_COLLECTION)."""
 
     def const(self, name: str, span: Span) -> Any:
         """The value of constant ``name``, evaluating it (and what it needs) first."""
@@ -114,11 +145,17 @@ class ConstEnv:
     def eval(self, expr: ast.Expr, bindings: dict[str, Any] | None = None) -> Any:
         """The value of ``expr``; ``bindings`` are replication/for-clause variables."""
         self.def_calls = 0
+        self.steps = 0
         try:
             return _Evaluator(self, dict(bindings or {}), 0).eval(expr)
         except _OverBudget:
             raise ConstError(expr.span, f"evaluating this makes more than {MAX_DEF_CALLS} "
                                         "calls of defs") from None
+        except _OverWork:
+            raise ConstError(expr.span, f"evaluating this computes more than {MAX_COLLECTION} "
+                                        "elements of comprehensions",
+                             "compute fewer elements (as many as the largest constant "
+                             "collection holds)") from None
 
     def try_eval(self, expr: ast.Expr, bindings: dict[str, Any] | None = None):
         """(True, value) when constant, (False, None) otherwise; never raises."""
@@ -131,6 +168,8 @@ class ConstEnv:
 class _Evaluator(Visitor):
     def __init__(self, env: ConstEnv, bindings: dict[str, Any], depth: int):
         self.env, self.bindings, self.depth = env, bindings, depth
+        self.comprehension_vars: dict[str, Span] = {}
+        """The variables of the comprehensions being evaluated -> their spans."""
 
     def eval(self, e: ast.Expr) -> Any:
         return self.visit(e)
@@ -150,7 +189,7 @@ class _Evaluator(Visitor):
         raise NotConstant(e.span, "`slice`")
 
     def _SensorRef(self, e):
-        raise NotConstant(e.span, f"`sensor.{e.name}`")
+        raise SensorRead(e)
 
     def _Predicate(self, e):
         raise NotConstant(e.span, f"`{e.kind}({e.target})`")
@@ -203,7 +242,11 @@ class _Evaluator(Visitor):
         if self.env.def_calls > MAX_DEF_CALLS:
             raise _OverBudget()
         args = dict(zip(d.params, (self.eval(a) for a in e.args)))
-        return _Evaluator(self.env, args, self.depth + 1).eval(d.body)
+        try:
+            return _Evaluator(self.env, args, self.depth + 1).eval(d.body)
+        except SensorRead as exc:   # reported at the outermost call, naming the read
+            reader = exc.reader if isinstance(exc, SensorInDef) else d.name
+            raise SensorInDef(e.span, d.name, exc.ref, reader) from None
 
     def _Index(self, e: ast.Index):
         obj, key = self.eval(e.obj), self.eval(e.index)
@@ -250,6 +293,35 @@ class _Evaluator(Visitor):
             raise ConstError(e.span, f"range {lo}..{hi} has more than {MAX_COLLECTION} elements")
         return tuple(range(lo, hi + 1))
 
+    def _Comprehension(self, e: ast.Comprehension):
+        """The list, elements in the collection's iteration order (that of `for`: sets
+        sorted by type then value, maps by key in insertion order)."""
+        items = iteration_items(self.eval(e.collection), e.collection.span)
+        if e.var in self.env.consts:       # the checker's words (typecheck), for one report
+            raise ConstError(e.span, already_defined(e.var, "const", self.env.consts[e.var].span,
+                                                     e.span), SHADOW_HINT)
+        if e.var in self.comprehension_vars:
+            raise ConstError(e.span, already_defined(e.var, "comprehension",
+                                                     self.comprehension_vars[e.var], e.span),
+                             SHADOW_HINT)
+        inner = _Evaluator(self.env, dict(self.bindings), self.depth)
+        inner.comprehension_vars = {**self.comprehension_vars, e.var: e.span}
+        out = []
+        for item in items:
+            self.env.steps += 1
+            if self.env.steps > MAX_COLLECTION:
+                raise _OverWork()
+            inner.bindings[e.var] = item
+            if e.cond is not None:
+                keep = inner.eval(e.cond)
+                if not isinstance(keep, bool):
+                    raise ConstError(e.cond.span, f"{COMPREHENSION_CONDITION} must be bool, "
+                                                  f"got {value_type(keep)}", CONDITION_HINT)
+                if not keep:
+                    continue
+            out.append(inner.eval(e.element))
+        return self._sized(e, tuple(out))
+
     # -- helpers --------------------------------------------------------------
 
     def _bool(self, v, node, where: str) -> bool:
@@ -278,6 +350,20 @@ class _Evaluator(Visitor):
             return fn(*args)
         except _PY_ERRORS as exc:
             raise ConstError(e.span, _explain(exc)) from None
+
+
+def iteration_items(value, span: Span) -> tuple:
+    """The elements of a collection in iteration order (pcbl.lang.behaviors.iteration_order,
+    pcbl.compile.afsm.iteration_items); a ConstError for anything else."""
+    if isinstance(value, dict):
+        return tuple(value)
+    if isinstance(value, frozenset):      # sorted by type name, then value
+        return tuple(sorted(value, key=lambda v: (
+            type_name(v), v if isinstance(v, (int, float, str)) else repr(v))))
+    if type(value) is tuple:
+        return value
+    raise ConstError(span, collection_error(COMPREHENSION_COLLECTION, value_type(value)),
+                     COLLECTION_HINT)
 
 
 def _hashable(v) -> bool:

@@ -9,10 +9,9 @@ them, so each level can be tested alone with the levels above it switched off, a
 the dissertation does with Genghis II (section 3.7.2: "the performance of each level
 can be easily tested simply by deactivating all levels above it")::
 
-    from pcbl import api
-    from pcbl.lang import layers
-    program = api.load("controllers/genghis/genghis.pcbl")
-    standing = layers.upto(program, "posture")     # balances only, no walking
+    import pcbl
+    program = pcbl.load("controllers/genghis/genghis.pcbl")
+    standing = program.upto("posture")     # balances only, no walking (pcbl.api.Program.upto)
     standing.bind(seed=3).run(100)
 
 What is kept:

@@ -1,4 +1,4 @@
-"""Learner blocks become an ordinary behavior, its wires and a LearnerSpec (PCBL.md
+"""Learner blocks become an ordinary behavior, its wires and a LearnerSpec (docs/language.md
 section 5).
 
 ``learner Gait { feature ..; motor ..; reward = ..; decide when ..; parameters {..};

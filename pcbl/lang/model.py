@@ -104,7 +104,7 @@ class LinkedProgram:
     diagnostics: tuple[Diagnostic, ...] = ()
     """Warnings of a program without errors."""
     learners: tuple = ()
-    """:class:`pcbl.lang.learner_spec.LearnerSpec` of each learner block (PCBL.md section 5)."""
+    """:class:`pcbl.lang.learner_spec.LearnerSpec` of each learner block (docs/language.md section 11)."""
 
     def instance(self, name: str) -> Instance:
         for inst in self.instances:

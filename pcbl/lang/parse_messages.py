@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from pcbl.core.source import Span, error
 
+#: The statement keywords that are also names (parser.NAME_KEYWORDS).
+NAME_TOKENS = frozenset({"START", "STOP", "WAIT", "LOG", "TRIGGER"})
 #: Terminals an expression may start with.
 EXPRESSION_START = frozenset({"NAME", "INT", "FLOAT", "STRING", "TRUE", "FALSE", "SLICE",
                               "SENSOR", "LPAR", "LSQB", "LBRACE", "MINUS", "NOT"})
@@ -74,13 +76,42 @@ def describe_syntax_error(path: str, tok, expected: set[str], value_stack, last)
     message = "expected " + _join(words)
     if words == ["`{`"] and context in _BODIES:
         message += f" to open the body of {_BODIES[context]}"
-    hint = _hint(tok, expected, context, _in_wire(value_stack))
+    hint = _name_keyword_hint(tok, expected, value_stack) or \
+        _hint(tok, expected, context, _in_wire(value_stack))
     if words == ["`{`"] and last is not None and last.type == "RBRACE":
         hint = "the `{ ... }` before this was read as a collection: the condition or " \
                "count before the body is missing"
     if last is not None and last.type == "NAME" and str(last) == "while":
         hint = _WHILE_HINT
     return error(span, f"{message}, found {found(tok)}", hint)
+
+
+#: What each statement keyword that is also a name begins (parser.NAME_KEYWORDS).
+_NAME_KEYWORD_FORMS = {"START": "`start TIMER N`", "STOP": "`stop TIMER`",
+                       "TRIGGER": "`trigger MONOSTABLE`", "LOG": "`log VALUE, ...`",
+                       "WAIT": "`wait N` or `wait until CONDITION`"}
+
+
+def _name_keyword_hint(tok, expected: set[str], value_stack) -> str | None:
+    """``start 10``, ``trigger 3``, ``log[0] = 1``: a word of NAME_TOKENS began a statement
+    (it was not followed by ``<-`` or ``=``) that then went wrong right after it, or at
+    a ``=`` or ``<-`` (an element update of a register with that name)."""
+    def kind(value):            # a token's type, or an unreduced rule's name (`_sep`)
+        return getattr(value, "type", None) or getattr(value, "data", None)
+
+    statement_start = ("LBRACE", "_sep")
+    for k in range(len(value_stack) - 1, 0, -1):
+        if kind(value_stack[k]) in statement_start:
+            return None
+        if kind(value_stack[k]) in NAME_TOKENS:
+            if kind(value_stack[k - 1]) not in statement_start:
+                return None
+            if k != len(value_stack) - 1 and tok.type not in ("EQUAL", "SEND"):
+                return None
+            word, form = str(value_stack[k]), _NAME_KEYWORD_FORMS[kind(value_stack[k])]
+            return (f"at the start of a statement `{word}` begins {form}; it is a name "
+                    f"only right before `<-` or `=` (`{word} <- value`, `{word} = value`)")
+    return None
 
 
 def lexical_error(path: str, text: str, pos: int, line: int, column: int):
@@ -132,6 +163,10 @@ def expected_words(expected: set[str]) -> list[str]:
                 ("NAME", "INT", "FLOAT", "STRING")      # a statement may start with a name
             rest = {t for t in rest if not (t.isalpha() and t.isupper()) or t in keep}
             break
+    if {"COMMA", "RSQB"} <= rest:       # `[a b`: a list literal, not `[e for x in C]`
+        rest.discard("FOR")
+    if {"SEND", "EQUAL"} <= rest:       # `x` began a statement: a send or an assignment
+        rest -= {"LSQB", "DOT"}         # (an element update `x[i] = v`, `x.f = v`, too)
     words.extend(sorted(_word(t) for t in rest if t not in ("_NL", "SEMICOLON", "$END")))
     if "_NL" in rest:
         words.append("a new line")
@@ -155,9 +190,12 @@ def _join(words: list[str]) -> str:
 
 
 def _context(value_stack) -> str | None:
-    """The innermost unfinished construct: the last keyword token still on the stack."""
-    for value in reversed(value_stack):
-        kind = getattr(value, "type", None)
+    """The innermost unfinished construct: the last keyword token still on the stack
+    (`start` only after `on`: elsewhere it is a statement or a name)."""
+    for k in range(len(value_stack) - 1, -1, -1):
+        kind = getattr(value_stack[k], "type", None)
+        if kind == "START" and (k == 0 or getattr(value_stack[k - 1], "type", None) != "ON"):
+            continue
         if kind in _BODIES:
             return kind
     return None
@@ -219,6 +257,9 @@ def _hint(tok, expected: set[str], context: str | None, in_wire: bool) -> str | 
         return "write `for N`: the number of slices"
     if kind == "IF" and context == "ELSE":
         return "write `elif` for another condition"
+    if kind == "ELSE" and context in ("FOR", "IF") and "RSQB" in expected:
+        return "in `[e for x in C if c]` the collection and the condition cannot be " \
+               "`a if c else b`: put that in parentheses"
     if kind == "_NL" and "LBRACE" in expected and "INT" not in expected:
         return "put the `{` on the same line"
     if value.isalpha() and kind == value.upper() and "NAME" in expected \
@@ -233,8 +274,8 @@ def _statement_hint(tok, expected: set[str]) -> str | None:
         return _WHILE_HINT
     if tok.type == "ELSE" and "IF" in expected:
         return "`else` must follow the `}` of an `if`"
-    if expected >= {"INPUT", "WHENEVER"} and tok.type in ("NAME", "IF", "LET", "LOG",
-                                                          "WAIT", "FOR", "TRIGGER"):
+    if expected >= {"INPUT", "WHENEVER"} and tok.type in ("NAME", "IF", "LET", "FOR",
+                                                          *NAME_TOKENS):
         return "statements go inside a rule: `whenever COND { ... }`, `every N { ... }` " \
                "or `on start { ... }`"
     if expected == {"SEND", "EQUAL"}:

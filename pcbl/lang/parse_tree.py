@@ -15,7 +15,7 @@ from pcbl.core.source import Span, error
 EXPRESSION_RULES = frozenset({
     "cond_expr", "or_op", "and_op", "not_op", "eq", "ne", "lt", "le", "gt", "ge",
     "in_op", "range_lit", "add", "sub", "mul", "div", "mod", "neg", "power_op",
-    "index", "field", "call", "list_lit", "set_lit", "map_lit",
+    "index", "field", "call", "list_lit", "set_lit", "map_lit", "list_comp",
 })
 
 _BINARY = {"or_op": "or", "and_op": "and", "eq": "==", "ne": "!=", "lt": "<", "le": "<=",
@@ -198,8 +198,15 @@ class ToAst:
     def send(self, span, port, value):
         return ast.Send(str(port), value, span=span)
 
-    def assign(self, span, name, value):
-        return ast.Assign(str(name), value, span=span)
+    def assign(self, span, name, *rest):
+        *path, value = rest
+        return ast.Assign(str(name), value, tuple(path) or None, span=span)
+
+    def index_step(self, span, index):
+        return index
+
+    def field_step(self, span, name):
+        return str(name)
 
     def let(self, span, name, value):
         return ast.Let(str(name), value, span=span)
@@ -305,6 +312,9 @@ class ToAst:
 
     def list_lit(self, span, items):
         return ast.ListLit(items, span=span)
+
+    def list_comp(self, span, element, var, collection, cond):
+        return ast.Comprehension(element, str(var), collection, cond, span=span)
 
     def empty_map(self, span):
         return ast.MapLit((), span=span)

@@ -1,4 +1,6 @@
-"""Text to AST: the only module of PCBL that imports lark.
+"""Text to AST: with :mod:`~pcbl.lang.grammar_tables` (how the lark parser is made)
+and :mod:`~pcbl.lang.rule_lines` (learner rule lines a line at a time), the only
+modules of PCBL that import lark.
 
 ``parse(text, path)`` lexes and parses with the LALR grammar in ``grammar/pcbl.lark``
 and builds the :mod:`pcbl.lang.ast` nodes, each with its :class:`~pcbl.core.source.Span`.
@@ -14,11 +16,16 @@ The parser is driven token by token (lark's interactive parser) rather than with
 - messages: the tokens that the parser really accepts at the error (not LALR's merged
   look-ahead sets) are turned into words ("expected an expression").
 
+It also lets a learner rule line that :mod:`~pcbl.lang.rule_lines` has seen the shape
+of go in one step (the thousands of rules ``pcbl learn`` writes).
+
 All lark exceptions are converted here into :class:`PCBLError` diagnostics.
 """
 from __future__ import annotations
 
+import gc
 import re
+from contextlib import contextmanager
 from functools import lru_cache
 
 from lark import Lark, Token, Tree
@@ -26,9 +33,11 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedToken
 from lark.parsers.lalr_parser_state import ParserState
 
 from pcbl.lang import ast
+from pcbl.lang.grammar_tables import build_lark
 from pcbl.core import limits
 from pcbl.lang.parse_messages import describe_syntax_error, lexical_error
 from pcbl.lang.parse_tree import EXPRESSION_RULES, ToAst
+from pcbl.lang.rule_lines import RuleLines
 from pcbl.core.resources import grammar_text
 from pcbl.core.source import PCBLError, Source, Span, error
 
@@ -37,11 +46,18 @@ __all__ = ["parse", "grammar_text", "keywords"]
 #: At most this many syntax errors are reported per file (the rest are noise).
 MAX_SYNTAX_ERRORS = 25
 
-#: Words that are both keywords and ordinary names (the normative example of PCBL.md
-#: declares ``input trigger`` and uses ``trigger kicked``; the words of learner blocks
-#: are keywords only where a learner item can stand, so no existing program breaks).
-SOFT_KEYWORDS = frozenset({"trigger", "learner", "feature", "action", "reward", "decide",
+#: Words that are both keywords and ordinary names: the words of learner blocks are
+#: keywords only where a learner item can stand (lark's contextual lexer), so no
+#: existing program breaks.
+SOFT_KEYWORDS = frozenset({"learner", "feature", "action", "reward", "decide",
                            "parameters", "rule", "when", "do", "frozen"})
+
+#: Statement keywords that are also names (docs/language.md section 1): lark's
+#: contextual lexer makes them keywords only in a parser state that accepts the keyword
+#: (where their statement can begin, and `on start`), and there the driver makes one a
+#: name again when ``<-`` or ``=`` follows it.  So ``log x`` logs, ``log = x`` writes a
+#: register ``log``, ``1.0 + log(2.0)`` calls the built-in.
+NAME_KEYWORDS = frozenset({"start", "stop", "wait", "log", "trigger"})
 
 _OPEN = {"LPAR": "(", "LSQB": "[", "LBRACE": "{"}
 _CLOSE = {"RPAR", "RSQB", "RBRACE"}
@@ -54,38 +70,36 @@ _MAX_STACK = 8 * (limits.MAX_NESTING + limits.MAX_EXPR_DEPTH)
 #: so the match is linear).
 _SPACE = re.compile(r"(?:[ \t\f\r\n]|#[^\n]*|\\[ \t\f]*\r?\n)*")
 _ELSE = re.compile(r"(?:elif|else)\b")
-
-
-class _AlwaysNewlines:
-    """A lark post-lexer that changes nothing but makes the contextual lexer produce
-    ``_NL`` in every state; the driver decides whether a newline matters."""
-
-    always_accept = ("_NL",)
-
-    def process(self, stream):
-        return stream
-
-
-def build_lark(*, cache: bool = True) -> Lark:
-    """A new LALR parser for the grammar (strict: no conflicts, no terminal collisions).
-
-    ``cache`` lets lark keep the built tables in the temp directory, keyed by the
-    grammar's hash; that saves most of a second at each start of the CLI.
-    """
-    try:
-        import interegular  # noqa: F401  (lark needs it for strict mode)
-        strict = True
-    except ImportError:  # pragma: no cover - tests build the grammar strictly
-        strict = False
-    return Lark(grammar_text(), parser="lalr", lexer="contextual", strict=strict,
-                propagate_positions=True, maybe_placeholders=True,
-                postlex=_AlwaysNewlines(), cache=cache)
+#: What makes a statement word at the start of a statement a name: a send or a write.
+_WRITE = re.compile(r"(?:[ \t\f]|\\[ \t\f]*\r?\n)*(?:<-|=(?!=))")
 
 
 @lru_cache(maxsize=1)
 def _lark() -> Lark:
-    """The parser, built (or loaded from lark's cache) once per process."""
-    return build_lark()
+    """The parser, made once per process."""
+    parser = build_lark()
+    _pass_unit_rules_through(parser)
+    return parser
+
+
+def _pass_unit_rules_through(parser: Lark) -> None:
+    """Let the reduction of a unit rule such as ``?sum: product`` return its child.
+
+    Most reductions are of these (an operand climbs the whole precedence ladder).
+    lark builds the tree through a chain of callbacks per rule; for these the chain
+    (inline the single child, then propagate its positions onto itself) returns the
+    child unchanged, yet it took a fifth of the time of parsing the Genghis
+    controller.
+    """
+    for rule in parser.rules:
+        symbol = rule.expansion[0] if len(rule.expansion) == 1 else None
+        if (symbol is not None and not symbol.is_term and not symbol.name.startswith("_")
+                and rule.options.expand1 and not rule.alias and not rule.options.empty_indices):
+            parser._callbacks[rule] = _only_child
+
+
+def _only_child(children: list):
+    return children[0]
 
 
 @lru_cache(maxsize=1)
@@ -96,9 +110,30 @@ def _keyword_types() -> dict[str, str]:
             if t.pattern.type == "str" and name.match(t.pattern.value)}
 
 
+@lru_cache(maxsize=1)
+def _rule_terminals() -> dict[str, str]:
+    """The grammar's patterns of the names and numbers of rule lines."""
+    return {t.name: t.pattern.to_regexp() for t in _lark().terminals
+            if t.name in ("NAME", "INT", "FLOAT")}
+
+
+def _tree_of(text: str) -> Tree | None:
+    """lark's tree of a whole program, token by token; None if it has an error."""
+    driver = _Driver(text, "<rule line>", rule_lines=False)
+    tree = driver.run()
+    return None if driver.diagnostics else tree
+
+
+@lru_cache(maxsize=1)
+def _name_keyword_types() -> frozenset[str]:
+    """The terminals of NAME_KEYWORDS (``START`` ...)."""
+    return frozenset(_keyword_types()[word] for word in NAME_KEYWORDS)
+
+
 def keywords() -> list[str]:
-    """The reserved words of PCBL: every keyword of the grammar but SOFT_KEYWORDS."""
-    return sorted(set(_keyword_types()) - SOFT_KEYWORDS)
+    """The reserved words of PCBL: every keyword of the grammar but SOFT_KEYWORDS and
+    NAME_KEYWORDS."""
+    return sorted(set(_keyword_types()) - SOFT_KEYWORDS - NAME_KEYWORDS)
 
 
 def parse(text: str, path: str = "<string>") -> ast.Program:
@@ -113,12 +148,27 @@ def parse(text: str, path: str = "<string>") -> ast.Program:
         raise PCBLError([error(Span(path, 1, 1), f"file is too large: {size} bytes "
                                f"(the limit is {limits.MAX_SOURCE_BYTES})")],
                         {path: source})
-    driver = _Driver(text, path)
-    tree = driver.run()
-    if driver.diagnostics or tree is None:
-        diagnostics = driver.diagnostics or [error(Span(path, 1, 1), "cannot parse this file")]
-        raise PCBLError(diagnostics, {path: source})
-    return _build(tree, text, path, source)
+    with _collector_paused():
+        driver = _Driver(text, path)
+        tree = driver.run()
+        if driver.diagnostics or tree is None:
+            diagnostics = driver.diagnostics or [error(Span(path, 1, 1), "cannot parse this file")]
+            raise PCBLError(diagnostics, {path: source})
+        return _build(tree, text, path, source)
+
+
+@contextmanager
+def _collector_paused():
+    """Parsing makes millions of small objects and no reference cycles, which the
+    cyclic garbage collector would scan again and again as they pile up: paused, the
+    parse of a 5,000-rule learner takes half the time."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _build(tree: Tree, text: str, path: str, source: Source):
@@ -180,10 +230,12 @@ class _Driver:
     """Feeds tokens to lark's interactive LALR parser, deciding which newlines matter,
     enforcing reserved words and nesting limits, and recovering from syntax errors."""
 
-    def __init__(self, text: str, path: str):
+    def __init__(self, text: str, path: str, rule_lines: bool = True):
         self.text = text
         self.path = path
         self.ip = _lark().parse_interactive(text)
+        self.rule_lines = RuleLines(_rule_terminals(), _keyword_types(), _tree_of,
+                                    ToAst(path, text)) if rule_lines else None
         self.states = self.ip.parser_state.parse_conf.states
         self.diagnostics: list = []
         self.brackets: list[str] = []       # "(", "[", "{" (literal) or "block"
@@ -226,12 +278,39 @@ class _Driver:
     def _handle(self, tok: Token) -> None:
         if tok.type == "NAME":
             tok = self._keyword_or_name(tok)
+        elif tok.type in _name_keyword_types() and self._write_follows(tok):
+            tok = Token.new_borrow_pos("NAME", tok.value, tok)
         if self.skipping:
             self._skip(tok)
         elif tok.type == "_NL" and self._newline_is_space(tok):
             return
+        elif tok.type == "RULE" and self._rule_line(tok):
+            return
         else:
             self._feed(tok)
+
+    def _rule_line(self, tok: Token) -> bool:
+        """Take a learner rule line at once, with the AST node :mod:`pcbl.lang.rule_lines`
+        makes of it: shift ``rule`` (after the reductions it causes), replace it on the
+        stack by the node, as the reduction of the whole rule would (``_transform``
+        passes it through), and move the lexer to the end of the rule.  The newline
+        after it is fed next, as always (a rule stands at declaration level, far from
+        any nesting limit).  False when the line must go token by token."""
+        line = self.rule_lines and self.rule_lines.line(self.text, tok)
+        if not line or _ELSE.match(self.text, _SPACE.match(self.text, line.end).end()):
+            return False
+        built = self.rule_lines.node(line)
+        if built is None:
+            return False
+        node, rule = built
+        self._feed(tok)
+        stack = self.ip.parser_state.state_stack
+        if self.last is tok and rule in self.states[stack[-2]]:
+            stack.pop()
+            self.ip.parser_state.value_stack[-1] = node
+            stack.append(self.states[stack[-1]][rule][1])
+            self.ip.lexer_thread.state.line_ctr.feed(self.text[tok.end_pos:line.end])
+        return True
 
     # -- newlines, names, brackets -------------------------------------------------
 
@@ -253,17 +332,24 @@ class _Driver:
 
     def _keyword_or_name(self, tok: Token) -> Token:
         """A name spelled like a keyword is that keyword (keywords are reserved), except
-        after ``.`` and for soft keywords; names starting with ``__`` are reserved."""
+        after ``.`` and for soft keywords and NAME_KEYWORDS; names starting with ``__``
+        are reserved."""
         if self.last is not None and self.last.type == "DOT":
             return tok
         kind = _keyword_types().get(tok.value)
-        if kind and tok.value not in SOFT_KEYWORDS:
+        if kind and tok.value not in SOFT_KEYWORDS and tok.value not in NAME_KEYWORDS:
             return Token.new_borrow_pos(kind, tok.value, tok)
         if tok.value.startswith("__"):
             self._report(error(_span(self.path, tok), f"`{tok.value}`: names starting "
                                                      "with `__` are reserved",
                                "rename it without the leading underscores"))
         return tok
+
+    def _write_follows(self, tok: Token) -> bool:
+        """Whether a statement word (lexed as its keyword: its statement may begin here)
+        is a name, the target of ``<-`` or ``=``, by the token that follows it."""
+        return "NAME" in self.states[self.ip.parser_state.position] and \
+            _WRITE.match(self.text, tok.end_pos) is not None
 
     def _track_brackets(self, tok: Token) -> None:
         if tok.type in _OPEN:

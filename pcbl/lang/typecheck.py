@@ -17,7 +17,8 @@ from pcbl.lang.visitor import Visitor
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform, arity_text
 from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.core.source import Diagnostic, Span, error, nearest_name
-from pcbl.core.values import type_name
+from pcbl.core.values import Vec, type_name
+from pcbl.lang.pass_helpers import where
 
 NUMBERS = ("int", "float")
 VECTORS = ("vec2", "vec3")
@@ -111,6 +112,56 @@ def _arith(op: str, l: str, r: str) -> str | None:
     return None
 
 
+NO_KEY = object()
+"""part_type's ``key`` when the index is not written as a literal or a constant."""
+
+
+def part_type(t: str, samples: tuple, step: str | None,
+              key: Any = NO_KEY) -> tuple[str, tuple, str, str | None]:
+    """One step of an element or field update (``r[i] = v``, ``r.x = v``).
+
+    ``t`` is the type of the whole and ``samples`` the values it is known to take (the
+    register's initial value); ``step`` is a field name, or None for an index, whose
+    value is ``key`` when it is written as a literal or a named constant.  Returns the
+    part's type, its known values, the type an index must have and a problem (or
+    None).  Lists and maps are typed flat (``list``, ``map``); the type of their
+    elements is that of the known elements when they all have one (else ``any``), so
+    ``register gains: list = [0.5, 1.0]`` has float elements; a map's entry at a key
+    of its initial value has the type of that entry (``{"leg": 1, "load": 0.0}``).
+    """
+    if step is not None:
+        if t in VECTORS and step in ("x", "y", "z")[: int(t[-1])]:
+            return "float", (), "int", None
+        if t == "any" and step in ("x", "y", "z"):
+            return "any", (), "int", None
+        return "any", (), "int", f"a {t} has no field `{step}`"
+    if t in VECTORS:
+        return "float", (), "int", None
+    if t == "list":
+        parts = tuple(v for s in samples if type(s) is tuple for v in s)
+        return element_type(parts), parts, "int", None
+    if t == "map":
+        maps = [s for s in samples if isinstance(s, dict)]
+        keys = tuple(k for s in maps for k in s)
+        values = tuple(v for s in maps for v in s.values())
+        if maps and key is not NO_KEY and _hashable(key) and all(key in s for s in maps):
+            values = tuple(s[key] for s in maps)
+        return element_type(values), values, element_type(keys), None
+    if t == "any":
+        return "any", (), "any", None
+    if t == "str":
+        return "any", (), "int", "cannot update a character of a str"
+    return "any", (), "any", f"cannot index a {t}"
+
+
+def _hashable(value) -> bool:
+    try:
+        hash(value)
+    except TypeError:
+        return False
+    return True
+
+
 def combine_error(mode: str, t: str) -> str | None:
     """Why ``combine mode`` cannot merge values of type ``t`` (None when it can)."""
     allowed = {"sum": NUMBERS + VECTORS, "min": NUMBERS, "max": NUMBERS,
@@ -175,11 +226,41 @@ KIND_HINTS = {
 PREDICATE_KINDS = {"received": "input", "expired": "timer", "running": "timer",
                    "active": "monostable"}
 
+#: How messages name what a comprehension's parts are (the checker, the constant
+#: evaluator and the per-instance checks say the same words, so one mistake is one
+#: diagnostic).
+COMPREHENSION_COLLECTION = "the collection of a comprehension"
+COMPREHENSION_CONDITION = "the condition of a comprehension"
+COLLECTION_HINT = "a comprehension iterates over a list, a range `a..b`, a set or a map's keys"
+CONDITION_HINT = "the `if` of a comprehension keeps the elements for which it is true: " \
+                 "write a comparison, e.g. `if x != 0`"
+SHADOW_HINT = "give the comprehension's variable a name of its own (like a `for` variable, " \
+              "it may not hide another name)"
+
+#: What a name already in scope is, for "`x` is already defined as ..." (the words of
+#: pcbl.lang.behaviors for `let` and `for`, plus comprehension variables).
+KIND_WORDS = {"const": "a constant", "shared": "a shared register", "let": "a let-binding",
+              "loop": "a loop variable", "replica": "the replication variable",
+              "param": "a parameter", "comprehension": "a comprehension variable"}
+
+
+def collection_error(context: str, t: str) -> str:
+    """Why a value of type ``t`` cannot be iterated by ``for``, replication or a
+    comprehension (the words of pcbl.lang.behaviors.iteration_order)."""
+    return f"{context} must be a list, range, set or map, got {t}"
+
+
+def already_defined(name: str, kind: str, first: Span, here: Span) -> str:
+    """For example "`x` is already defined as a constant (first defined here: line 3)"."""
+    return (f"`{name}` is already defined as {KIND_WORDS.get(kind, kind)} "
+            f"(first defined here: {where(first, here)})")
+
 
 class ExprTyper(Visitor):
     """Types expressions in a scope, reporting every problem through ``report``.
 
-    ``pure`` is set for def bodies: no ``slice``, sensors or predicates there.
+    ``pure`` is set for def bodies: no ``slice``, predicates or natives there (a def
+    may read sensors: it is then not constant, see :class:`pcbl.lang.consteval.SensorInDef`).
     ``ctx`` is the checker (defs, natives, robot, constant values, def results).
     """
 
@@ -189,6 +270,14 @@ class ExprTyper(Visitor):
         self.members = members or {}
         self.on_sensor: Callable | None = None
         """Called with (SensorRef, Signal) for each indexed sensor read (bounds checks)."""
+        self.on_def_sensor: Callable | None = None
+        """Called with (Call, calls, SensorRef, Signal) for each indexed sensor read
+        inside a called def whose index depends on the def's parameters
+        (``Checker.def_sensor_reads``): checked with the arguments of the call."""
+        self.on_comprehension: Callable | None = None
+        """Called with each Comprehension typed (per-instance bounds of its work)."""
+        self._elements: dict[int, str] = {}
+        """id of a Comprehension typed here -> the type of its elements."""
 
     def type_of(self, e: ast.Expr) -> str:
         return self.visit(e)
@@ -224,16 +313,15 @@ class ExprTyper(Visitor):
 
     def _impure(self, e, what: str) -> str | None:
         if self.pure:
-            return self._err(e.span, f"{what} cannot be used in a def (a def is a pure "
-                                     "function of its parameters)")
+            return self._err(e.span, f"{what} cannot be used in a def (a def sees its "
+                                     "parameters, constants, other defs and sensors)",
+                             "pass it as an argument from the rule that calls the def")
         return None
 
     def _SliceNow(self, e):
         return self._impure(e, "`slice`") or "int"
 
     def _SensorRef(self, e: ast.SensorRef):
-        if self._impure(e, "`sensor`"):
-            return "any"
         if e.index is not None:
             self.expect(e.index, "any", "a sensor index")
         signal = self.ctx.signal("sensor", e.name, e.field, e.index, e.span)
@@ -266,12 +354,19 @@ class ExprTyper(Visitor):
             d = self.ctx.defs[e.func]
             if len(args) != len(d.params):
                 return self._err(e.span, f"`{e.func}` takes {len(d.params)} arguments, got {len(args)}")
+            if self.on_def_sensor is not None:
+                for calls, ref, signal in self.ctx.def_sensor_reads(e.func):
+                    self.on_def_sensor(e, calls, ref, signal)
             return self.ctx.def_result(e.func, args, e.span, self.report)
         builtin = BUILTINS.get(e.func)
         if builtin is not None:
             return self._builtin(e, builtin, args)
         if e.func in self.ctx.natives:
             return self._impure(e, f"native function `{e.func}`") or "any"
+        if e.func in _STATEMENT_FORMS:     # `x = start(t)`: a statement, not a function
+            return self._err(e.span, f"unknown function `{e.func}`",
+                             f"`{e.func}` is a statement, not a function: write "
+                             f"{_STATEMENT_FORMS[e.func]} on a line of its own")
         # Predicates are calls in the grammar's eyes too, so `recieved(x)` gets its hint.
         near = nearest_name(e.func, list(self.ctx.defs) + list(BUILTINS)
                             + list(self.ctx.natives) + list(ast.PREDICATES))
@@ -332,6 +427,8 @@ class ExprTyper(Visitor):
         if obj == "str":
             return "str"
         if obj in ("list", "map"):
+            if id(e.obj) in self._elements:
+                return self._elements[id(e.obj)]
             return self.ctx.element_type_of(e.obj)
         if obj == "any":
             return "any"
@@ -364,6 +461,56 @@ class ExprTyper(Visitor):
         self.expect(e.lo, "int", "a range bound")
         self.expect(e.hi, "int", "a range bound")
         return "list"
+
+    def _Comprehension(self, e: ast.Comprehension):
+        """``[element for var in collection if cond]``: a list of element's type; ``var``
+        is in scope in ``element`` and ``cond`` only and, like a `for` variable, may not
+        hide another name."""
+        t = self.type_of(e.collection)
+        if t not in ("list", "set", "map", "any"):
+            self._err(e.collection.span, collection_error(COMPREHENSION_COLLECTION, t),
+                      COLLECTION_HINT)
+        inner = self.scope.child()
+        other = self.scope.lookup(e.var)
+        if e.var.startswith("__"):
+            self._err(e.span, f"names starting with `__` are reserved (`{e.var}`)")
+        elif other is not None:
+            self._err(e.span, already_defined(e.var, other.kind, other.span, e.span),
+                      SHADOW_HINT)
+        else:
+            inner.names[e.var] = Symbol(e.var, "comprehension", self._elements_of(e.collection),
+                                        e.span)
+        outer, self.scope = self.scope, inner
+        try:
+            self._elements[id(e)] = self.type_of(e.element)
+            if e.cond is not None:
+                cond = self.type_of(e.cond)
+                if not compatible("bool", cond):
+                    self._err(e.cond.span, f"{COMPREHENSION_CONDITION} must be bool, got {cond}",
+                              CONDITION_HINT)
+        finally:
+            self.scope = outer
+        if self.on_comprehension is not None:
+            self.on_comprehension(e)
+        return "list"
+
+    def _elements_of(self, collection) -> str:
+        """The type of the values a comprehension variable takes (``any`` unless known:
+        a comprehension's elements, or a constant collection's; a map's keys)."""
+        if id(collection) in self._elements:
+            return self._elements[id(collection)]
+        ok, value = self.ctx.try_constant(collection)
+        if ok and isinstance(value, dict):
+            return element_type(value.keys())
+        if ok and isinstance(value, (tuple, frozenset)) and not isinstance(value, Vec):
+            return element_type(value)
+        return "any"
+
+
+#: The statements whose words are also names (a call of one of them is a mistake;
+#: `log(x)` is the built-in logarithm).
+_STATEMENT_FORMS = {"start": "`start TIMER N`", "stop": "`stop TIMER`",
+                    "wait": "`wait N`", "trigger": "`trigger MONOSTABLE`"}
 
 
 def _member_kind(decl) -> str:

@@ -16,8 +16,8 @@ from pcbl.lang import ast
 from pcbl.lang.consteval import ConstError, NotConstant, Poisoned
 from pcbl.core.limits import MAX_CHANNELS, MAX_COLLECTION, MAX_INSTANCES, MAX_LOOP_WORK
 from pcbl.lang.model import Channel, Inhibition, InputEnd, Instance, MotorEnd
-from pcbl.lang.behaviors import collection_values, iteration_order
-from pcbl.core.source import warning
+from pcbl.lang.behaviors import collection_values, iteration_order, names_in
+from pcbl.core.source import error, warning
 from pcbl.lang.typecheck import compatible, value_type
 from pcbl.core.values import format_value
 from sim2d.robot import signal_key
@@ -76,10 +76,14 @@ def _instance_sites(checker, info, bindings, name: str) -> dict[str, Any]:
     sizes: dict[int, int] = {}
     suffix = f" in {name}" if name else ""
     for i, site in enumerate(info.sites):
+        if site.calls:
+            _def_sensor_site(checker, site, bindings,
+                             _depends(bindings, site.calls[0].args, suffix))
+            continue
         try:
             value = checker.env.eval(site.expr, bindings)
         except NotConstant as exc:
-            if site.kind not in ("optional", "sensor"):
+            if site.kind not in ("optional", "sensor", "element", "comprehension"):
                 checker.const_problem(exc, site.what, bindings, site.scope)
             continue
         except ConstError as exc:
@@ -93,10 +97,78 @@ def _instance_sites(checker, info, bindings, name: str) -> dict[str, Any]:
             _positive(checker, site, value, suffix)
         elif site.kind == "for":
             _for_size(checker, site, value, sizes, i)
-        elif site.kind == "sensor" and value_key(value) not in {value_key(v) for v in site.signal.indices}:
-            checker.error(site.expr.span, f"{site.what}[{show(value)}]: index {show(value)} is "
-                                          f"not in {describe(site.signal.indices)}{suffix}")
+        elif site.kind == "comprehension":
+            _comprehension_size(checker, site, value, sizes,
+                                _depends(bindings, [site.expr], suffix))
+        elif site.kind == "sensor":
+            problem = sensor_index_problem(site.what, value, site.signal)
+            if problem:
+                checker.error(site.expr.span, problem + _depends(bindings, [site.expr], suffix))
+        elif site.kind == "element":
+            init = getattr(info.members.get(site.name), "init", None) if site.fixed else None
+            _element_index(checker, site, value, initial,
+                           _depends(bindings, [site.expr, init], suffix))
     return initial
+
+
+def _depends(bindings, exprs, suffix: str) -> str:
+    """``suffix`` (`` in Step[3]``) when one of ``exprs`` uses the replication variable;
+    else '' (the same message for every instance is then reported once)."""
+    used = set().union(*(names_in(e) for e in exprs if e is not None))
+    return suffix if used & set(bindings) else ""
+
+
+def sensor_index_problem(what: str, value, signal) -> str | None:
+    """Why ``value`` cannot index sensor ``what`` (None when it can)."""
+    if value_key(value) in {value_key(v) for v in signal.indices}:
+        return None
+    return f"{what}[{show(value)}]: index {show(value)} is not in {describe(signal.indices)}"
+
+
+def _def_sensor_site(checker, site, bindings, suffix: str) -> None:
+    """``sensor.leg[i]`` in a def with ``i`` a parameter, at one call from a rule: the
+    index is checked when the call's arguments are constant (else at run time)."""
+    values = dict(bindings)
+    try:
+        for call in site.calls:
+            params = checker.defs[call.func].params
+            values = {p: checker.env.eval(a, values) for p, a in zip(params, call.args)}
+        value = checker.env.eval(site.expr, values)
+    except (ConstError, Poisoned, RecursionError):
+        return
+    problem = sensor_index_problem(site.what, value, site.signal)
+    if problem:
+        call, reader = site.calls[0], site.calls[-1].func
+        checker.report(error(call.span, f"{problem} in this call of `{call.func}`{suffix}",
+                             f"`{reader}` reads {site.what}[...] with an index made from "
+                             "the arguments of this call")
+                       .with_notes((f"`{site.what}` is read here: {site.expr.span} "
+                                    f"(in `{reader}`)",)))
+
+
+def _element_index(checker, site, value, initial: dict, suffix: str) -> None:
+    """A constant index of an element update ``r[i] = v``: within the vector, and
+    within the list when its length is fixed (its initial value's: nothing in the
+    program writes it as a whole); never negative (lists are 0-based)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        return                              # the typer has reported the type
+    n = site.length
+    if n is None and site.fixed:
+        whole = initial[site.name] if site.name in initial else checker.shared.get(site.name)
+        n = len(whole) if type(whole) is tuple else None
+    if site.length is not None and not 0 <= value < n:
+        checker.error(site.expr.span, f"index {value} is out of range for {site.what} "
+                                      f"(0..{n - 1}){suffix}",
+                      "a vector's components are 0..1 (.x .y), or 0..2 (.x .y .z) for a vec3")
+    elif value < 0:
+        checker.error(site.expr.span, f"index {value} is out of range for {site.what}: "
+                                      f"lists are 0-based, indices are 0, 1, ...{suffix}")
+    elif n is not None and value >= n:
+        size = f"0..{n - 1}" if n else "it is empty"
+        checker.error(site.expr.span, f"index {value} is out of range for {site.what} "
+                                      f"({size}; lists are 0-based){suffix}",
+                      f"{site.what} keeps the length of its initial value ({n}): nothing "
+                      "assigns it as a whole, and an update never adds an element")
 
 
 def _positive(checker, site, value, suffix: str) -> None:
@@ -119,6 +191,24 @@ def _for_size(checker, site, value, sizes, i) -> None:
         checker.error(site.expr.span, f"this `for` would make {total * site.work} steps of "
                                       f"work per slice: {total} iterations, each calling defs "
                                       f"{site.work - 1} times (the limit is {MAX_LOOP_WORK})")
+
+
+def _comprehension_size(checker, site, value, sizes, suffix: str) -> None:
+    """A comprehension over a constant collection: its work, counting enclosing `for`
+    loops, within limits.MAX_LOOP_WORK (one over a run-time list is bounded when it
+    runs: pcbl.compile.codegen)."""
+    order = iteration_order(checker, value, site.expr.span, site.what)
+    if order is None:
+        return
+    loops = sizes.get(site.parent, 1) if site.parent is not None else 1
+    work = len(order) * loops * site.work
+    if work > MAX_LOOP_WORK:
+        each = f", each calling defs {site.work - 1} times" if site.work > 1 else ""
+        times = f", {loops} times (enclosing loops)" if loops > 1 else ""
+        checker.error(site.expr.span, f"this comprehension would make {work} steps of work "
+                                      f"per slice: {len(order)} elements{each}{times} "
+                                      f"(the limit is {MAX_LOOP_WORK}){suffix}",
+                      "iterate over fewer elements, or compute the list once, as a `const`")
 
 
 # ----------------------------------------------------------------------------

@@ -17,11 +17,18 @@ One concept per module:
 * :mod:`~pcbl.learning.rewards` -- several reward signals (section 6.5.2);
 * :mod:`~pcbl.learning.persistence` -- JSON save/load with an exact round trip;
 * :mod:`~pcbl.learning.protocol` -- the ``Learner`` protocol both learners follow;
-* :mod:`~pcbl.experiments.learning_bench` -- steps/s measurements;
-* :mod:`~pcbl.experiments.gym` -- Gymnasium wrappers of the tasks (optional extra ``gym``).
+* :mod:`~pcbl.learning.blocks` -- a PCBL learner block as these objects, rules as PCBL text;
+* :mod:`~pcbl.learning.export` -- a learned controller written back as PCBL.
+
+Measurements (:mod:`pcbl.experiments.learning_bench`) and the Gymnasium wrappers
+(:mod:`pcbl.experiments.gym`, optional extra ``gym``) live with the experiments.
 
 The tasks are environments in :mod:`sim2d.landmarks` and :mod:`pcbl.genghis.gait_task`;
 the experiments of chapter 6 are in :mod:`pcbl.experiments`.
+
+May use: numpy, :mod:`pcbl.core`, and :mod:`pcbl.lang` for learner blocks
+(:mod:`~pcbl.learning.blocks`) and for writing learned rules back as PCBL
+(:mod:`~pcbl.learning.export`); never the compiler, the runtime or anything above.
 
 Example (the landmark task of section 6.3, :mod:`sim2d.landmarks`)::
 

@@ -9,12 +9,11 @@ def confidence(i, beta: float, eta: float):
     """c_w = confidence_function(i_w) (section 6.2, Figure 6.3).
 
     The text asks for a non-decreasing, sigmoid-like function on [0, beta] that
-    "increases slowly for low values of i_w" and reaches beta at i_w = eta (lines
-    3943-3954); the figure itself is lost, so we use the smoothstep
+    "increases slowly for low values of i_w" and reaches beta at i_w = eta (section 6.2); the figure itself is lost, so we use the smoothstep
     beta * (3x^2 - 2x^3), x = clip(i/eta, 0, 1): 0 at i = 0, zero slope at both ends,
     exactly beta from i = eta on.  It is the simplest polynomial that is S-shaped on
     [0, eta]: a straight line does not start slowly, and beta x^2 starts slowly but
-    reaches beta at its steepest, not "sigmoid-like" (line 3951).
+    reaches beta at its steepest, not "sigmoid-like" (section 6.2).
     """
     x = np.clip(np.asarray(i, dtype=np.float64) / float(eta), 0.0, 1.0)
     c = beta * x * x * (3.0 - 2.0 * x)
@@ -22,25 +21,25 @@ def confidence(i, beta: float, eta: float):
 
 
 def learning_rate(i, alpha: float):
-    """MAM learning rate m_w = max{alpha, 1/(i_w + 1)} (section 6.2, line 3960)."""
+    """MAM learning rate m_w = max{alpha, 1/(i_w + 1)} (section 6.2)."""
     m = np.maximum(alpha, 1.0 / (np.asarray(i, dtype=np.float64) + 1.0))
     return float(m) if np.ndim(m) == 0 else m
 
 
 def epsilon(e, c, e_bar: float):
-    """epsilon_w = e_w c_w + e_bar (1 - c_w) (section 6.2, line 3971)."""
+    """epsilon_w = e_w c_w + e_bar (1 - c_w) (section 6.2)."""
     return e * c + e_bar * (1.0 - c)
 
 
 def relevance(e, c):
-    """rho(e_w, c_w) = c_w / (1 + e_w) (section 6.2.1, lines 4058-4060)."""
+    """rho(e_w, c_w) = c_w / (1 + e_w) (section 6.2.1)."""
     return c / (1.0 + e)
 
 
 def guess(q, eps, u):
     """guess = q_w + 2 random(-eps_w, eps_w) (Algorithm 6.2); ``u`` is uniform on [-1, 1].
 
-    So the guess is uniform on I_w = [q_w - 2 eps_w, q_w + 2 eps_w] (line 4079).
+    So the guess is uniform on I_w = [q_w - 2 eps_w, q_w + 2 eps_w] (section 6.2.1).
     """
     return q + 2.0 * eps * u
 

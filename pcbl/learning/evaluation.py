@@ -79,7 +79,7 @@ class RuleEvaluation(Evaluation):
 
 class TreeEvaluation(RuleEvaluation):
     """The tree's evaluation; the winners are unpacked from its leaves only when read:
-    Algorithm 6.6 itself yields v, the guess and a (the best leaf), lines 5180-5196."""
+    Algorithm 6.6 itself yields v, the guess and a (the best leaf), section 6.5.1."""
 
     def __init__(self, value: float, guess: float, best: int, candidates: np.ndarray,
                  q: np.ndarray, ga: np.ndarray, leaves: list[Node], n_combinations: int):
@@ -183,7 +183,7 @@ class Node:
     classified under the node and ``open`` the part of it still under open nodes (so
     that subtrees with nothing left to decide are skipped).  Masks are Python integers:
     one AND tests a whole subtree, where a per-node numpy call would cost more than the
-    node's work (section 6.5.1 counts the cost in nodes visited, lines 5270-5290).
+    node's work (section 6.5.1 counts the cost in nodes visited).
     """
 
     __slots__ = ("command", "fixed", "guess", "mask", "motor", "open", "rule", "subtrees", "value")

@@ -1,4 +1,4 @@
-"""A learned controller written back as PCBL (PCBL.md section 5).
+"""A learned controller written back as PCBL (docs/language.md section 11).
 
 Every live rule w = (v, c) of a learner's table becomes one line
 ``rule when <v> do <c> q Q e E i I`` (``true`` for TRUE_v and TRUE_c; floats written

@@ -16,45 +16,44 @@ Call pattern (see :mod:`pcbl.learning.protocol`)::
 
 Interpretations of the text (each also noted where it is coded):
 
-* the pseudocode of Algorithm 6.3 is executed in the order written (lines 4136-4146):
+* the pseudocode of Algorithm 6.3 is executed in the order written (section 6.2.2):
   e_w uses the already updated q_w, and ``q ∈ I_w`` is tested with the updated q_w
   and e_w (and the confidence of the old i_w), the interval "current" at the test
-  (line 4164).  It is the one reading under which the text holds together: at i_w = 0
-  the MAM rate is 1 (line 3960), so the update gives q_w = q, e_w = 0 and q ∈ I_w
-  whatever the initial values, as lines 4159-4161 say ("the initial values of q_w and
+  (section 6.2.2).  It is the one reading under which the text holds together: at i_w = 0
+  the MAM rate is 1 (section 6.2), so the update gives q_w = q, e_w = 0 and q ∈ I_w
+  whatever the initial values, as section 6.2.2 says ("the initial values of q_w and
   e_w have no influence on the future values").  e_w from the old q_w would keep the
   initial q_w in e_w, and testing the prediction before the update could miss at
   i_w = 0, where min(η-1, i_w-1) = -1 leaves 1/(i_w+1) undefined; as written, a miss
   needs i_w >= 1, so i_w never goes below 0;
-* ē uses q_min, q_max over the observed q, as Algorithm 6.3 writes it (lines
-  4150-4152; "the extreme values of q_w effectively observed", line 4027, are the
+* ē uses q_min, q_max over the observed q, as Algorithm 6.3 writes it (section 6.2.2; "the extreme values of q_w effectively observed", section 6.2, are the
   observed samples of q_w), from ē = 0, q_max = -inf, q_min = +inf (Algorithm 6.1);
 * a rule whose returns were all equal has e_w = 0 and, from i_w = η on, relevance
   β/(1+0) = β, the most any rule can have: it wins every combination it is in
   accordance with until that combination is executed while its view is observed.  The
-  text means it so: ρ(0, 1) = 1 (line 3421), "we discourage the execution of clearly
+  text means it so: ρ(0, 1) = 1 (section 5.3.3), "we discourage the execution of clearly
   non-optimal actions: actions for which we know for sure that they provide a low
-  average reward" (lines 3526-3528), and Table 6.1's w4 and w6 are such rules (e_w = 0.0
-  at confidence β, lines 4510-4513, 4588-4591); the exploration left to them is
-  ±2ē(1-β) (line 3948).  Before the first reward every q is 0 and ē = 0, so rules are
+  average reward" (section 5.3.3), and Table 6.1's w4 and w6 are such rules (e_w = 0.0
+  at confidence β, section 6.3); the exploration left to them is
+  ±2ē(1-β) (section 6.2).  Before the first reward every q is 0 and ē = 0, so rules are
   confirmed at q_w = e_w = 0 as well; nothing in the text prevents that;
 * Algorithm 6.4 is executed after 6.3, in Algorithm 6.1's order and with "the value
-  of q ... calculated in the Statistics Update procedure" (line 4272), so
+  of q ... calculated in the Statistics Update procedure" (section 6.2.3), so
   winner(AC_ant, a), its q_w and ē are the updated ones;
 * the guesses follow the evaluator: brute force is Algorithm 6.2, "For each
-  combination ... guess(a') <- q_w + 2 random(-eps_w, eps_w)" (lines 4016-4019), one
+  combination ... guess(a') <- q_w + 2 random(-eps_w, eps_w)" (section 6.2), one
   draw per combination, so combinations won by the same rule get independent
-  guesses; the tree is Algorithm 6.6, one draw per active rule (line 5075), so
+  guesses; the tree is Algorithm 6.6, one draw per active rule (section 6.5.1), so
   all the combinations of a leaf share one guess.  The two evaluators give the same
   winners and the same v; their choices agree only in distribution;
 * ties in relevance are broken by slot (lower first: the initial rules, then the
   generated ones in the slots they got; a freed slot is reused); a ← arg max guess(a')
   picks at random among exactly tied combinations (brute force; "we can choose it at
-  random", line 5010) and, in the tree, among the best leaf's combinations after
+  random", section 6.5.1) and, in the tree, among the best leaf's combinations after
   the strict ``>`` of Algorithm 6.7;
 * rule generation prefers pairs by the sum of |q_wi - q| c_wi + e (1 - c_wi) of both
   members (ties broken at random, pairs that would duplicate an existing rule or be
-  contradictory skipped), over all the pairs of AC_ant(a) (line 4254); "low
+  contradictory skipped), over all the pairs of AC_ant(a) (section 6.2.3); "low
   confidence index" for the redundancy rule means i_w < η; parents of live rules and
   w∅ are never eliminated; new rules start with q = e = i = 0 like the initial ones.
 """
@@ -84,14 +83,14 @@ class PartialRuleConfig:
     """Parameters of the partial rule learner; defaults are the landmark task's (section 6.3)."""
 
     gamma: float = 0.9
-    """Discount factor γ of q = r_a + γ v (Algorithm 6.3); γ = 0.9 for the landmark task (line 4495)."""
+    """Discount factor γ of q = r_a + γ v (Algorithm 6.3); γ = 0.9 for the landmark task (section 6.3)."""
     beta: float = 0.99
-    """Top value β ≤ 1 of the confidence function (section 6.2, line 3943); 0.99 in section 6.3."""
+    """Top value β ≤ 1 of the confidence function (section 6.2); 0.99 in section 6.3."""
     eta: int = 5
-    """Confidence index η at which the confidence reaches β (line 3954), also the cap of i_w
+    """Confidence index η at which the confidence reaches β (section 6.2), also the cap of i_w
     after a surprising reward (Algorithm 6.3); η = 5 in section 6.3."""
     alpha: float = 0.1
-    """Floor α of the MAM learning rate m_w = max{α, 1/(i_w+1)} (line 3960); α = 0.1 in section 6.3."""
+    """Floor α of the MAM learning rate m_w = max{α, 1/(i_w+1)} (section 6.2); α = 0.1 in section 6.3."""
     tau: int = 5
     """τ: at most τ new rules per wrong prediction, and the room kept free (Algorithm 6.4); τ = 5."""
     mu: int = 200

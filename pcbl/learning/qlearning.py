@@ -37,7 +37,7 @@ class QLearningConfig:
     """Discount factor γ (Algorithm 4.1); 0.9 as in section 6.3."""
     epsilon: float = 0.1
     """Probability of a uniformly random combination instead of the greedy one ("with a
-    fixed probability, execute one action at random", section 4.1, line 2452)."""
+    fixed probability, execute one action at random", section 4.1)."""
     q0: float = 0.0
     """Initial Q value ("Initialize Q(s, a) arbitrarily (e.g., 0)", Algorithm 4.1)."""
 

@@ -2,14 +2,14 @@
 
 "We propose to set up as many learning systems as reward signals, and evaluate each
 combination of elementary actions using the sum of the reward predictions made by each
-system" (lines 5366-5368).  :class:`MultiRewardLearner` holds one
+system" (section 6.5.2).  :class:`MultiRewardLearner` holds one
 :class:`PartialRuleLearner` per signal, all over the same detectors and actions, each with
 its own rules and its own generator stream.  Each slice:
 
 * every sub-learner evaluates the situation (its winner rule and guess per combination);
 * the combination executed is the one with the largest *sum of guesses* (ties: lowest
   index); the goodness used by sub-learner i is its own value of the combination with
-  the largest *sum of values* (the a* of the Q-learning derivation, line 5396);
+  the largest *sum of values* (the a* of the Q-learning derivation, section 6.5.2);
 * every sub-learner updates its statistics and rules with its own reward r_i.
 
 This is the re-structured slice of Algorithm 6.5 whatever the sub-learners'

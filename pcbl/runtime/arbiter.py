@@ -1,4 +1,4 @@
-"""The arbiter of a learner block at run time (PCBL.md section 5).
+"""The arbiter of a learner block at run time (docs/language.md section 11).
 
 A learner's generated rule (:mod:`pcbl.lang.learner_lowering`) calls its :class:`Arbiter`
 once per slice with the ``decide when`` condition, the slice's reward and the values

@@ -1,6 +1,6 @@
 """Message delivery: channel tables, priorities, suppression, inhibition, combine.
 
-PCBL.md section 3, step 2: messages sent during slice t-1 are delivered in slice t.  At
+docs/language.md section 7, step 2: messages sent during slice t-1 are delivered in slice t.  At
 each input only the messages of the highest-priority connections present survive;
 several survivors are merged by the input's combine mode (``last``: the connection
 declared last wins).  A ``suppress for N`` connection that delivers in slice s blocks
@@ -34,7 +34,7 @@ def _sum(values):
     return reduce(operator.add, values)
 
 
-#: Combine modes of PCBL.md section 3 over survivors in declaration order.
+#: Combine modes (docs/language.md section 7) over survivors in declaration order.
 COMBINE = {
     "last": lambda values: values[-1],
     "sum": _sum,
@@ -164,7 +164,7 @@ class Router:
         return kept
 
     def motors(self, msgs: list, t: int) -> dict:
-        """The motor commands of slice t (PCBL.md section 3, step 4)."""
+        """The motor commands of slice t (docs/language.md section 7, step 4)."""
         motor, touched = self.motor, []
         for k, v in msgs:
             for link in motor[k]:

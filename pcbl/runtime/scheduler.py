@@ -1,6 +1,6 @@
 """The runtime: a cooperative scheduler running a compiled program slice by slice.
 
-One slice ``t`` (PCBL.md section 3, normative):
+One slice ``t`` (docs/language.md section 7, normative):
 
 1. ``sensors`` holds the robot's values for t;
 2. the messages of slice t-1 (and injections) are delivered (:mod:`pcbl.runtime.channels`);
@@ -17,7 +17,7 @@ nothing while nothing fails.  Tracing is chosen once, at construction: without a
 tracer the plain step and :class:`~pcbl.runtime.channels.Router` run, with one the traced
 step and :class:`~pcbl.runtime.channels.TracedRouter`.
 
-Decisions where PCBL.md leaves room (documented for users in the trace and API docs):
+Decisions the slice rules leave open (documented for users in the trace and API docs):
 
 - an input of type ``any`` with no default starts as None; other types start at
   false, 0, 0.0, vec(0, 0), vec(0, 0, 0), "", [], {}, the empty set, the identity;
@@ -41,7 +41,7 @@ from pcbl.runtime.channels import NOTHING, Router, TracedRouter
 from pcbl.compile.codegen import CompiledProgram
 from pcbl.core.source import NO_SPAN, RuntimeFault
 from pcbl.runtime.trace import trace_value
-from pcbl.core.values import ValueTooLarge, format_value
+from pcbl.core.values import BadIndex, ValueTooLarge, format_value
 
 
 def explain(exc: BaseException) -> str:
@@ -51,7 +51,7 @@ def explain(exc: BaseException) -> str:
     if isinstance(exc, KeyError):
         return f"no entry {exc.args[0]!r}" if exc.args else "no such entry"
     if isinstance(exc, IndexError):
-        return "index out of range"
+        return str(exc) if isinstance(exc, BadIndex) else "index out of range"
     if isinstance(exc, ValueTooLarge):
         return str(exc)
     if isinstance(exc, OverflowError):
@@ -107,7 +107,7 @@ class Runtime:
 
     def _setup_arbiters(self) -> dict:
         """One :class:`pcbl.runtime.arbiter.Arbiter` per learner block, each with its own
-        generator stream spawned from the seed (PCBL.md section 5)."""
+        generator stream spawned from the seed (docs/language.md section 11)."""
         specs = [s for s in self.compiled.afsm.linked.learners if s.name in self._index]
         if not specs:
             return {}
@@ -159,7 +159,7 @@ class Runtime:
         self._end_slice(t)
 
     def _run_instances(self, t: int) -> None:
-        """Every instance once (PCBL.md section 3, step 3); a fault stops only its own."""
+        """Every instance once (docs/language.md section 7, step 3); a fault stops only its own."""
         sensors = self.sensors
         for run in self._runs:
             try:
@@ -247,12 +247,15 @@ class Runtime:
 
     def _locate(self, exc: BaseException):
         """The span of the PCBL statement whose generated line raised ``exc``: the
-        innermost frame of an instance's ``run`` (or initialiser) in the generated module."""
+        innermost frame of an instance's ``run`` (or initialiser) in the generated module,
+        or of a comprehension in it (a def's frames, its comprehensions' included, are
+        passed over: the fault is located at the call)."""
         filename, span = self.compiled.filename, NO_SPAN
         tb = exc.__traceback__
         while tb is not None:
             code = tb.tb_frame.f_code
-            if code.co_filename == filename and not code.co_name.startswith("_f_"):
+            if code.co_filename == filename and \
+                    not getattr(code, "co_qualname", code.co_name).startswith("_f_"):
                 span = self.compiled.spans.get(tb.tb_lineno, span)
             tb = tb.tb_next
         return span

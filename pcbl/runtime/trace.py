@@ -2,7 +2,7 @@
 
 The runtime calls ``tracer.on_slice(record)`` after each slice when a tracer is given
 (see :mod:`pcbl.runtime.scheduler`).  Keys are sorted and separators compact, so two runs of the
-same program, simulator and seed write the same bytes (PCBL.md section 3: a run is
+same program, simulator and seed write the same bytes (docs/language.md section 7: a run is
 fully determined).
 """
 from __future__ import annotations
