@@ -16,8 +16,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Span  # noqa: E402
 from pcbl.api import DECLARED, JsonlTracer, Program, Session, load, loads, register_robot  # noqa: E402
+from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Span  # noqa: E402
 from pcbl.runtime.trace import ListTracer  # noqa: E402
 
 __all__ = ["DECLARED", "Diagnostic", "JsonlTracer", "ListTracer", "PCBLError", "Program", "RuntimeFault",

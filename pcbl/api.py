@@ -19,12 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
+from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Source
+from pcbl.lang.model import LinkedProgram
+from pcbl.runtime.trace import JsonlTracer
 from sim2d import registry
 from sim2d.robot import Robot, RobotSpec
-
-from pcbl.lang.model import LinkedProgram
-from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Source
-from pcbl.runtime.trace import JsonlTracer
 
 #: ``Program.bind(robot=DECLARED)``: the program's own ``robot`` line, else no robot.
 DECLARED = "<declared>"
@@ -69,8 +68,7 @@ def register_robot(spec: RobotSpec, factory: Callable[..., Robot] | None = None)
 
 
 def _compile(linked: LinkedProgram) -> "Program":
-    from pcbl.compile import afsm
-    from pcbl.compile import codegen
+    from pcbl.compile import afsm, codegen
 
     machines = afsm.lower(linked)
     return Program(linked, machines, codegen.generate(machines))

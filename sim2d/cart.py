@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 
 from sim2d.robot import signal_key
-from sim2d.specs import CART as SPEC, CART_WHEELS as WHEELS, SLICE_SECONDS
+from sim2d.specs import CART as SPEC
+from sim2d.specs import CART_WHEELS as WHEELS
+from sim2d.specs import SLICE_SECONDS
 
 _FORCE = signal_key("force")
 _LED = signal_key("led")

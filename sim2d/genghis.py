@@ -66,7 +66,6 @@ from typing import Any
 
 import numpy as np
 
-
 from sim2d import terrain as terrains
 from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
 from sim2d.robot import bool_option, signal_key

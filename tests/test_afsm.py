@@ -9,11 +9,11 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from conftest import GOLDEN as GOLDEN_ROOT
+from conftest import check_golden
 
-from conftest import check_golden, GOLDEN as GOLDEN_ROOT
 from pcbl.compile import afsm
-from pcbl.lang import ast
-from pcbl.lang import checker
+from pcbl.lang import ast, checker
 
 GOLDEN = GOLDEN_ROOT / "afsm"
 FIXTURES = sorted(p for p in GOLDEN.glob("*.pcbl") if not p.name.startswith("_"))

@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 import pytest
+from conftest import CONTROLLERS
 
 import pcbl
-from conftest import CONTROLLERS
 from sim2d.robot import RobotSpec, Signal
 
 FOLLOW = CONTROLLERS / "examples" / "cart_follow.pcbl"

@@ -8,10 +8,11 @@ with diagnostics on that line, never an "internal error".
 from __future__ import annotations
 
 import pytest
-from hypothesis import event, given, settings, strategies as st
+from conftest import programs
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 import pcbl
-from conftest import programs
 
 #: Wires the checker must reject, whatever the rest of the program.
 MISTAKES = ("connect A.p -> B.a", "connect A.o -> B.nope", "connect Nobody.o -> B.a",

@@ -15,11 +15,10 @@ only existing ones are rewritten; for a new one, create it empty first).
 from __future__ import annotations
 
 import pytest
-
 from conftest import ROOT, check_golden
-from pcbl.cli import commands as cli
-
 from test_checker_golden import HEXAPOD
+
+from pcbl.cli import commands as cli
 
 FILES = sorted(p.relative_to(ROOT).as_posix()
                for top in ("tests", "controllers") for p in (ROOT / top).rglob("*.pcbl")

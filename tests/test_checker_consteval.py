@@ -6,11 +6,11 @@ import re
 
 import pytest
 
-from pcbl.lang import ast
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform, builtin_names
-from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant
 from pcbl.core.limits import MAX_COLLECTION
 from pcbl.core.values import Vec
+from pcbl.lang import ast
+from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant
 
 B = {name: b.impl for name, b in BUILTINS.items()}
 

@@ -14,10 +14,10 @@ import re
 from pathlib import Path
 
 import pytest
-
 from conftest import GOLDEN, ROOT, check_golden
-from pcbl.lang.checker import check_file
+
 from pcbl.core.source import ERROR, PCBLError
+from pcbl.lang.checker import check_file
 from sim2d.robot import RobotSpec, Signal
 
 HERE = GOLDEN / "check"

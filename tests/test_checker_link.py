@@ -4,13 +4,13 @@ from __future__ import annotations
 import random
 
 import pytest
-
 from conftest import GOLDEN
+
+from pcbl.core.source import PCBLError
+from pcbl.core.values import Vec
 from pcbl.lang import ast
 from pcbl.lang.checker import Checker, check_file, check_program, check_text
 from pcbl.lang.model import InputEnd, MotorEnd
-from pcbl.core.source import PCBLError
-from pcbl.core.values import Vec
 
 HERE = GOLDEN / "check"
 

@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import ROOT
+
 from pcbl.cli import commands as cli
 
 EXAMPLES = sorted((ROOT / "controllers" / "examples").glob("*.pcbl"))

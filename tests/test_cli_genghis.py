@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from conftest import CONTROLLERS, drawn_gait_diagram, tick_labels
+
 from pcbl.cli import commands as cli
 from pcbl.genghis import gait
 

@@ -8,9 +8,7 @@ import sys
 from xml.etree import ElementTree
 
 import pytest
-
 from conftest import CONTROLLERS, ROOT, UPDATE_GOLDEN, check_golden
-
 
 # -- check_golden -----------------------------------------------------------------------
 

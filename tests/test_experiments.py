@@ -5,18 +5,18 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-
 from conftest import tick_labels, untimed
+
 from pcbl import experiments
-from pcbl.genghis import gait
 from pcbl.experiments import gait_speed
+from pcbl.genghis import gait
+from pcbl.genghis.gait import Phase
 from pcbl.genghis.phases import (
     PhaseReader,
     initial_advance,
     leg_phases,
     text_diagram,
 )
-from pcbl.genghis.gait import Phase
 
 TINY = gait_speed.GaitSpeedParameters(postures=3, slices=60, seed=7)
 

@@ -7,8 +7,8 @@ import dataclasses
 import json
 
 import pytest
-
 from conftest import untimed
+
 from pcbl import experiments
 from pcbl.cli import commands as cli
 from pcbl.experiments import landmarks, tree_vs_brute

@@ -15,10 +15,10 @@ import os
 import re
 
 import pytest
+from conftest import GOLDEN, programs
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from conftest import GOLDEN, programs
 from pcbl.core.source import PCBLError
 from pcbl.lang.checker import check_text
 from pcbl.lang.parser import parse

@@ -8,7 +8,6 @@ import pytest
 
 from pcbl import experiments
 from pcbl.genghis.gait import rule_3_1_holds
-from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
 from pcbl.genghis.gait_task import (
     FEATURES,
     NEXT,
@@ -22,6 +21,7 @@ from pcbl.genghis.gait_task import (
     safety_rules,
     stepping_legs,
 )
+from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
 from sim2d.legs import LEGS, neighbours
 
 

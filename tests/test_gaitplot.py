@@ -7,8 +7,8 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import ROOT, drawn_gait_diagram, tick_labels
+
 from pcbl.genghis import gait
 
 pytest.importorskip("matplotlib")

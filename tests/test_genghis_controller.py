@@ -11,13 +11,13 @@ import itertools
 from collections.abc import Callable
 
 import pytest
-
 from conftest import CONTROLLERS
+
 from pcbl import api
-from pcbl.genghis import gait
-from pcbl.lang import layers
 from pcbl.core.source import PCBLError
 from pcbl.core.values import Vec
+from pcbl.genghis import gait
+from pcbl.lang import layers
 
 HERE = CONTROLLERS / "genghis"
 FILES = sorted(p.name for p in HERE.glob("*.pcbl"))

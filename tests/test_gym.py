@@ -12,8 +12,8 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env
 
-from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleLearner
 from pcbl.experiments.gym import TaskEnv, gait_env, landmarks_env, register
+from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleLearner
 from sim2d.landmarks import DETECTORS, MOTORS, run_trials
 
 W, STAY, E, N = 0, 1, 2, 0

@@ -5,17 +5,40 @@ time."""
 from __future__ import annotations
 
 import pytest
+from conftest import parse_body as body
+from conftest import parse_expr as expr
+from conftest import parse_members as members
 
 import pcbl
-from conftest import parse_body as body, parse_expr as expr, parse_members as members
 from pcbl.compile import afsm
 from pcbl.core import limits
 from pcbl.core.source import PCBLError
 from pcbl.lang import astdump
-from pcbl.lang.ast import (Assign, Binary, Call, Comprehension, For, InputDecl, Let, Literal,
-                           Log, MonostableDecl, Name, OnStart, OutputDecl, RangeLit,
-                           Predicate, RegisterDecl, Send, StartTimer, StopTimer, TimerDecl, Trigger,
-                           Wait, WaitUntil)
+from pcbl.lang.ast import (
+    Assign,
+    Binary,
+    Call,
+    Comprehension,
+    For,
+    InputDecl,
+    Let,
+    Literal,
+    Log,
+    MonostableDecl,
+    Name,
+    OnStart,
+    OutputDecl,
+    Predicate,
+    RangeLit,
+    RegisterDecl,
+    Send,
+    StartTimer,
+    StopTimer,
+    TimerDecl,
+    Trigger,
+    Wait,
+    WaitUntil,
+)
 from pcbl.lang.checker import check_text
 from pcbl.lang.parser import NAME_KEYWORDS, keywords, parse
 

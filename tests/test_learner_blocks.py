@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from pcbl import api
-from pcbl.lang import ast
 from pcbl.compile.afsm import dump, lower
-from pcbl.runtime.arbiter import greedy
+from pcbl.core.source import PCBLError
+from pcbl.lang import ast
 from pcbl.lang.checker import check_text
+from pcbl.lang.parser import parse
 from pcbl.learning import blocks
 from pcbl.learning.export import rule_lines
-from pcbl.lang.parser import parse
-from pcbl.core.source import PCBLError
+from pcbl.runtime.arbiter import greedy
 
 CART = """robot cart
 const WHEELS = 1..2

@@ -3,7 +3,8 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.evaluation import Tree, brute_force, first_accordant, rank, rank_prefix

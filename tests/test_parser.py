@@ -6,19 +6,64 @@ spans explicitly.
 from __future__ import annotations
 
 import pytest
+from conftest import GOLDEN
+from conftest import parse_body as body
+from conftest import parse_expr as expr
+from conftest import parse_members as members
 
-from conftest import GOLDEN, parse_body as body, parse_expr as expr, parse_members as members
-from pcbl.lang import ast
 from pcbl.core import limits
-from pcbl.lang.ast import (Assign, Behavior, Binary, Call, Conditional, ConstDecl, Connect,
-                      DefDecl, Every, Field, For, ForClause, If, Include, Index, Inhibit,
-                      InputDecl, Layer, Let, ListLit, Literal, Log, MapLit, MonostableDecl,
-                      MotorRef, Name, OnStart, OutputDecl, PortRef, Predicate, RangeLit,
-                      RegisterDecl, RobotDecl, Send, SensorRef, SetLit, SharedDecl,
-                      SliceNow, StartTimer, StopTimer, TimerDecl, Trigger, TypeRef, Unary,
-                      Wait, WaitUntil, Whenever)
-from pcbl.lang.parser import keywords, parse
 from pcbl.core.source import PCBLError
+from pcbl.lang import ast
+from pcbl.lang.ast import (
+    Assign,
+    Behavior,
+    Binary,
+    Call,
+    Conditional,
+    Connect,
+    ConstDecl,
+    DefDecl,
+    Every,
+    Field,
+    For,
+    ForClause,
+    If,
+    Include,
+    Index,
+    Inhibit,
+    InputDecl,
+    Layer,
+    Let,
+    ListLit,
+    Literal,
+    Log,
+    MapLit,
+    MonostableDecl,
+    MotorRef,
+    Name,
+    OnStart,
+    OutputDecl,
+    PortRef,
+    Predicate,
+    RangeLit,
+    RegisterDecl,
+    RobotDecl,
+    Send,
+    SensorRef,
+    SetLit,
+    SharedDecl,
+    SliceNow,
+    StartTimer,
+    StopTimer,
+    TimerDecl,
+    Trigger,
+    TypeRef,
+    Unary,
+    Wait,
+    WaitUntil,
+    Whenever,
+)
+from pcbl.lang.parser import keywords, parse
 
 
 def errors(text: str) -> list[str]:

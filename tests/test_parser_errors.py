@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import pytest
-
 from conftest import ROOT
+
+from pcbl.core.source import PCBLError
 from pcbl.lang import parse_messages as _parse_messages
 from pcbl.lang.parser import build_lark, grammar_text, parse
-from pcbl.core.source import PCBLError
 
 
 def test_grammar_builds_strictly_without_cache():

@@ -11,11 +11,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import GOLDEN as GOLDEN_ROOT
+from conftest import ROOT, check_golden
 
-from conftest import GOLDEN as GOLDEN_ROOT, ROOT, check_golden
+from pcbl.core.source import PCBLError
 from pcbl.lang.astdump import dump
 from pcbl.lang.parser import parse
-from pcbl.core.source import PCBLError
 
 GOLDEN = GOLDEN_ROOT / "parse"
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from conftest import ROOT
+
 from sim2d.genghis import SPEC, GenghisOptions, create
 
 DOC = (ROOT / "docs" / "robots.md").read_text(encoding="utf-8")

@@ -15,8 +15,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import GOLDEN as GOLDEN_ROOT
+from conftest import ROOT, check_golden
+from conftest import compile_text as build
 
-from conftest import GOLDEN as GOLDEN_ROOT, ROOT, check_golden, compile_text as build
 from pcbl.experiments import benchmarks as bench
 from pcbl.runtime.scheduler import Runtime
 from pcbl.runtime.trace import JsonlTracer, ListTracer

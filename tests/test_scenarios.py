@@ -8,11 +8,11 @@ import math
 from collections.abc import Callable
 
 import pytest
-
 from conftest import CONTROLLERS
+
 from pcbl import api
-from pcbl.genghis import scenarios
 from pcbl.core.values import Vec
+from pcbl.genghis import scenarios
 
 
 @pytest.fixture

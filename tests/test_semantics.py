@@ -9,10 +9,10 @@ from __future__ import annotations
 import io
 
 import pytest
-
 from conftest import compile_text as build
-from pcbl.runtime.scheduler import Runtime
+
 from pcbl.core.source import RuntimeFault
+from pcbl.runtime.scheduler import Runtime
 from pcbl.runtime.trace import JsonlTracer, ListTracer
 from sim2d.robot import RobotSpec, Signal
 

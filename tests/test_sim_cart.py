@@ -4,8 +4,8 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from conftest import ROOT
+
 from sim2d import registry
 from sim2d.robot import Robot
 
@@ -116,7 +116,8 @@ def test_none_robot():
 
 # ---------------------------------------------------------------- properties
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st
 
 finite = st.floats(min_value=-50, max_value=50, allow_nan=False)
 command = st.fixed_dictionaries({}, optional={

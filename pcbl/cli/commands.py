@@ -17,11 +17,11 @@ import time
 import traceback
 from typing import Any, Sequence
 
-from pcbl.cli import learn as learn_command, plots
+from pcbl.cli import learn as learn_command
+from pcbl.cli import plots
 from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
 from pcbl.core.source import PCBLError, RuntimeFault
 from sim2d.robot import bool_option
-
 
 # ----------------------------------------------------------------------------
 # Arguments
@@ -295,9 +295,8 @@ def _count_of(n: int, what: str, repeated: int) -> str:
 def cmd_compile(args) -> int:
     path = _readable(args.file)
     if args.emit == "ast":
-        from pcbl.lang import astdump
-        from pcbl.lang import parser
         from pcbl.core.source import Source, Span, error
+        from pcbl.lang import astdump, parser
 
         try:
             source = Source.from_path(path)

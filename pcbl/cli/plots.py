@@ -57,8 +57,8 @@ def plot_gait(history: list[dict], path: str, title: str, state: str | None = No
     the gait type (A-D) after each group of steps is written above it, as long as
     every step the phases show is one rule 3.2 allows from that state."""
     from pcbl.genghis import gait
-    from pcbl.genghis.phases import leg_phases
     from pcbl.genghis.gaitplot import plot_gait_diagram
+    from pcbl.genghis.phases import leg_phases
 
     phases = leg_phases(history)
     if not phases:

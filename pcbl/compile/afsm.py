@@ -25,11 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from pcbl.lang import ast
-from pcbl.lang.visitor import Visitor
-from pcbl.lang.model import Channel, Inhibition, InputEnd, LinkedProgram, MotorEnd
 from pcbl.core.source import NO_SPAN, PCBLError, Span, error
 from pcbl.core.values import format_value, type_name
+from pcbl.lang import ast
+from pcbl.lang.model import Channel, Inhibition, InputEnd, LinkedProgram, MotorEnd
+from pcbl.lang.visitor import Visitor
 
 
 def _span() -> Span:

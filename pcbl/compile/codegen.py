@@ -34,16 +34,16 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from pcbl.compile import afsm
-from pcbl.lang import ast
-from pcbl.lang.visitor import Visitor
 from pcbl.compile.afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
-from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.core.limits import MAX_INT_BITS, MAX_LOOP_WORK, MAX_VALUE_LENGTH
-from pcbl.lang.model import MotorEnd
 from pcbl.core.source import PCBLError, Span, error
 from pcbl.core.values import BadIndex, ValueTooLarge, Vec, is_finite, type_name
+from pcbl.lang import ast
 from pcbl.lang.behaviors import comprehension_work, def_call_costs, sub_nodes
+from pcbl.lang.learner_spec import ARBITER_CALL
+from pcbl.lang.model import MotorEnd
 from pcbl.lang.typecheck import NO_KEY, part_type
+from pcbl.lang.visitor import Visitor
 from sim2d.robot import signal_key
 
 _FIELDS = {"x": 0, "y": 1, "z": 2}
@@ -613,34 +613,24 @@ def _sized(value):
 def sensing_defs(functions: dict) -> set[str]:
     """The defs (name -> (params, body)) that read a sensor, in their body or through
     the defs they call."""
-    calls: dict[str, set[str]] = {}
-    sensing: set[str] = set()
-    for name, (_params, body) in functions.items():
-        stack, calls[name] = [body], set()
-        while stack:
-            node = stack.pop()
-            if isinstance(node, ast.SensorRef):
-                sensing.add(name)
-            elif isinstance(node, ast.Call) and node.func in functions:
-                calls[name].add(node.func)
-            stack.extend(sub_nodes(node))
-    grown = True
-    while grown:
-        more = {n for n, called in calls.items() if n not in sensing and called & sensing}
-        sensing |= more
-        grown = bool(more)
-    return sensing
+    return _defs_reaching(functions, lambda node: isinstance(node, ast.SensorRef))
 
 
 def comprehension_defs(functions: dict) -> set[str]:
     """The defs (name -> (params, body)) that run a comprehension, in their body or
     through the defs they call."""
+    return _defs_reaching(functions, lambda node: isinstance(node, ast.Comprehension))
+
+
+def _defs_reaching(functions: dict, wanted: Callable[[Any], bool]) -> set[str]:
+    """The defs whose body has a node that is ``wanted``, or that call such a def
+    (directly or through others): the closure over the call graph."""
     calls: dict[str, set[str]] = {}
     found: set[str] = set()
     for name, (_params, body) in functions.items():
         calls[name] = set()
         for node in _expression_nodes(body):
-            if isinstance(node, ast.Comprehension):
+            if wanted(node):
                 found.add(name)
             elif isinstance(node, ast.Call) and node.func in functions:
                 calls[name].add(node.func)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import importlib.resources
 from pathlib import Path
 
-
 #: The source checkout's root (pcbl/core/resources.py -> the repository).
 _CHECKOUT = Path(__file__).resolve().parents[2]
 

@@ -362,9 +362,8 @@ def record(slices: int, terrain: str = "flat", seed: int = 0) -> tuple[_Recorder
     """Run the full Genghis II controller on the Genghis simulator for ``slices``
     slices, keeping every slice's motor commands and sensors: (the recorder, the
     simulator's summary)."""
-    from sim2d import genghis as sim
-
     from pcbl import api
+    from sim2d import genghis as sim
 
     program = api.load(GENGHIS_CONTROLLER)
     recorder = _Recorder(sim.create(terrain=terrain, seed=seed))

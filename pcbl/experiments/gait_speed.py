@@ -27,9 +27,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from pcbl.genghis import gait
 from pcbl.core.resources import controller
 from pcbl.experiments import Experiment, Progress, register
+from pcbl.genghis import gait
 from pcbl.genghis.phases import ASSIGNED_BY, initial_advance, token_state
 
 CONTROLLERS = controller("genghis")
@@ -109,9 +109,8 @@ def check(params: GaitSpeedParameters) -> None:
 def run_one(program, terrain: str, sim_seed: int, slices: int,
             holes: float = HOLES) -> dict[str, Any]:
     """One strategy from one posture: a fresh robot and session of ``program``."""
-    from sim2d import registry
-
     from pcbl import api
+    from sim2d import registry
 
     # (hole_fraction shapes abrupt terrain only)
     robot = registry.create("genghis", terrain=terrain, seed=sim_seed, hole_fraction=holes)

@@ -78,9 +78,8 @@ def make_learner(evaluation: str, algorithm: str, seed: int, space=None, learner
     """A fresh partial rule learner for the landmark task (section 6.3 parameters);
     ``space``: the task's two motors unless given (tree-vs-brute adds void motors);
     ``learner``: a subclass of PartialRuleLearner taking keyword ``options``."""
-    from sim2d.landmarks import DETECTORS, MOTORS
-
     from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleConfig, PartialRuleLearner
+    from sim2d.landmarks import DETECTORS, MOTORS
 
     config = PartialRuleConfig(evaluation=evaluation, restructured=ALGORITHMS[algorithm])
     return (learner or PartialRuleLearner)(FeatureDetectors(DETECTORS), space or ActionSpace.of(MOTORS),

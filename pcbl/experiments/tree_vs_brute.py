@@ -42,10 +42,10 @@ from typing import Any
 
 import numpy as np
 
-from pcbl.learning import PartialRuleLearner
-from pcbl.learning.evaluation import Evaluation, Tree, brute_force, from_winners
 from pcbl.experiments import Experiment, Progress, register
 from pcbl.experiments.landmarks import ALGORITHMS, make_learner
+from pcbl.learning import PartialRuleLearner
+from pcbl.learning.evaluation import Evaluation, Tree, brute_force, from_winners
 
 
 @dataclass
@@ -186,9 +186,8 @@ def _warm_allocator() -> None:
 
 def run(params: TreeVsBruteParameters, progress: Progress | None = None) -> dict[str, Any]:
     """Run the experiment; a JSON-ready report (see the module docstring)."""
-    from sim2d.landmarks import MOTORS
-
     from pcbl.learning import ActionSpace
+    from sim2d.landmarks import MOTORS
 
     check(params)
     _warm_allocator()

@@ -102,12 +102,18 @@ from typing import Any
 
 import numpy as np
 
+from pcbl.core.values import Vec
 from pcbl.genghis import gait as gaits
-from pcbl.learning import ActionSpace, FeatureDetectors, Motor, PartialCommand, PartialRule, PartialView
+from pcbl.learning import (
+    ActionSpace,
+    FeatureDetectors,
+    Motor,
+    PartialCommand,
+    PartialRule,
+    PartialView,
+)
 from pcbl.learning.actions import ElementaryAction
 from pcbl.learning.features import Literal
-from pcbl.core.values import Vec
-
 from sim2d import genghis
 from sim2d.legs import CIRCUIT, LEFT, LEGS, neighbours
 from sim2d.robot import signal_key

@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 from itertools import groupby
 from typing import Any
 
-from pcbl.genghis.phases import LIFT, MOVED, leg_phases
-from pcbl.genghis.gait import LEGS, Phase
 from pcbl.core.values import Vec
+from pcbl.genghis.gait import LEGS, Phase
+from pcbl.genghis.phases import LIFT, MOVED, leg_phases
 
 # -- the recorded run ---------------------------------------------------------------
 

@@ -14,15 +14,24 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from pcbl.lang import ast
-from pcbl.lang.visitor import Visitor
-from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.core.source import Span, nearest_name, warning
-from pcbl.lang.typecheck import (COMPREHENSION_COLLECTION, VECTORS, ExprTyper, Symbol,
-                                 combine_error, compatible, element_type, member_kind, NO_KEY,
-                                 part_type)
 from pcbl.core.values import format_value
+from pcbl.lang import ast
+from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.lang.pass_helpers import where
+from pcbl.lang.typecheck import (
+    COMPREHENSION_COLLECTION,
+    NO_KEY,
+    VECTORS,
+    ExprTyper,
+    Symbol,
+    combine_error,
+    compatible,
+    element_type,
+    member_kind,
+    part_type,
+)
+from pcbl.lang.visitor import Visitor
 
 
 @dataclass

@@ -16,14 +16,23 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-from pcbl.lang import ast
 from pcbl.core.builtins import BUILTINS
-from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned, SensorInDef
 from pcbl.core.limits import MAX_DEF_CALLS, MAX_DEF_DEPTH
+from pcbl.core.source import (
+    NO_SPAN,
+    Diagnostic,
+    PCBLError,
+    Source,
+    Span,
+    error,
+    nearest_name,
+    warning,
+)
+from pcbl.lang import ast
+from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned, SensorInDef
 from pcbl.lang.loader import file_identity, load
 from pcbl.lang.model import LinkedProgram
 from pcbl.lang.pass_helpers import coerce, describe, where
-from pcbl.core.source import NO_SPAN, Diagnostic, PCBLError, Source, Span, error, nearest_name, warning
 from pcbl.lang.typecheck import ExprTyper, Scope, Symbol, compatible, element_type, value_type
 from sim2d.robot import RobotSpec, Signal
 
@@ -242,9 +251,8 @@ class Checker:
     # -- the phases -------------------------------------------------------------
 
     def run(self, path: str, decls: list, sources: dict[str, Source]) -> LinkedProgram:
-        from pcbl.lang import learner_lowering
         from pcbl.lang import behaviors as rules
-        from pcbl.lang import wiring
+        from pcbl.lang import learner_lowering, wiring
 
         for decl in decls:
             self.declare(decl, None)

@@ -17,16 +17,24 @@ import math
 import operator
 from typing import Any
 
-from pcbl.lang import ast
 from pcbl.core.builtins import BUILTINS, arity_text
 from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
 from pcbl.core.source import Span
-from pcbl.lang.typecheck import (COLLECTION_HINT, COMPREHENSION_COLLECTION,
-                                 COMPREHENSION_CONDITION, CONDITION_HINT, SHADOW_HINT,
-                                 already_defined, binary_type, collection_error, unary_type,
-                                 value_type)
-from pcbl.lang.visitor import Visitor
 from pcbl.core.values import Vec, format_value, type_name
+from pcbl.lang import ast
+from pcbl.lang.typecheck import (
+    COLLECTION_HINT,
+    COMPREHENSION_COLLECTION,
+    COMPREHENSION_CONDITION,
+    CONDITION_HINT,
+    SHADOW_HINT,
+    already_defined,
+    binary_type,
+    collection_error,
+    unary_type,
+    value_type,
+)
+from pcbl.lang.visitor import Visitor
 
 
 class ConstError(Exception):

@@ -26,7 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from lark import Lark, __version__ as LARK_VERSION
+from lark import Lark
+from lark import __version__ as LARK_VERSION
 from lark.grammar import Rule
 from lark.lexer import TerminalDef
 

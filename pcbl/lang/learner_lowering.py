@@ -27,7 +27,10 @@ import math
 import re
 from dataclasses import fields, is_dataclass, replace
 
+from pcbl.core.source import Span, nearest_name
+from pcbl.core.values import format_value
 from pcbl.lang import ast
+from pcbl.lang.behaviors import collection_values
 from pcbl.lang.learner_spec import (
     ARBITER_CALL,
     ARBITER_PARAMETERS,
@@ -35,9 +38,6 @@ from pcbl.lang.learner_spec import (
     LearnerSpec,
     RuleSpec,
 )
-from pcbl.lang.behaviors import collection_values
-from pcbl.core.source import Span, nearest_name
-from pcbl.core.values import format_value
 from pcbl.lang.pass_helpers import where
 
 #: At most this many action combinations (the arbiter evaluates all of them).

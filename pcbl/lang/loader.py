@@ -16,9 +16,9 @@ import os
 from dataclasses import dataclass, field
 from typing import Callable
 
-from pcbl.lang import ast
 from pcbl.core.limits import MAX_INCLUDES
 from pcbl.core.source import Diagnostic, PCBLError, Source, Span, error
+from pcbl.lang import ast
 
 Parse = Callable[[str, str], ast.Program]
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from pcbl.lang import ast
 from pcbl.core.source import Diagnostic, Source, Span
+from pcbl.lang import ast
 from sim2d.robot import RobotSpec
 
 

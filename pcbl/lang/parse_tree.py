@@ -8,8 +8,8 @@ Problems that the grammar cannot express (a bad escape, an unknown ``combine`` m
 """
 from __future__ import annotations
 
-from pcbl.lang import ast
 from pcbl.core.source import Span, error
+from pcbl.lang import ast
 
 #: Rules whose nodes are expressions (their nesting is bounded, see pcbl/core/limits.py).
 EXPRESSION_RULES = frozenset({

@@ -32,14 +32,14 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedToken
 from lark.parsers.lalr_parser_state import ParserState
 
+from pcbl.core import limits
+from pcbl.core.resources import grammar_text
+from pcbl.core.source import PCBLError, Source, Span, error
 from pcbl.lang import ast
 from pcbl.lang.grammar_tables import build_lark
-from pcbl.core import limits
 from pcbl.lang.parse_messages import describe_syntax_error, lexical_error
 from pcbl.lang.parse_tree import EXPRESSION_RULES, ToAst
 from pcbl.lang.rule_lines import RuleLines
-from pcbl.core.resources import grammar_text
-from pcbl.core.source import PCBLError, Source, Span, error
 
 __all__ = ["parse", "grammar_text", "keywords"]
 

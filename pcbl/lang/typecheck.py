@@ -12,13 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from pcbl.lang import ast
-from pcbl.lang.visitor import Visitor
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform, arity_text
-from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.core.source import Diagnostic, Span, error, nearest_name
 from pcbl.core.values import Vec, type_name
+from pcbl.lang import ast
+from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.lang.pass_helpers import where
+from pcbl.lang.visitor import Visitor
 
 NUMBERS = ("int", "float")
 VECTORS = ("vec2", "vec3")

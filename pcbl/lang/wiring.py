@@ -12,16 +12,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from pcbl.lang import ast
-from pcbl.lang.consteval import ConstError, NotConstant, Poisoned
 from pcbl.core.limits import MAX_CHANNELS, MAX_COLLECTION, MAX_INSTANCES, MAX_LOOP_WORK
-from pcbl.lang.model import Channel, Inhibition, InputEnd, Instance, MotorEnd
-from pcbl.lang.behaviors import collection_values, iteration_order, names_in
 from pcbl.core.source import error, warning
-from pcbl.lang.typecheck import compatible, value_type
 from pcbl.core.values import format_value
-from sim2d.robot import signal_key
+from pcbl.lang import ast
+from pcbl.lang.behaviors import collection_values, iteration_order, names_in
+from pcbl.lang.consteval import ConstError, NotConstant, Poisoned
+from pcbl.lang.model import Channel, Inhibition, InputEnd, Instance, MotorEnd
 from pcbl.lang.pass_helpers import coerce, describe, zero_value
+from pcbl.lang.typecheck import compatible, value_type
+from sim2d.robot import signal_key
 
 
 class _Stop(Exception):

@@ -37,11 +37,11 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-from pcbl.runtime.channels import NOTHING, Router, TracedRouter
 from pcbl.compile.codegen import CompiledProgram
 from pcbl.core.source import NO_SPAN, RuntimeFault
-from pcbl.runtime.trace import trace_value
 from pcbl.core.values import BadIndex, ValueTooLarge, format_value
+from pcbl.runtime.channels import NOTHING, Router, TracedRouter
+from pcbl.runtime.trace import trace_value
 
 
 def explain(exc: BaseException) -> str:
