@@ -11,12 +11,7 @@ from pcbl import experiments
 from pcbl.experiments import gait_speed
 from pcbl.genghis import gait
 from pcbl.genghis.gait import Phase
-from pcbl.genghis.phases import (
-    PhaseReader,
-    initial_advance,
-    leg_phases,
-    text_diagram,
-)
+from pcbl.genghis.phases import (PhaseReader, initial_advance, leg_phases, text_diagram)
 
 TINY = gait_speed.GaitSpeedParameters(postures=3, slices=60, seed=7)
 

@@ -8,19 +8,9 @@ import pytest
 
 from pcbl import experiments
 from pcbl.genghis.gait import rule_3_1_holds
-from pcbl.genghis.gait_task import (
-    FEATURES,
-    NEXT,
-    OPTIMUM,
-    GaitLearning,
-    GaitLearningConfig,
-    TokenGait,
-    action_space,
-    feature_names,
-    lift_sets,
-    safety_rules,
-    stepping_legs,
-)
+from pcbl.genghis.gait_task import (FEATURES, NEXT, OPTIMUM, GaitLearning, GaitLearningConfig,
+                                    TokenGait, action_space, feature_names, lift_sets, safety_rules,
+                                    stepping_legs)
 from pcbl.learning import FeatureDetectors, PartialRuleConfig, PartialRuleLearner
 from sim2d.legs import LEGS, neighbours
 

@@ -7,13 +7,7 @@ from pcbl.learning.features import FeatureDetectors
 from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
 from pcbl.learning.rules import PartialCommand, PartialRule, PartialView
 from sim2d import landmarks as lm
-from sim2d.landmarks import (
-    DETECTORS,
-    MOTORS,
-    LandmarkNavigation,
-    run_trials,
-    transition,
-)
+from sim2d.landmarks import (DETECTORS, MOTORS, LandmarkNavigation, run_trials, transition)
 
 W, STAY, E = 0, 1, 2
 N, S = 0, 2

@@ -14,31 +14,10 @@ from pcbl.compile import afsm
 from pcbl.core import limits
 from pcbl.core.source import PCBLError
 from pcbl.lang import astdump
-from pcbl.lang.ast import (
-    Assign,
-    Binary,
-    Call,
-    Comprehension,
-    For,
-    InputDecl,
-    Let,
-    Literal,
-    Log,
-    MonostableDecl,
-    Name,
-    OnStart,
-    OutputDecl,
-    Predicate,
-    RangeLit,
-    RegisterDecl,
-    Send,
-    StartTimer,
-    StopTimer,
-    TimerDecl,
-    Trigger,
-    Wait,
-    WaitUntil,
-)
+from pcbl.lang.ast import (Assign, Binary, Call, Comprehension, For, InputDecl, Let, Literal, Log,
+                           MonostableDecl, Name, OnStart, OutputDecl, Predicate, RangeLit,
+                           RegisterDecl, Send, StartTimer, StopTimer, TimerDecl, Trigger, Wait,
+                           WaitUntil)
 from pcbl.lang.checker import check_text
 from pcbl.lang.parser import NAME_KEYWORDS, keywords, parse
 

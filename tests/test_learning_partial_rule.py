@@ -5,11 +5,7 @@ import pytest
 from pcbl.learning import confidence as eq
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.features import FeatureDetectors
-from pcbl.learning.partial_rule import (
-    PartialRuleConfig,
-    PartialRuleLearner,
-    initial_controller,
-)
+from pcbl.learning.partial_rule import (PartialRuleConfig, PartialRuleLearner, initial_controller)
 from pcbl.learning.protocol import Learner
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView
 from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation

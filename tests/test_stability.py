@@ -7,13 +7,8 @@ import numpy as np
 import pytest
 
 from sim2d.legs import CIRCUIT, TRIPODS, hip_layout, neighbours
-from sim2d.stability import (
-    NO_SUPPORT_MARGIN,
-    convex_hull,
-    equilibrium,
-    is_stable,
-    stability_margin,
-)
+from sim2d.stability import (NO_SUPPORT_MARGIN, convex_hull, equilibrium, is_stable,
+                             stability_margin)
 
 SQUARE = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
 

@@ -222,13 +222,8 @@ def _seeds(seed: int, run: int) -> tuple[int, np.random.Generator]:
 
 def _learner(algorithm: str, params, env, rng: np.random.Generator, epsilon: float | None = None):
     from pcbl.genghis.gait_task import safety_rules
-    from pcbl.learning import (
-        FeatureDetectors,
-        PartialRuleConfig,
-        PartialRuleLearner,
-        QLearner,
-        QLearningConfig,
-    )
+    from pcbl.learning import (FeatureDetectors, PartialRuleConfig, PartialRuleLearner, QLearner,
+                               QLearningConfig)
 
     features = FeatureDetectors(env.detectors)
     if algorithm == "qlearning":

@@ -104,14 +104,8 @@ import numpy as np
 
 from pcbl.core.values import Vec
 from pcbl.genghis import gait as gaits
-from pcbl.learning import (
-    ActionSpace,
-    FeatureDetectors,
-    Motor,
-    PartialCommand,
-    PartialRule,
-    PartialView,
-)
+from pcbl.learning import (ActionSpace, FeatureDetectors, Motor, PartialCommand, PartialRule,
+                           PartialView)
 from pcbl.learning.actions import ElementaryAction
 from pcbl.learning.features import Literal
 from sim2d import genghis

@@ -19,18 +19,8 @@ from pcbl.core.values import format_value
 from pcbl.lang import ast
 from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.lang.pass_helpers import where
-from pcbl.lang.typecheck import (
-    COMPREHENSION_COLLECTION,
-    NO_KEY,
-    VECTORS,
-    ExprTyper,
-    Symbol,
-    combine_error,
-    compatible,
-    element_type,
-    member_kind,
-    part_type,
-)
+from pcbl.lang.typecheck import (COMPREHENSION_COLLECTION, NO_KEY, VECTORS, ExprTyper, Symbol,
+                                 combine_error, compatible, element_type, member_kind, part_type)
 from pcbl.lang.visitor import Visitor
 
 

@@ -18,16 +18,8 @@ from typing import Any, Callable
 
 from pcbl.core.builtins import BUILTINS
 from pcbl.core.limits import MAX_DEF_CALLS, MAX_DEF_DEPTH
-from pcbl.core.source import (
-    NO_SPAN,
-    Diagnostic,
-    PCBLError,
-    Source,
-    Span,
-    error,
-    nearest_name,
-    warning,
-)
+from pcbl.core.source import (NO_SPAN, Diagnostic, PCBLError, Source, Span, error, nearest_name,
+                              warning)
 from pcbl.lang import ast
 from pcbl.lang.consteval import ConstEnv, ConstError, NotConstant, Poisoned, SensorInDef
 from pcbl.lang.loader import file_identity, load

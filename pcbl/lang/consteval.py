@@ -22,18 +22,9 @@ from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
 from pcbl.core.source import Span
 from pcbl.core.values import Vec, format_value, type_name
 from pcbl.lang import ast
-from pcbl.lang.typecheck import (
-    COLLECTION_HINT,
-    COMPREHENSION_COLLECTION,
-    COMPREHENSION_CONDITION,
-    CONDITION_HINT,
-    SHADOW_HINT,
-    already_defined,
-    binary_type,
-    collection_error,
-    unary_type,
-    value_type,
-)
+from pcbl.lang.typecheck import (COLLECTION_HINT, COMPREHENSION_COLLECTION, COMPREHENSION_CONDITION,
+                                 CONDITION_HINT, SHADOW_HINT, already_defined, binary_type,
+                                 collection_error, unary_type, value_type)
 from pcbl.lang.visitor import Visitor
 
 
@@ -167,6 +158,15 @@ class ConstEnv:
 
     def try_eval(self, expr: ast.Expr, bindings: dict[str, Any] | None = None):
         """(True, value) when constant, (False, None) otherwise; never raises."""
+        # Plain literals, as most constants are (a learner's rules hold thousands of
+        # statistics and indices), without the evaluator: the same values; anything
+        # else, a negated bool or string included, takes the evaluator and its errors.
+        kind = type(expr)
+        if kind is ast.Literal:
+            return True, expr.value
+        if kind is ast.Unary and expr.op == "-" and type(expr.operand) is ast.Literal \
+                and type(expr.operand.value) in (int, float):
+            return True, -expr.operand.value
         try:
             return True, self.eval(expr, bindings)
         except (ConstError, Poisoned, RecursionError):

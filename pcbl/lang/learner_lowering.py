@@ -31,13 +31,8 @@ from pcbl.core.source import Span, nearest_name
 from pcbl.core.values import format_value
 from pcbl.lang import ast
 from pcbl.lang.behaviors import collection_values
-from pcbl.lang.learner_spec import (
-    ARBITER_CALL,
-    ARBITER_PARAMETERS,
-    PARAMETER_FIELDS,
-    LearnerSpec,
-    RuleSpec,
-)
+from pcbl.lang.learner_spec import (ARBITER_CALL, ARBITER_PARAMETERS, PARAMETER_FIELDS, LearnerSpec,
+                                    RuleSpec)
 from pcbl.lang.pass_helpers import where
 
 #: At most this many action combinations (the arbiter evaluates all of them).

@@ -66,14 +66,8 @@ import numpy as np
 
 from pcbl.learning import confidence as eq
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import (
-    Evaluation,
-    Tree,
-    first_accordant,
-    per_combination,
-    rank,
-    rank_prefix,
-)
+from pcbl.learning.evaluation import (Evaluation, Tree, first_accordant, per_combination, rank,
+                                      rank_prefix)
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
