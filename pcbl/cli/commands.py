@@ -10,6 +10,7 @@ a Python traceback unless ``--debug`` is given.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import sys
@@ -196,7 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return OK
         if args.command is None:
             raise UsageError("missing command; try `pcbl --help`")
-        return COMMANDS[args.command](args)
+        return _run(COMMANDS[args.command], args)
     except UsageError as exc:
         _debug_traceback(debug)
         print(f"pcbl: error: {exc}", file=sys.stderr)
@@ -620,6 +621,26 @@ def _indices(values: tuple) -> str:
     if ints and values and list(values) == list(range(values[0], values[0] + len(values))):
         return f"{values[0]}..{values[-1]}"
     return ", ".join(map(str, values))
+
+
+#: Commands that build a program and stop: they make hundreds of thousands of objects
+#: (the AST, the checked program, the machines) and no cycles worth collecting, which
+#: the cyclic collector would scan again and again as they pile up (a fifth of the
+#: time of checking a 5,000-rule learner; docs/performance.md, "Compile speed").
+_NO_COLLECTOR = frozenset({"check", "compile"})
+
+
+def _run(command, args) -> int:
+    """``command(args)``, with the cyclic garbage collector paused for the commands of
+    _NO_COLLECTOR (as ``pcbl.lang.parser`` pauses it while parsing); it is back on
+    when the command returns, its objects freed by then."""
+    if args.command not in _NO_COLLECTOR or not gc.isenabled():
+        return command(args)
+    gc.disable()
+    try:
+        return command(args)
+    finally:
+        gc.enable()
 
 
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,

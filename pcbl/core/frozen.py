@@ -8,7 +8,7 @@ AST (61 classes, made by the hundred thousand for a large learner):
 
 - defining a class: ``dataclass`` compiles six methods per class from source (0.7 ms a
   class, 40 ms for the AST at every start); here only ``__init__`` is compiled, the
-  other methods are the shared ones of :class:`Frozen`, which read the class's field
+  other methods are the shared ones of :class:`FrozenBase`, which read the class's field
   names;
 - making an instance: the ``__init__`` of a frozen dataclass sets each field through
   ``object.__setattr__``; this one stores the fields in the instance's ``__dict__``
@@ -30,7 +30,7 @@ _OWN = ("__init__", "__eq__", "__hash__", "__repr__", "__setattr__", "__delattr_
         "__post_init__")
 
 
-class Frozen:
+class FrozenBase:
     """The methods every :func:`frozen` class shares."""
 
     __slots__ = ()
@@ -58,9 +58,9 @@ class Frozen:
 
 def frozen(cls: type) -> type:
     """The class as a frozen dataclass (see the module's docstring); it must derive
-    from :class:`Frozen`."""
-    if not issubclass(cls, Frozen) or any(name in cls.__dict__ for name in _OWN):
-        raise TypeError(f"{cls.__name__}: a @frozen class derives from Frozen and "
+    from :class:`FrozenBase`."""
+    if not issubclass(cls, FrozenBase) or any(name in cls.__dict__ for name in _OWN):
+        raise TypeError(f"{cls.__name__}: a @frozen class derives from FrozenBase and "
                         f"defines none of {', '.join(_OWN)}")
     documented = bool(cls.__dict__.get("__doc__"))
     cls = dataclass(cls, init=False, repr=False, eq=False)
@@ -80,6 +80,7 @@ def frozen(cls: type) -> type:
     init = namespace["__init__"]
     init.__qualname__ = f"{cls.__qualname__}.__init__"
     init.__module__ = cls.__module__
+    init.__annotations__ = {**{f.name: f.type for f in fields(cls)}, "return": None}
     cls.__init__ = init
     compared = tuple(f.name for f in fields(cls) if f.compare)
     cls._compared = staticmethod(attrgetter(*compared) if len(compared) > 1 else

@@ -21,6 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pcbl.core.frozen import FrozenBase, frozen
+
 
 @dataclass(frozen=True)
 class Source:
@@ -41,8 +43,8 @@ class Source:
         return lines[number - 1].rstrip("\r") if 1 <= number <= len(lines) else ""
 
 
-@dataclass(frozen=True)
-class Span:
+@frozen
+class Span(FrozenBase):
     """A region of a source file; lines and columns are 1-based, ends inclusive."""
 
     path: str

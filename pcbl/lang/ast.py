@@ -1,4 +1,4 @@
-"""The PCBL abstract syntax tree: frozen, value-equal dataclasses.
+"""The PCBL abstract syntax tree: frozen, value-equal dataclasses (:mod:`pcbl.core.frozen`).
 
 Every node carries a ``span`` that is excluded from equality, so tests can
 compare whole trees (``parse(src) == Program(...)``).  Sequences are tuples.
@@ -6,9 +6,10 @@ The parser (``pcbl.lang.parser``) is the only producer of these nodes from text.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Union
 
+from pcbl.core.frozen import FrozenBase, frozen
 from pcbl.core.source import NO_SPAN, Span
 
 
@@ -24,8 +25,8 @@ def _span() -> Span:
 TYPE_NAMES = ("bool", "int", "float", "vec2", "vec3", "str", "list", "map", "any")
 
 
-@dataclass(frozen=True)
-class TypeRef:
+@frozen
+class TypeRef(FrozenBase):
     """A type annotation, e.g. ``float`` or ``list``; ``name`` is one of TYPE_NAMES
     when the program is valid (the checker reports unknown names)."""
 
@@ -37,16 +38,16 @@ class TypeRef:
 # Expressions
 # ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Literal:
+@frozen
+class Literal(FrozenBase):
     """``1``, ``2.5``, ``true``, ``"text"``; ``value`` is the Python value."""
 
     value: Union[bool, int, float, str]
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Name:
+@frozen
+class Name(FrozenBase):
     """A reference to a constant, register, input, let-binding, loop or replication
     variable, shared register or def parameter."""
 
@@ -54,15 +55,15 @@ class Name:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class SliceNow:
+@frozen
+class SliceNow(FrozenBase):
     """The keyword ``slice``: the current slice number (an int)."""
 
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class SensorRef:
+@frozen
+class SensorRef(FrozenBase):
     """``sensor.NAME``, ``sensor.NAME[index]``, ``sensor.NAME.FIELD``,
     ``sensor.NAME[index].FIELD``: a reading of the bound robot."""
 
@@ -72,8 +73,8 @@ class SensorRef:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Unary:
+@frozen
+class Unary(FrozenBase):
     """``op`` is ``"-"`` or ``"not"``."""
 
     op: str
@@ -81,8 +82,8 @@ class Unary:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Binary:
+@frozen
+class Binary(FrozenBase):
     """``op`` is one of ``or and == != < <= > >= in + - * / % **``."""
 
     op: str
@@ -91,8 +92,8 @@ class Binary:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Conditional:
+@frozen
+class Conditional(FrozenBase):
     """``then if cond else otherwise``."""
 
     cond: "Expr"
@@ -101,8 +102,8 @@ class Conditional:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Call:
+@frozen
+class Call(FrozenBase):
     """A call of a built-in, a ``def`` or a host-registered native function."""
 
     func: str
@@ -114,8 +115,8 @@ class Call:
 PREDICATES = ("received", "expired", "running", "active")
 
 
-@dataclass(frozen=True)
-class Predicate:
+@frozen
+class Predicate(FrozenBase):
     """``received(input)``, ``expired(timer)``, ``running(timer)``,
     ``active(monostable)``; ``kind`` is one of PREDICATES."""
 
@@ -124,8 +125,8 @@ class Predicate:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Index:
+@frozen
+class Index(FrozenBase):
     """``obj[index]`` (lists are 0-based; maps by key)."""
 
     obj: "Expr"
@@ -133,8 +134,8 @@ class Index:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Field:
+@frozen
+class Field(FrozenBase):
     """``obj.x``, ``obj.y``, ``obj.z`` on vectors (and fields of records)."""
 
     obj: "Expr"
@@ -142,28 +143,28 @@ class Field:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class ListLit:
+@frozen
+class ListLit(FrozenBase):
     items: tuple["Expr", ...]
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class SetLit:
+@frozen
+class SetLit(FrozenBase):
     items: tuple["Expr", ...]
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class MapLit:
+@frozen
+class MapLit(FrozenBase):
     """``{key: value, ...}``; ``{}`` is an empty map."""
 
     items: tuple[tuple["Expr", "Expr"], ...]
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class RangeLit:
+@frozen
+class RangeLit(FrozenBase):
     """``lo..hi``, inclusive at both ends (``1..6`` is 1,2,3,4,5,6)."""
 
     lo: "Expr"
@@ -171,8 +172,8 @@ class RangeLit:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Comprehension:
+@frozen
+class Comprehension(FrozenBase):
     """``[element for var in collection if cond]``: a list; ``cond`` is None when there
     is no ``if``.  ``var`` is visible in ``element`` and ``cond`` only; the collection
     (a list, range, set or map: its keys) is iterated in the order of ``for``."""
@@ -192,8 +193,8 @@ Expr = Union[Literal, Name, SliceNow, SensorRef, Unary, Binary, Conditional, Cal
 # Statements
 # ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Send:
+@frozen
+class Send(FrozenBase):
     """``port <- value``: send on an output of this behavior."""
 
     port: str
@@ -201,8 +202,8 @@ class Send:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Assign:
+@frozen
+class Assign(FrozenBase):
     """``name = value``: write a register (immediate) or a shared register
     (seen by everyone next slice).
 
@@ -217,8 +218,8 @@ class Assign:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Let:
+@frozen
+class Let(FrozenBase):
     """``let name = value``: a local binding, visible to the end of its block."""
 
     name: str
@@ -226,8 +227,8 @@ class Let:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class If:
+@frozen
+class If(FrozenBase):
     """``if c1 {..} elif c2 {..} else {..}``; ``branches`` pairs conditions and bodies."""
 
     branches: tuple[tuple[Expr, "Block"], ...]
@@ -235,8 +236,8 @@ class If:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class For:
+@frozen
+class For(FrozenBase):
     """``for var in COLLECTION {..}``; the collection must be a compile-time constant."""
 
     var: str
@@ -245,24 +246,24 @@ class For:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Wait:
+@frozen
+class Wait(FrozenBase):
     """``wait N``: resume N slices later (N >= 1)."""
 
     slices: Expr
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class WaitUntil:
+@frozen
+class WaitUntil(FrozenBase):
     """``wait until c``: give up this slice, resume in the first later slice where c holds."""
 
     cond: Expr
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class StartTimer:
+@frozen
+class StartTimer(FrozenBase):
     """``start timer N``."""
 
     timer: str
@@ -270,24 +271,24 @@ class StartTimer:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class StopTimer:
+@frozen
+class StopTimer(FrozenBase):
     """``stop timer``."""
 
     timer: str
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Trigger:
+@frozen
+class Trigger(FrozenBase):
     """``trigger monostable``."""
 
     monostable: str
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Log:
+@frozen
+class Log(FrozenBase):
     """``log expr, ...``: prints ``t=<slice> <Behavior[index]>: <values>``."""
 
     args: tuple[Expr, ...]
@@ -306,8 +307,8 @@ Block = tuple[Stmt, ...]
 COMBINE_MODES = ("last", "sum", "min", "max", "any", "all")
 
 
-@dataclass(frozen=True)
-class InputDecl:
+@frozen
+class InputDecl(FrozenBase):
     """``input name: type = default combine mode``; type, default and combine optional
     (combine defaults to ``last``)."""
 
@@ -318,29 +319,29 @@ class InputDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class OutputDecl:
+@frozen
+class OutputDecl(FrozenBase):
     name: str
     type: TypeRef | None = None
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class RegisterDecl:
+@frozen
+class RegisterDecl(FrozenBase):
     name: str
     type: TypeRef | None = None
     init: Expr | None = None
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class TimerDecl:
+@frozen
+class TimerDecl(FrozenBase):
     name: str
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class MonostableDecl:
+@frozen
+class MonostableDecl(FrozenBase):
     """``monostable name for N``: active N slices after each trigger."""
 
     name: str
@@ -348,21 +349,21 @@ class MonostableDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class OnStart:
+@frozen
+class OnStart(FrozenBase):
     body: Block
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Whenever:
+@frozen
+class Whenever(FrozenBase):
     cond: Expr
     body: Block
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Every:
+@frozen
+class Every(FrozenBase):
     """``every N {..}``: runs in slices 0, N, 2N, ..."""
 
     period: Expr
@@ -379,8 +380,8 @@ Rule = Union[OnStart, Whenever, Every]
 # Declarations
 # ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ForClause:
+@frozen
+class ForClause(FrozenBase):
     """``var in COLLECTION``: replication of a behavior, or of a connect/inhibit."""
 
     var: str
@@ -388,8 +389,8 @@ class ForClause:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Behavior:
+@frozen
+class Behavior(FrozenBase):
     """``behavior Name[var in C] { members }``; ``replicate`` is None when not replicated."""
 
     name: str
@@ -398,8 +399,8 @@ class Behavior:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class PortRef:
+@frozen
+class PortRef(FrozenBase):
     """``Behavior.port`` or ``Behavior[index].port``: one end of a wire."""
 
     behavior: str
@@ -408,8 +409,8 @@ class PortRef:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class MotorRef:
+@frozen
+class MotorRef(FrozenBase):
     """``motor.NAME``, ``motor.NAME[index]``, ``motor.NAME.FIELD`` or
     ``motor.NAME[index].FIELD``: a command input of the bound robot."""
 
@@ -419,8 +420,8 @@ class MotorRef:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Connect:
+@frozen
+class Connect(FrozenBase):
     """``connect S.out -> T.in priority P suppress for N for x in C``.
 
     ``priority`` defaults to 0; ``suppress`` is None unless ``suppress for N``.
@@ -435,8 +436,8 @@ class Connect:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Inhibit:
+@frozen
+class Inhibit(FrozenBase):
     """``inhibit X.out by Y.out for N for x in C``: while Y sends, X's sends are dropped
     for N slices."""
 
@@ -447,29 +448,29 @@ class Inhibit:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class RobotDecl:
+@frozen
+class RobotDecl(FrozenBase):
     name: str
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Include:
+@frozen
+class Include(FrozenBase):
     """``include "path"``: relative to the including file; each file once."""
 
     path: str
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class ConstDecl:
+@frozen
+class ConstDecl(FrozenBase):
     name: str
     value: Expr
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class DefDecl:
+@frozen
+class DefDecl(FrozenBase):
     """``def name(params) = body``: a pure function with an expression body."""
 
     name: str
@@ -478,8 +479,8 @@ class DefDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class SharedDecl:
+@frozen
+class SharedDecl(FrozenBase):
     """``shared name: type = init``: a program-wide register."""
 
     name: str
@@ -488,8 +489,8 @@ class SharedDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Layer:
+@frozen
+class Layer(FrozenBase):
     """``layer name { behaviors and wires }``: a named group (for ``--upto``)."""
 
     name: str
@@ -501,8 +502,8 @@ class Layer:
 # Learners (docs/language.md section 11)
 # ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Feature:
+@frozen
+class Feature(FrozenBase):
     """``feature name[var in C] = expr``: a binary feature detector (section 5.1.1),
     one per replication value (``in_air[3]``); the expression must be bool."""
 
@@ -512,8 +513,8 @@ class Feature:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class ActionSend:
+@frozen
+class ActionSend(FrozenBase):
     """``Step[leg].trigger <- true`` inside an action: a send on a wire to an input or
     a motor of the robot."""
 
@@ -522,8 +523,8 @@ class ActionSend:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Action:
+@frozen
+class Action(FrozenBase):
     """``action name: send, send``: an elementary action (``m <- v``); no sends = idle."""
 
     name: str
@@ -531,8 +532,8 @@ class Action:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class LearnerMotor:
+@frozen
+class LearnerMotor(FrozenBase):
     """``motor name[var in C] { action ... }``: a virtual motor; its actions are
     mutually incompatible (section 6.5.1)."""
 
@@ -542,24 +543,24 @@ class LearnerMotor:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Reward:
+@frozen
+class Reward(FrozenBase):
     """``reward = expr``: the reward of each slice (summed between decisions)."""
 
     expr: Expr
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Decide:
+@frozen
+class Decide(FrozenBase):
     """``decide when expr``: the slices in which the learner chooses actions."""
 
     cond: Expr
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Parameter:
+@frozen
+class Parameter(FrozenBase):
     """``gamma = 0.2`` in ``parameters { .. }``."""
 
     name: str
@@ -567,14 +568,14 @@ class Parameter:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Parameters:
+@frozen
+class Parameters(FrozenBase):
     items: tuple[Parameter, ...]
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class CommandItem:
+@frozen
+class CommandItem(FrozenBase):
     """``step[1] = go``: motor (with its index) and action."""
 
     motor: str
@@ -583,8 +584,8 @@ class CommandItem:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class PartialRuleDecl:
+@frozen
+class PartialRuleDecl(FrozenBase):
     """``rule when <view> do <command> q Q e E i I``: a partial rule w = (v, c) with its
     statistics (section 6.2); ``command`` empty is TRUE_c (``do true``); ``stats`` is
     None when not written (q = e = i = 0)."""
@@ -595,8 +596,8 @@ class PartialRuleDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True)
-class Frozen:
+@frozen
+class Frozen(FrozenBase):
     """``frozen``: no learning; the rules are the whole controller (chosen among as the
     learner did, or by q alone with ``greedy = true``: :mod:`pcbl.runtime.arbiter`)."""
 
@@ -607,8 +608,8 @@ LearnerItem = Union[Member, Feature, LearnerMotor, Reward, Decide, Parameters,
                     PartialRuleDecl, Frozen]
 
 
-@dataclass(frozen=True)
-class Learner:
+@frozen
+class Learner(FrozenBase):
     """``learner Name { items }``: a behavior whose actions the partial rule algorithm
     chooses (docs/language.md section 11); ``items`` in source order."""
 
@@ -621,8 +622,8 @@ Decl = Union[RobotDecl, Include, ConstDecl, DefDecl, SharedDecl, Layer, Behavior
              Connect, Inhibit, Learner]
 
 
-@dataclass(frozen=True)
-class Program:
+@frozen
+class Program(FrozenBase):
     """One parsed file: its declarations in source order.  ``path`` is the file's
     path as given (for resolving includes and for diagnostics)."""
 

@@ -28,6 +28,7 @@ from typing import Any
 
 from lark import Lark
 from lark import __version__ as LARK_VERSION
+from lark import lexer as lark_lexer
 from lark.grammar import Rule
 from lark.lexer import TerminalDef
 
@@ -63,10 +64,13 @@ def build_lark(*, cache: bool = True) -> Lark:
             return Lark._load_from_dict(stored["data"], stored["memo"],
                                         postlex=_AlwaysNewlines())
     try:
-        import interegular  # noqa: F401  (lark needs it for strict mode)
+        import interegular  # (lark needs it for strict mode)
         strict = True
     except ImportError:  # pragma: no cover - tests build the grammar strictly
         strict = False
+    if strict and not lark_lexer.has_interegular:
+        # pcbl.lang.parser imports lark without it (see there): hand it over.
+        lark_lexer.interegular, lark_lexer.has_interegular = interegular, True
     return Lark(grammar_text(), strict=strict, postlex=_AlwaysNewlines(), **_OPTIONS)
 
 

@@ -25,21 +25,33 @@ from __future__ import annotations
 
 import gc
 import re
+import sys
 from contextlib import contextmanager
 from functools import lru_cache
 
-from lark import Lark, Token, Tree
-from lark.exceptions import UnexpectedCharacters, UnexpectedToken
-from lark.parsers.lalr_parser_state import ParserState
 
-from pcbl.core import limits
-from pcbl.core.resources import grammar_text
-from pcbl.core.source import PCBLError, Source, Span, error
-from pcbl.lang import ast
-from pcbl.lang.grammar_tables import build_lark
-from pcbl.lang.parse_messages import describe_syntax_error, lexical_error
-from pcbl.lang.parse_tree import EXPRESSION_RULES, ToAst
-from pcbl.lang.rule_lines import RuleLines
+# lark's lexer imports interegular (15 ms of every start), which only a strict build
+# of the grammar uses (grammar_tables.build_lark hands it to lark then); loading the
+# stored tables does not.  Imported first here, lark finds it missing.
+_BLOCKED = "interegular" not in sys.modules
+if _BLOCKED:
+    sys.modules["interegular"] = None     # `import interegular` raises ImportError
+try:
+    from lark import Lark, Token, Tree
+finally:
+    if _BLOCKED:
+        del sys.modules["interegular"]
+from lark.exceptions import UnexpectedCharacters, UnexpectedToken  # noqa: E402
+from lark.parsers.lalr_parser_state import ParserState  # noqa: E402
+
+from pcbl.core import limits  # noqa: E402
+from pcbl.core.resources import grammar_text  # noqa: E402
+from pcbl.core.source import PCBLError, Source, Span, error  # noqa: E402
+from pcbl.lang import ast  # noqa: E402
+from pcbl.lang.grammar_tables import build_lark  # noqa: E402
+from pcbl.lang.parse_messages import describe_syntax_error, lexical_error  # noqa: E402
+from pcbl.lang.parse_tree import EXPRESSION_RULES, ToAst  # noqa: E402
+from pcbl.lang.rule_lines import RuleLines  # noqa: E402
 
 __all__ = ["parse", "grammar_text", "keywords"]
 

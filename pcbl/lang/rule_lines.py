@@ -87,6 +87,10 @@ class _Meta(NamedTuple):
 
 _NO_META = _Meta(True)
 
+#: A lark token from all its positions: what ``Token(...)`` calls after sorting out
+#: deprecated keywords (a third of the time; the tokens of 5,000 rules are 100,000).
+_token = getattr(Token, "_future_new", Token)
+
 
 class RuleLines:
     """The skeletons of one text's rule lines and their templates.
@@ -192,10 +196,12 @@ class RuleLines:
             for rule, children, first, last in steps), root.data)
 
     def _build(self, template: _Template, line: Line):
-        number, column, tokens, start = line.number, line.column, line.tokens, line.start
-        values = [Token(kind, line.text[tokens[k][0]:tokens[k][1]], start + tokens[k][0],
-                        number, column + tokens[k][0], number, column + tokens[k][1],
-                        start + tokens[k][1]) for k, kind in template.leaves]
+        number, column, tokens, start, text = line.number, line.column, line.tokens, line.start, line.text
+        values = []
+        for k, kind in template.leaves:
+            a, b = tokens[k]
+            values.append(_token(kind, text[a:b], start + a, number, column + a, number, column + b,
+                                 start + b))
         build = self._builder.build
         for rule, children, first, last in template.steps:
             meta = _NO_META if first < 0 else \
