@@ -11,8 +11,7 @@ Modules listed in :data:`MODULES` are imported on first use of the registry; a n
 experiment module registers itself at import and is added to that tuple.  Besides
 the experiments: the benchmarks of ``pcbl bench`` (:mod:`~pcbl.experiments.benchmarks`,
 :mod:`~pcbl.experiments.compile_bench`, :mod:`~pcbl.experiments.learning_bench`) and
-the Gymnasium wrappers of the learning
-tasks (:mod:`~pcbl.experiments.gym`).
+the Gymnasium wrappers of the learning tasks (:mod:`~pcbl.experiments.gym`).
 
 May use: :mod:`pcbl.genghis`, :mod:`pcbl.api` and everything below, :mod:`sim2d`;
 only the CLI imports it.

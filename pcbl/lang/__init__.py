@@ -1,9 +1,9 @@
 """The language: from PCBL text to a checked, linked program.
 
-The parser (:mod:`~pcbl.lang.parser`, with :mod:`~pcbl.lang.parse_tree` and
-:mod:`~pcbl.lang.parse_messages`; it, :mod:`~pcbl.lang.grammar_tables` (the LALR
-tables, precomputed) and :mod:`~pcbl.lang.rule_lines` (learner rule lines a line at a
-time) are the only modules that import lark) makes the AST
+The parser (:mod:`~pcbl.lang.parser`, with :mod:`~pcbl.lang.parse_tree`,
+:mod:`~pcbl.lang.parse_messages`, the precomputed LALR tables of
+:mod:`~pcbl.lang.grammar_tables` and the learner rule-line shortcut of
+:mod:`~pcbl.lang.rule_lines`: the only modules that import lark) makes the AST
 (:mod:`~pcbl.lang.ast`, dumped by :mod:`~pcbl.lang.astdump`); the checker
 (:mod:`~pcbl.lang.checker`) merges includes (:mod:`~pcbl.lang.loader`), evaluates
 constants (:mod:`~pcbl.lang.consteval`), types expressions (the type checker,
