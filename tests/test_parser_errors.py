@@ -5,7 +5,7 @@ import pytest
 from conftest import ROOT
 
 from pcbl.core.source import PCBLError
-from pcbl.lang import parse_messages as _parse_messages
+from pcbl.lang import parse_messages
 from pcbl.lang.parser import build_lark, grammar_text, parse
 
 
@@ -83,12 +83,12 @@ EXAMPLE_HINTS = {
 
 
 def test_every_documented_example_has_its_hint_pinned():
-    assert sorted(EXAMPLE_HINTS) == sorted(_parse_messages.EXAMPLES)
+    assert sorted(EXAMPLE_HINTS) == sorted(parse_messages.EXAMPLES)
 
 
-@pytest.mark.parametrize("label", sorted(_parse_messages.EXAMPLES))
+@pytest.mark.parametrize("label", sorted(parse_messages.EXAMPLES))
 def test_documented_examples_are_errors_with_their_hint(label):
-    diagnostic = _first(_parse_messages.EXAMPLES[label])
+    diagnostic = _first(parse_messages.EXAMPLES[label])
     assert diagnostic.is_error
     assert EXAMPLE_HINTS[label] in (diagnostic.hint or ""), diagnostic.hint
 
