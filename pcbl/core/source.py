@@ -18,10 +18,20 @@ compiler's "In file included from".
 """
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pcbl.core import limits
 from pcbl.core.frozen import FrozenBase, frozen
+
+
+class NotASourceFile(OSError):
+    """A path that cannot be a PCBL source file; ``strerror`` says why."""
+
+    def __init__(self, reason: str):
+        super().__init__(None, reason)
 
 
 @dataclass(frozen=True)
@@ -33,7 +43,40 @@ class Source:
 
     @classmethod
     def from_path(cls, path: str | Path) -> "Source":
-        return cls(str(path), Path(path).read_text(encoding="utf-8"))
+        """The UTF-8 text of the file at ``path``.  Only a regular file of at most
+        limits.MAX_SOURCE_BYTES is read: a device (``/dev/zero``), a FIFO or a terminal
+        could block or never end, and the size is checked before reading.  Anything
+        else raises :class:`NotASourceFile` (an OSError, with the reason as
+        ``strerror``); bytes that are not UTF-8 raise UnicodeDecodeError."""
+        name = str(path)
+        if "\0" in name:
+            raise NotASourceFile("the path holds a NUL byte")
+        # Non-blocking, so that opening a FIFO returns at once; fstat then says what
+        # the opened file is (no window between a check and the open).
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+        try:
+            mode = os.fstat(fd)
+            if stat.S_ISDIR(mode.st_mode):
+                raise NotASourceFile("it is a directory")
+            if not stat.S_ISREG(mode.st_mode):
+                raise NotASourceFile("not a regular file (a device, FIFO or socket)")
+            if mode.st_size > limits.MAX_SOURCE_BYTES:
+                raise NotASourceFile(f"larger than {limits.MAX_SOURCE_BYTES} bytes "
+                                     f"(limits.MAX_SOURCE_BYTES)")
+            chunks, left = [], limits.MAX_SOURCE_BYTES + 1
+            while left > 0:
+                chunk = os.read(fd, min(left, 1 << 16))
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                left -= len(chunk)
+        finally:
+            os.close(fd)
+        data = b"".join(chunks)
+        if len(data) > limits.MAX_SOURCE_BYTES:     # it grew while being read
+            raise NotASourceFile(f"larger than {limits.MAX_SOURCE_BYTES} bytes "
+                                 f"(limits.MAX_SOURCE_BYTES)")
+        return cls(name, data.decode("utf-8"))
 
     def line(self, number: int) -> str:
         """The text of 1-based line ``number`` without its newline ('' if out of range)."""

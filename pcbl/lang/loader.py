@@ -85,6 +85,13 @@ class _Loader:
                 self.out.decls.append(decl)
 
     def _include(self, inc: ast.Include, including: str) -> None:
+        if not inc.path.endswith(".pcbl"):
+            # Only PCBL files: an include is never a way to read (and echo into
+            # diagnostics) another file, such as /etc/passwd.
+            self.out.diagnostics.append(error(
+                inc.span, f'cannot include "{inc.path}": only `.pcbl` files can be included',
+                "name a PCBL source file, e.g. `include \"lib.pcbl\"`"))
+            return
         base = "" if including.startswith("<") else os.path.dirname(including)
         path = os.path.normpath(os.path.join(base, inc.path))
         key = file_identity(path)
