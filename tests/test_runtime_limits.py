@@ -1,5 +1,6 @@
-"""Run-time value limits: growth that would exhaust memory or time is a fault of the
-instance that caused it (limits.MAX_INT_BITS, limits.MAX_VALUE_LENGTH), not a hang."""
+"""Run-time value limits: growth that would exhaust memory or time, or crash the process,
+is a fault of the instance that caused it (limits.MAX_INT_BITS, MAX_VALUE_LENGTH,
+MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS), not a hang or a crash."""
 from __future__ import annotations
 
 import pytest
@@ -18,6 +19,9 @@ def faults_after(text: str, slices: int):
     ("r = r ** r ** r ** r", "integer overflow"),
     ("s = s + s", "longer than 100000"),
     ("let a = l + l; let b = a + a; let c = b + b; l = c", "longer than 100000"),
+    ("l = [l]", "nested more than 100 deep"),                    # issue 10, class 1
+    ("l = [{1: l}]", "nested more than 100 deep"),
+    ("l = [l, l]", "more than 1000000 elements in all its levels"),
 ])
 def test_runaway_growth_is_a_fault_not_a_hang(body, message):
     session = faults_after(f"""
@@ -31,10 +35,10 @@ behavior Other {{
   register n: int = 0
   whenever true {{ n = n + 1 }}
 }}
-""", 60)
+""", 120)
     assert [f.instance for f in session.faults] == ["Grow"]
     assert message in session.faults[0].message
-    assert session.register("Other", "n") == 60      # the rest of the program runs on
+    assert session.register("Other", "n") == 120     # the rest of the program runs on
 
 
 def test_ordinary_arithmetic_is_unaffected():
@@ -47,3 +51,26 @@ behavior Calc {
 """, 50)
     assert not session.faults
     assert session.register("Calc", "x") == pytest.approx(1.5)
+
+
+def test_a_value_at_the_depth_limit_can_still_be_hashed_and_printed():
+    session = faults_after("""
+behavior Nest {
+  register l: list = []
+  register n: int = 0
+  whenever n < 99 { l = [l]; n = n + 1 }
+  whenever n == 99 { log {l}, {l: 1}; n = 100 }
+}
+""", 102)
+    assert not session.faults
+
+
+def test_wide_shallow_values_are_not_nesting():
+    session = faults_after("""
+behavior Wide {
+  register l: list = [[i, i + 1] for i in 0..20000]
+  register n: int = 0
+  whenever true { l = l; n = n + 1 }
+}
+""", 3)
+    assert not session.faults and len(session.register("Wide", "l")) == 20001

@@ -35,7 +35,8 @@ from typing import Any, Callable
 
 from pcbl.compile import afsm
 from pcbl.compile.afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
-from pcbl.core.limits import MAX_INT_BITS, MAX_LOOP_WORK, MAX_VALUE_LENGTH
+from pcbl.core.limits import (MAX_INT_BITS, MAX_LOOP_WORK, MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS,
+                              MAX_VALUE_LENGTH)
 from pcbl.core.source import PCBLError, Span, error
 from pcbl.core.values import BadIndex, ValueTooLarge, Vec, is_finite, type_name
 from pcbl.lang import ast
@@ -597,17 +598,60 @@ def _pow(a, b):
     return a ** b
 
 
+_NESTING = (tuple, dict, frozenset)      # the classes of lists, maps and sets (not Vec)
+
+
 def _sized(value):
     """A value to keep (type ``any``, ``str``, ``list``, ``map``): ints within
-    MAX_INT_BITS, collections and strings within MAX_VALUE_LENGTH; the runtime
-    reports either as a fault of the instance."""
+    MAX_INT_BITS, collections and strings within MAX_VALUE_LENGTH, collections within
+    MAX_VALUE_DEPTH and MAX_VALUE_ELEMENTS; the runtime reports each as a fault of the
+    instance."""
     cls = value.__class__
     if cls is int:
         return _overflow(value)
     if cls in (str, tuple, dict, frozenset) and len(value) > MAX_VALUE_LENGTH:
         raise ValueTooLarge(f"a {type_name(value)} of {len(value)} elements is longer "
                             f"than {MAX_VALUE_LENGTH}")
+    if cls in _NESTING and any(item.__class__ in _NESTING for item in _items_of(value)):
+        _check_nesting(value)
     return value
+
+
+def _items_of(value):
+    return (*value.keys(), *value.values()) if value.__class__ is dict else value
+
+
+def _check_nesting(value) -> None:
+    """Fault a collection deeper than MAX_VALUE_DEPTH or with more than
+    MAX_VALUE_ELEMENTS elements in all.  Each part is measured once (by identity), so
+    a value that shares its parts (``[r, r]``) costs its memory, not its printed size."""
+    measured: dict[int, tuple[int, int]] = {}      # id -> (depth, elements in all)
+    stack = [(value, 1, False)]                    # (part, its level, children measured)
+    while stack:
+        node, level, children_done = stack.pop()
+        if id(node) in measured:
+            continue
+        items = _items_of(node)
+        if not children_done:
+            if level > MAX_VALUE_DEPTH:
+                raise ValueTooLarge(f"a {type_name(value)} nested more than "
+                                    f"{MAX_VALUE_DEPTH} deep")
+            stack.append((node, level, True))
+            for item in items:
+                if item.__class__ in _NESTING and id(item) not in measured:
+                    stack.append((item, level + 1, False))
+            continue
+        depth, elements = 1, len(node)
+        for item in items:
+            if item.__class__ in _NESTING:
+                d, n = measured[id(item)]
+                depth, elements = max(depth, d + 1), elements + n
+        if depth > MAX_VALUE_DEPTH:
+            raise ValueTooLarge(f"a {type_name(value)} nested more than {MAX_VALUE_DEPTH} deep")
+        if elements > MAX_VALUE_ELEMENTS:
+            raise ValueTooLarge(f"a {type_name(value)} of more than {MAX_VALUE_ELEMENTS} "
+                                f"elements in all its levels")
+        measured[id(node)] = (depth, elements)
 
 
 def sensing_defs(functions: dict) -> set[str]:

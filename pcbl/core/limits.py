@@ -37,3 +37,12 @@ slice until memory runs out (``+`` and ``-`` add at most a bit per operation).""
 MAX_VALUE_LENGTH = MAX_COLLECTION
 """At run time a string, list, map or set longer than this, when stored in a register,
 sent, written to a shared register or bound with ``let``, is a fault (``s = s + s``)."""
+MAX_VALUE_DEPTH = 100
+"""At run time a list, map or set nested deeper than this, when stored as above, is a
+fault (``r = [r]`` every slice): hashing, printing and tracing a value walk it
+recursively, and a value thousands of levels deep would crash the process."""
+MAX_VALUE_ELEMENTS = 10 * MAX_COLLECTION
+"""At run time a list, map or set with more elements than this in all its levels,
+each shared part counted where it appears, when stored as above, is a fault:
+``r = [r, r]`` doubles a value's printed and hashed size every slice while its
+memory grows by one pair."""
