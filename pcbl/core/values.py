@@ -120,7 +120,25 @@ def format_value(value) -> str:
     if isinstance(value, dict):
         return "{" + ", ".join(f"{format_value(k)}: {format_value(v)}"
                                for k, v in value.items()) + "}"
+    if isinstance(value, str):
+        return printable(value)
     return str(value)
+
+
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def printable(text: str) -> str:
+    """``text`` with every character that a terminal would not show as itself written
+    as an escape (``\\n``, ``\\x1b``, ``\\u202e``): a newline, a terminal control sequence
+    or a bidi override in a string must not forge or hide a line of ``log`` output."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else _ESCAPES.get(c) or _code(ord(c)) for c in text)
+
+
+def _code(n: int) -> str:
+    return f"\\x{n:02x}" if n < 0x100 else f"\\u{n:04x}" if n < 0x10000 else f"\\U{n:08x}"
 
 
 def to_json(value):
