@@ -10,6 +10,7 @@ import pytest
 from pcbl import api
 from pcbl.compile.afsm import dump, lower
 from pcbl.core.source import PCBLError
+from pcbl.core.values import string_literal
 from pcbl.lang import ast
 from pcbl.lang.checker import check_text
 from pcbl.lang.parser import parse
@@ -241,3 +242,20 @@ def test_learner_in_an_included_file_cannot_be_exported(tmp_path):
     session.run(4)
     with pytest.raises(ValueError, match="must be in"):
         session.learned_program(str(tmp_path / "out.pcbl"))
+
+
+def test_an_include_path_with_a_quote_and_a_newline_stays_a_path(tmp_path):
+    """Issue 10, class 7: the exporter writes include paths as PCBL string literals, so
+    a folder name with `"` and a newline cannot become PCBL code in the learned file."""
+    odd = tmp_path / 'lib"\nbehavior Evil { on start { log "pwned" } }\n#'
+    odd.mkdir()
+    (odd / "consts.pcbl").write_text("const LIMIT = 6.0\n")
+    src = tmp_path / "drive.pcbl"
+    src.write_text(f'include {string_literal(odd.name + "/consts.pcbl")}\n' + CART)
+    session = api.load(str(src)).bind("cart", seed=3, log=None)
+    session.run(20)
+    out = tmp_path / "out" / "learned.pcbl"
+    out.parent.mkdir()
+    out.write_text(session.learned_program(str(out)))
+    learned = api.load(str(out))
+    assert "Evil" not in learned.instances and learned.instances == session.program.instances

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from pcbl.core.source import NO_SPAN, PCBLError, Span, error
-from pcbl.core.values import format_value, type_name
+from pcbl.core.values import format_value, string_literal, type_name
 from pcbl.lang import ast
 from pcbl.lang.model import Channel, Inhibition, InputEnd, LinkedProgram, MotorEnd
 from pcbl.lang.visitor import Visitor
@@ -516,7 +516,7 @@ _EXPR_TEXT = _ExprText()
 
 def _value_text(v) -> str:
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return string_literal(v)
     return format_value(v)
 
 

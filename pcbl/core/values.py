@@ -126,6 +126,14 @@ def format_value(value) -> str:
 
 
 _ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+_LITERAL_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r", "\0": "\\0"}
+
+
+def string_literal(text: str) -> str:
+    """``text`` as a PCBL string literal that reads back as ``text`` (the escapes of
+    docs/language.md section 1: ``\\" \\\\ \\n \\t \\r \\0``): what writes PCBL source
+    (``pcbl learn``'s include paths, ``--emit afsm``) uses it, so no text becomes code."""
+    return '"' + "".join(_LITERAL_ESCAPES.get(c, c) for c in text) + '"'
 
 
 def printable(text: str) -> str:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 
 from pcbl.core.source import PCBLError, Span, error
+from pcbl.core.values import string_literal
 from pcbl.lang import ast
 from pcbl.learning.blocks import rule_line
 from pcbl.learning.partial_rule import PartialRuleLearner
@@ -56,7 +57,7 @@ def export(spec, learner: PartialRuleLearner, source_text: str, out_path: str) -
             new = os.path.relpath(target, os.path.dirname(os.path.abspath(out_path)))
             start = _offset(starts, decl.span.line, decl.span.column)
             end = _offset(starts, decl.span.end_line, decl.span.end_column) + 1
-            edits.append((start, end, f'include "{new}"'))
+            edits.append((start, end, f"include {string_literal(new)}"))
     text = source_text
     for start, end, new in sorted(edits, reverse=True):
         text = text[:start] + new + text[end:]
