@@ -74,3 +74,30 @@ behavior Wide {
 }
 """, 3)
     assert not session.faults and len(session.register("Wide", "l")) == 20001
+
+
+@pytest.mark.parametrize("n", [0, -3])
+def test_a_timer_started_for_less_than_a_slice_is_a_fault(n):
+    """Issue 10, class 9: at run time as at check time (where `start t 0` is an error),
+    a timer runs for at least 1 slice; before, 0 expired at once and -3 never ran."""
+    session = faults_after(f"""
+behavior Clock {{
+  timer t
+  register n: int = {n}
+  on start {{ start t n }}
+}}
+behavior Other {{
+  register k: int = 0
+  whenever true {{ k = k + 1 }}
+}}
+""", 5)
+    assert [(f.instance, f.span.line) for f in session.faults] == [("Clock", 5)]
+    assert f"the duration of `start` must be at least 1 slice, got {n}" in session.faults[0].message
+    assert session.register("Other", "k") == 5
+
+
+def test_a_constant_timer_duration_is_not_checked_again_at_run_time():
+    program = pcbl.loads("behavior C {\n  timer t\n  on start { start t 5 }\n}\n")
+    assert "_duration(" not in program.compiled.python_source
+    assert "_duration(" in pcbl.loads("behavior C {\n  timer t\n  register n: int = 5\n"
+                                      "  on start { start t n }\n}\n").compiled.python_source

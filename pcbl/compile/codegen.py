@@ -342,7 +342,10 @@ class _InstanceGen(Visitor):
 
     def _StartTimer(self, s: ast.StartTimer, ind: int, m: Machine) -> None:
         b, e = self.lay.timers[s.timer]
-        self.em.line(ind, f"S[{b}] = t; S[{e}] = t + {self.expr(s.slices)}", s.span)
+        duration = self.expr(s.slices)
+        if not (isinstance(s.slices, (Const, ast.Literal)) and s.slices.value >= 1):
+            duration = f"_duration({duration})"       # checked by the checker when constant
+        self.em.line(ind, f"S[{b}] = t; S[{e}] = t + {duration}", s.span)
 
     def _StopTimer(self, s: ast.StopTimer, ind: int, m: Machine) -> None:
         self.em.line(ind, f"S[{self.lay.timers[s.timer][1]}] = -1", s.span)
@@ -807,8 +810,16 @@ def _map_key(key):
 
 
 def _wait(n):
-    if n < 1:
+    if not n >= 1:            # `not >=`: NaN fails it too
         raise ValueError(f"wait needs at least 1 slice, got {n!r}")
+    return n
+
+
+def _duration(n):
+    """A run-time timer duration: at least 1 slice, as the checker asks of a constant
+    one (0, a negative number or NaN would make a timer that never runs)."""
+    if not n >= 1:
+        raise ValueError(f"the duration of `start` must be at least 1 slice, got {n!r}")
     return n
 
 
@@ -825,7 +836,7 @@ def _items(value) -> tuple:
 
 
 _HELPERS: dict[str, Callable] = {
-    "_fin": _fin, "_wait": _wait, "_mul": _mul, "_pow": _pow, "_sized": _sized, "_field": _field, "_items": _items, "_skey": signal_key,
+    "_fin": _fin, "_wait": _wait, "_duration": _duration, "_mul": _mul, "_pow": _pow, "_sized": _sized, "_field": _field, "_items": _items, "_skey": signal_key,
     "_upd": _upd, "_flt": _flt, "_each": _each, "_each_range": _each_range,
     "tuple": tuple, "range": range, "frozenset": frozenset,
 }
