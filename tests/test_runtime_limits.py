@@ -101,3 +101,29 @@ def test_a_constant_timer_duration_is_not_checked_again_at_run_time():
     assert "_duration(" not in program.compiled.python_source
     assert "_duration(" in pcbl.loads("behavior C {\n  timer t\n  register n: int = 5\n"
                                       "  on start { start t n }\n}\n").compiled.python_source
+
+
+@pytest.mark.parametrize("power, value", [("2 ** n", 2 ** 33), ("(0 - 2) ** (n + 30)", -(2 ** 63)),
+                                          ("3 ** (n + 6)", 3 ** 39)])
+def test_powers_within_64_bits_are_computed(power, value):
+    """Issue 10, class 9: the overflow test of `**` is exact (it refused 2 ** 33)."""
+    session = faults_after(f"""
+behavior P {{
+  register n: int = 33
+  register r: int = 0
+  on start {{ r = {power} }}
+}}
+""", 1)
+    assert not session.faults and session.register("P", "r") == value
+
+
+@pytest.mark.parametrize("power", ["2 ** (n + 30)", "3 ** (n + 7)", "2 ** (n * 1000000000)"])
+def test_powers_beyond_64_bits_are_a_fault(power):
+    session = faults_after(f"""
+behavior P {{
+  register n: int = 33
+  register r: int = 0
+  on start {{ r = {power} }}
+}}
+""", 1)
+    assert "outside the 64-bit range" in session.faults[0].message

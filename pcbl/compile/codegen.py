@@ -578,6 +578,8 @@ def _fin(value):
 # check their results; `+` adds at most one bit per operation.
 _FIXED_SIZE_TYPES = frozenset({"bool", "int", "float", "vec2", "vec3", "transform"})
 _INT_LIMIT = 1 << (MAX_INT_BITS - 1)
+_OVERFLOW = (f"integer overflow: the result is outside the {MAX_INT_BITS}-bit range "
+             f"(-2**{MAX_INT_BITS - 1} .. 2**{MAX_INT_BITS - 1} - 1)")
 
 
 def _is_float_literal(e) -> bool:
@@ -586,7 +588,7 @@ def _is_float_literal(e) -> bool:
 
 def _overflow(value):
     if value.__class__ is int and not -_INT_LIMIT <= value < _INT_LIMIT:
-        raise ValueTooLarge(f"integer overflow: the result has more than {MAX_INT_BITS} bits")
+        raise ValueTooLarge(_OVERFLOW)
     return value
 
 
@@ -595,9 +597,13 @@ def _mul(a, b):
 
 
 def _pow(a, b):
-    # Refuse before computing: 2 ** 10**9 would take minutes to produce.
-    if a.__class__ is int and b.__class__ is int and b > 0 and a.bit_length() * b > MAX_INT_BITS:
-        raise ValueTooLarge(f"integer overflow: the result has more than {MAX_INT_BITS} bits")
+    if a.__class__ is int and b.__class__ is int and b > 0:
+        # |a| >= 2 ** (bits - 1), so a ** b has at least (bits - 1) * b + 1 bits: refuse
+        # that before computing (2 ** 10**9 would take minutes); anything below is at most
+        # twice MAX_INT_BITS wide, cheap to compute and check exactly.
+        if (a.bit_length() - 1) * b >= MAX_INT_BITS:
+            raise ValueTooLarge(_OVERFLOW)
+        return _overflow(a ** b)
     return a ** b
 
 
