@@ -10,7 +10,6 @@ a Python traceback unless ``--debug`` is given.
 from __future__ import annotations
 
 import argparse
-import gc
 import json
 import os
 import sys
@@ -634,13 +633,12 @@ def _run(command, args) -> int:
     """``command(args)``, with the cyclic garbage collector paused for the commands of
     _NO_COLLECTOR (as ``pcbl.lang.parser`` pauses it while parsing); it is back on
     when the command returns, its objects freed by then."""
-    if args.command not in _NO_COLLECTOR or not gc.isenabled():
+    if args.command not in _NO_COLLECTOR:
         return command(args)
-    gc.disable()
-    try:
+    from pcbl.lang.parser import collector_paused
+
+    with collector_paused():
         return command(args)
-    finally:
-        gc.enable()
 
 
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,

@@ -4,6 +4,7 @@ missing slice, sensor or writable file is a :class:`~pcbl.cli.usage.UsageError`.
 from __future__ import annotations
 
 from pcbl.cli.usage import UsageError
+from pcbl.core.figures import new_figure, save_png
 
 
 def require_matplotlib() -> None:
@@ -25,13 +26,9 @@ def plot_run(history: list[dict], path: str, title: str, state: str | None = Non
 
 def _draw_sensors(history: list[dict], path: str, *, title: str) -> None:
     """A PNG of every numeric sensor over the slices of the run."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     keys = [k for k, v in (history[0] if history else {}).items()
             if isinstance(v, (int, float))]
-    figure = Figure(figsize=(8.0, 4.5), dpi=100)
-    FigureCanvasAgg(figure)
+    figure = new_figure(8.0, 4.5)
     axes = figure.add_subplot()
     for key in keys:
         axes.plot(range(len(history)), [float(s.get(key, 0.0)) for s in history],
@@ -40,8 +37,7 @@ def _draw_sensors(history: list[dict], path: str, *, title: str) -> None:
     axes.set_title(title if keys else f"{title}: no numeric sensors")
     if keys:
         axes.legend(fontsize="small", ncol=max(1, len(keys) // 8))
-    figure.tight_layout()
-    figure.savefig(path, format="png")
+    save_png(figure, path)
 
 
 def _has_six_legs(history: list[dict]) -> bool:

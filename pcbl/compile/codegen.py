@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from itertools import chain
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -627,7 +628,8 @@ def _sized(value):
 
 
 def _items_of(value):
-    return (*value.keys(), *value.values()) if value.__class__ is dict else value
+    """The parts of a list or set, the keys and values of a map (without copying)."""
+    return chain(value, value.values()) if value.__class__ is dict else value
 
 
 def _check_nesting(value) -> None:

@@ -160,7 +160,7 @@ def parse(text: str, path: str = "<string>") -> ast.Program:
         raise PCBLError([error(Span(path, 1, 1), f"file is too large: {size} bytes "
                                f"(the limit is {limits.MAX_SOURCE_BYTES})")],
                         {path: source})
-    with _collector_paused():
+    with collector_paused():
         driver = _Driver(text, path)
         tree = driver.run()
         if driver.diagnostics or tree is None:
@@ -170,10 +170,11 @@ def parse(text: str, path: str = "<string>") -> ast.Program:
 
 
 @contextmanager
-def _collector_paused():
-    """Parsing makes millions of small objects and no reference cycles, which the
-    cyclic garbage collector would scan again and again as they pile up: paused, the
-    parse of a 5,000-rule learner takes half the time."""
+def collector_paused():
+    """The cyclic garbage collector off inside the block, as it was after it.  Parsing
+    makes millions of small objects and no reference cycles, which the collector would
+    scan again and again as they pile up: paused, the parse of a 5,000-rule learner
+    takes half the time (``pcbl check``/``compile`` pause it for the whole command)."""
     enabled = gc.isenabled()
     gc.disable()
     try:
