@@ -40,7 +40,7 @@ def load(path: str | Path, natives: dict[str, Callable] | None = None,
     the simulators of :mod:`sim2d.registry`."""
     from pcbl.lang import checker
 
-    return _compile(checker.check_file(str(path), natives=dict(natives or {}),
+    return _compile(checker.check_file(str(path), natives=_natives(natives),
                                        robots=_robot_specs(robots)))
 
 
@@ -49,8 +49,19 @@ def loads(text: str, path: str = "<string>", natives: dict[str, Callable] | None
     """Like :func:`load` for program text; ``path`` names it in diagnostics."""
     from pcbl.lang import checker
 
-    return _compile(checker.check_text(text, path=path, natives=dict(natives or {}),
+    return _compile(checker.check_text(text, path=path, natives=_natives(natives),
                                        robots=_robot_specs(robots)))
+
+
+def _natives(natives: dict[str, Callable] | None) -> dict[str, Callable]:
+    """The natives as programs call them (:func:`pcbl.runtime.boundary.native`): their
+    exceptions, and results that are no PCBL value, are faults of the calling instance."""
+    from pcbl.runtime.boundary import native
+
+    for name, function in (natives or {}).items():
+        if not callable(function):
+            raise TypeError(f"native {name!r} is a {type(function).__name__}, not callable")
+    return {name: native(name, function) for name, function in (natives or {}).items()}
 
 
 def _robot_specs(robots: Robots) -> dict[str, RobotSpec]:

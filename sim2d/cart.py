@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from sim2d.options import SEED, OptionError, Range, parse
 from sim2d.robot import signal_key
 from sim2d.specs import CART as SPEC
 from sim2d.specs import CART_WHEELS as WHEELS
@@ -50,6 +51,14 @@ class CartOptions:
     seed: int | None = None
     """Seed used when :meth:`Cart.reset` gets none."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "length": Range(float, -1e6, 1e6), "start": Range(float, -1e6, 1e6),
+        # damping of more than 1 / SLICE_SECONDS would reverse the velocity each slice
+        "friction": Range(float, 0.0, 1 / SLICE_SECONDS),
+        "mass": Range(float, above=0.0, hi=1e6), "wheel_rate": Range(float, 0.0, 1e6),
+        "noise": Range(float, 0.0, 1e6), "seed": SEED}
+    """The valid values of each option (:mod:`sim2d.options`)."""
+
 
 def _number(value: Any) -> float:
     """A motor command as a finite float (anything else counts as 0)."""
@@ -67,9 +76,7 @@ class Cart:
 
     def __init__(self, options: CartOptions) -> None:
         if options.length <= options.start:
-            raise ValueError("cart option 'length' must be greater than 'start'")
-        if options.mass <= 0:
-            raise ValueError("cart option 'mass' must be positive")
+            raise OptionError("cart option 'length' must be greater than 'start'")
         self.options = options
         self.reset(options.seed or 0)
 
@@ -133,18 +140,7 @@ class Cart:
 
 
 def create(**options: Any) -> Cart:
-    """A new cart; ``options`` are the fields of :class:`CartOptions` (strings from the
-    command line are converted to the field's type)."""
-    known = CartOptions.__dataclass_fields__
-    unknown = sorted(set(options) - set(known))
-    if unknown:
-        raise ValueError(f"unknown cart option {unknown[0]!r}; options are: "
-                         + ", ".join(known))
-    values = {}
-    for name, value in options.items():
-        kind = int if name == "seed" else float
-        try:
-            values[name] = None if value is None else kind(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"cart option {name!r} needs a number, got {value!r}") from None
-    return Cart(CartOptions(**values))
+    """A new cart; ``options`` are the fields of :class:`CartOptions` (text from the
+    command line is converted to the field's kind); OptionError for an unknown option
+    or a value out of its range."""
+    return Cart(parse(CartOptions, options, "cart option"))

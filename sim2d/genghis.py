@@ -61,14 +61,15 @@ from __future__ import annotations
 import gc
 import math
 import time
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from sim2d import terrain as terrains
 from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
-from sim2d.robot import bool_option, signal_key
+from sim2d.options import SEED, OptionError, Range, parse
+from sim2d.robot import signal_key
 from sim2d.specs import GENGHIS as SPEC
 from sim2d.stability import NO_SUPPORT_MARGIN, equilibrium, stability_margin
 
@@ -79,6 +80,9 @@ _SENSOR_KEYS += ["pitch", "roll", "whisker[1]", "whisker[2]", "odometry", "headi
                  "belly", "fallen", "stability_margin"]
 _BACKOFF = 0.5
 """How far short of an obstacle a colliding foot stops (units)."""
+_REACH = 10_000.0
+"""Bound of the sizes, speeds and positions among the options (units): 25 body
+lengths, far past any meaningful robot, and no overflow in the geometry."""
 
 
 @dataclass
@@ -182,6 +186,26 @@ class GenghisOptions:
     the time to find ground vary from leg to leg far more than the heights alone
     (docs/results.md).  0 gives heights only."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "terrain": Range(str, choices=terrains.TERRAINS), "seed": SEED,
+        "posture": Range(str, choices=("random", "neutral", "released")),
+        "feature_side": Range(str, choices=("left", "right")),
+        **dict.fromkeys(("x_min", "x_max", "z_min", "z_max"), Range(float, -_REACH, _REACH)),
+        **dict.fromkeys(("height", "swing_speed", "stance_speed", "lift_speed", "descent_speed",
+                         "hip_spacing", "foot_offset", "body_length", "body_width",
+                         "step_length", "hole_length", "obstacle_length"),
+                        Range(float, above=0.0, hi=_REACH)),
+        **dict.fromkeys(("settle", "whisker_reach", "whisker_offset", "whisker_drop",
+                         "step_height", "hole_depth", "obstacle_height", "roughness"),
+                        Range(float, 0.0, _REACH)),
+        "compliance": Range(float, above=0.0, hi=100.0),
+        "contact_miss": Range(float, 0.0, 1.0), "hole_fraction": Range(float, 0.0, 1.0),
+        "tip_limit": Range(float, above=0.0, hi=math.pi / 2),
+        "feature_at": Range(float, -1e6, 1e6),
+        # abrupt terrain has period / cell cells in each of its bands
+        "cell": Range(float, 1.0, 6000.0)}
+    """The valid values of each option (:mod:`sim2d.options`)."""
+
 
 def make_terrain(o: GenghisOptions, rng: np.random.Generator) -> terrains.Terrain:
     """The ground the options ask for."""
@@ -208,19 +232,8 @@ class Genghis:
     spec = SPEC
 
     def __init__(self, options: GenghisOptions) -> None:
-        if options.terrain not in terrains.TERRAINS:
-            make_terrain(options, np.random.default_rng(0))   # raises the error
-        if options.feature_side not in ("left", "right"):
-            raise ValueError(f"genghis option 'feature_side' is left or right, "
-                             f"got {options.feature_side!r}")
-        if options.posture not in ("random", "neutral", "released"):
-            raise ValueError(f"genghis option 'posture' is random, neutral or released, "
-                             f"got {options.posture!r}")
         if not (options.x_min < options.x_max and options.z_min < options.z_max):
-            raise ValueError("genghis workspace needs x_min < x_max and z_min < z_max")
-        if min(options.descent_speed, options.lift_speed, options.swing_speed,
-               options.stance_speed, options.compliance) <= 0:
-            raise ValueError("genghis speeds and compliance must be positive")
+            raise OptionError("genghis workspace needs x_min < x_max and z_min < z_max")
         self.options = options
         layout = hip_layout(options.hip_spacing, options.foot_offset)
         self.hip_u = [u for u, _ in layout]
@@ -731,22 +744,9 @@ class Genghis:
 
 def create(**options: Any) -> Genghis:
     """A new Genghis simulator; ``options`` are the fields of :class:`GenghisOptions`
-    (strings from the command line are converted to the field's type)."""
-    known = {f.name: f for f in fields(GenghisOptions)}
-    unknown = sorted(set(options) - set(known))
-    if unknown:
-        raise ValueError(f"unknown genghis option {unknown[0]!r}; options are: "
-                         + ", ".join(known))
-    values = {}
-    for name, value in options.items():
-        type_name = str(known[name].type)
-        kind = {"int": int, "float": float, "str": str, "bool": bool_option}[type_name]
-        try:
-            values[name] = kind(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"genghis option {name!r} needs a {type_name}, "
-                             f"got {value!r}") from None
-    return Genghis(GenghisOptions(**values))
+    (text from the command line is converted to the field's kind); OptionError for an
+    unknown option or a value out of its range."""
+    return Genghis(parse(GenghisOptions, options, "genghis option"))
 
 
 # -- a scripted gait, and replaying recorded commands (the benchmark) --------------

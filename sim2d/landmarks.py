@@ -53,9 +53,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
+
+from sim2d import options
+from sim2d.options import Range
 
 DETECTORS = ("rock", "boat", "flower", "tree", "bush", "water", "bird", "cow", "sun", "cloud")
 """The ten landmark detectors in the order of section 6.3."""
@@ -109,6 +112,10 @@ class LandmarkConfig:
     random_probability: float = 0.5
     """Probability that each random detector (bird, cow, sun, cloud) is on at a step."""
 
+    RANGES: ClassVar[dict[str, Range]] = {"max_steps": Range(int, 1, 1_000_000),
+                                          "random_probability": Range(float, 0.0, 1.0)}
+    """The valid values of each option (:mod:`sim2d.options`)."""
+
 
 class LandmarkNavigation:
     """Gymnasium-style environment: ``reset(seed=...) -> (obs, info)``,
@@ -125,6 +132,7 @@ class LandmarkNavigation:
 
     def __init__(self, config: LandmarkConfig | None = None):
         self.config = config or LandmarkConfig()
+        options.check(self.config, "landmark task option")
         self.rng = np.random.default_rng(0)
         self.area = DEN
         self.t = 0

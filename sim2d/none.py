@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from sim2d.options import OptionError
 from sim2d.specs import NONE as SPEC
 
 
@@ -32,5 +33,5 @@ class NoRobot:
 def create(**options: Any) -> NoRobot:
     """A new empty robot; it takes no options."""
     if options:
-        raise ValueError(f"robot 'none' takes no options, got: {', '.join(sorted(options))}")
+        raise OptionError(f"robot 'none' takes no options, got: {', '.join(sorted(options))}")
     return NoRobot()

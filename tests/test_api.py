@@ -263,6 +263,7 @@ def test_a_failing_native_is_a_fault_of_its_instance():
             "behavior Other {\n  register n: int = 0\n  whenever true { n = n + 1 }\n}\n")
     session = pcbl.loads(text, path="native.pcbl", natives={"broken": broken}).bind(None, log=None)
     session.run(4)
-    assert [(f.instance, f.message) for f in session.faults] == [("Caller", "sensor offline")]
+    assert [(f.instance, f.message) for f in session.faults] == [
+        ("Caller", "native function broken failed: sensor offline")]
     assert session.faults[0].span.line == 3
     assert session.register("Other", "n") == 4

@@ -200,7 +200,7 @@ def test_bindings_are_constants():
     (ast.Index(ast.MapLit(()), L(3)), "not in the map"),
     (ast.RangeLit(L(1), L(MAX_COLLECTION + 1)), "more than"),
     (ast.RangeLit(L(1.5), L(3)), "range bounds must be ints"),
-    (bin_("**", L(10), L(10 ** 9)), "too large"),
+    (bin_("**", L(10), L(10 ** 9)), "integer overflow"),
     (call("sqrt", L(-1)), "sqrt of a negative number"),
     (call("sqrt", L(1), L(2)), "takes 1 argument"),
     (bin_("and", L(1), L(True)), "needs a bool"),

@@ -102,12 +102,14 @@ def test_reserved_names_in_hand_built_ast():
     assert sum("reserved" in m for m in found) == 4, found
 
 
-def test_internal_errors_become_diagnostics(monkeypatch):
+def test_a_bug_in_a_checker_pass_propagates(monkeypatch):
+    """A bug of PCBL is not dressed as a diagnostic of the program (exit 1 at a stale
+    location): it propagates, and the CLI reports it as an internal error (exit 3)."""
     def broken(self, *args):
         raise RuntimeError("boom")
 
     monkeypatch.setattr(Checker, "check_shared", broken)
-    with pytest.raises(PCBLError, match="internal error in the checker: RuntimeError: boom"):
+    with pytest.raises(RuntimeError, match="boom"):
         check_text("const A = 1")
 
 

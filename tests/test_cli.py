@@ -86,7 +86,7 @@ def test_missing_file_is_usage_error(command, capsys, tmp_path):
 
 def test_bad_slice_count_is_usage_error(capsys):
     assert cli.main(["run", FOLLOW, "--slices", "many"]) == 2
-    assert "not a whole number" in capsys.readouterr().err
+    assert "--slices: must be a whole number in 0..1000000, got 'many'" in capsys.readouterr().err
 
 
 def test_parse_option():
@@ -439,4 +439,4 @@ def test_experiment_bool_parameters_read_words(word, value, capsys, experiment_r
     assert cli.main(["experiment", "tiny-bool", "--fast", word, "--json", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out)["fast"] is value
     assert cli.main(["experiment", "tiny-bool", "--fast", "maybe"]) == 2
-    assert "not true or false: 'maybe'" in capsys.readouterr().err
+    assert "--fast: must be true or false, got 'maybe'" in capsys.readouterr().err

@@ -3,6 +3,7 @@ phases read from Genghis sensors (no timing assertions)."""
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import pytest
 from conftest import tick_labels, untimed
@@ -11,7 +12,8 @@ from pcbl import experiments
 from pcbl.experiments import gait_speed
 from pcbl.genghis import gait
 from pcbl.genghis.gait import Phase
-from pcbl.genghis.phases import (PhaseReader, initial_advance, leg_phases, text_diagram)
+from pcbl.genghis.phases import PhaseReader, initial_advance, leg_phases, text_diagram
+from sim2d.options import Range
 
 TINY = gait_speed.GaitSpeedParameters(postures=3, slices=60, seed=7)
 
@@ -36,6 +38,7 @@ def test_register_a_new_experiment(experiment_registry):
     class Params:
         size: int = 2
         """How many."""
+        RANGES: ClassVar[dict] = {"size": Range(int, 1, 10)}
 
     added = experiments.register(experiments.Experiment(
         "tiny-test", "a test experiment", Params,
@@ -43,6 +46,17 @@ def test_register_a_new_experiment(experiment_registry):
     assert experiments.get("tiny-test") is added
     assert list(experiments.experiments()).count("tiny-test") == 1
     assert experiments.field_docs(Params) == {"size": "How many."}
+
+
+def test_register_needs_a_range_for_every_number(experiment_registry):
+    @dataclasses.dataclass
+    class Params:
+        size: int = 2
+
+    with pytest.raises(TypeError, match="Params.size has no declared range"):
+        experiments.register(experiments.Experiment(
+            "unranged", "", Params, run=lambda p, progress=None: {}, format=str))
+    assert "unranged" not in experiments.experiments()
 
 
 def test_register_needs_a_dataclass(experiment_registry):

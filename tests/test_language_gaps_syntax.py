@@ -15,7 +15,7 @@ from pcbl.core import limits
 from pcbl.core.source import PCBLError
 from pcbl.lang import astdump
 from pcbl.lang.ast import (Assign, Binary, Call, Comprehension, For, InputDecl, Let, Literal, Log,
-                           MonostableDecl, Name, OnStart, OutputDecl, Predicate, RangeLit,
+                           MonostableDecl, Name, OutputDecl, Predicate, RangeLit,
                            RegisterDecl, Send, StartTimer, StopTimer, TimerDecl, Trigger, Wait,
                            WaitUntil)
 from pcbl.lang.checker import check_text
@@ -465,8 +465,8 @@ behavior B {
   whenever true { for i in 1..1001 { let y = [x + i for x in xs] } }
 }
 """)
-    assert fault.message == ("the comprehensions of this slice would make more than "
-                             "1000000 steps of work (this one: 1000 elements)")
+    assert fault.message == ("the comprehensions and `for` loops of this slice would make "
+                             "more than 1000000 steps of work (this one: 1000 elements)")
     # Under the budget, every slice gets it afresh.
     session = run("""
 behavior B {

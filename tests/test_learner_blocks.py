@@ -171,9 +171,10 @@ def test_export_writes_e_bar_into_any_parameters_block(tmp_path, params):
 
 def test_frozen_learner_cannot_learn_again(tmp_path):
     from pcbl.cli.learn import learn as learn_command
+    from pcbl.cli.usage import UsageError
 
     _, out = learn(tmp_path)
-    with pytest.raises(ValueError, match="frozen"):
+    with pytest.raises(UsageError, match="frozen"):
         learn_command(api.load(str(out)), "cart", {}, 10, 0, str(tmp_path / "x.pcbl"), None)
 
 

@@ -142,7 +142,8 @@ def test_replication_and_sensor_keys_are_specialized_per_instance():
         connect W[i].t -> motor.wheel[i].target for i in 1..2
         """, "w.pcbl")
     src = compiled.python_source
-    assert "_mul(sensors['wheel[1].speed'], 1)" in src and "_mul(sensors['wheel[2].speed'], 2)" in src
+    # a float sensor times an int cannot overflow: plain Python `*`, no helper
+    assert "(sensors['wheel[1].speed'] * 1)" in src and "(sensors['wheel[2].speed'] * 2)" in src
 
 
 def test_fault_in_a_def_is_reported_at_the_calling_statement():

@@ -188,5 +188,5 @@ def test_the_released_posture_is_put_down_as_on_flat_ground():
     block = genghis.create(posture="released", terrain="obstacle", obstacle_height=80.0,
                            feature_at=120.0, obstacle_length=60.0)
     assert all(block.contact) and block.z == [0.0] + [-80.0] * 5
-    with pytest.raises(ValueError, match="random, neutral or released"):
+    with pytest.raises(ValueError, match="random, neutral, released"):
         genghis.create(posture="dropped")

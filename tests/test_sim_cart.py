@@ -1,12 +1,14 @@
 """The cart and the empty robot: invariants a controller relies on."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 from conftest import ROOT
 
 from sim2d import registry
+from sim2d.options import OptionError
 from sim2d.robot import Robot
 
 
@@ -102,7 +104,8 @@ def test_options_from_strings_and_errors():
     assert registry.create("cart", length="3.5").options.length == 3.5
     with pytest.raises(ValueError, match="unknown cart option"):
         registry.create("cart", lenght=3)
-    with pytest.raises(ValueError, match="needs a number"):
+    with pytest.raises(OptionError, match=r"cart option 'length' must be a number in "
+                       r"-1000000\.\.1000000, got 'far'"):
         registry.create("cart", length="far")
     with pytest.raises(ValueError):
         registry.create("none", length=1)
@@ -147,9 +150,9 @@ def test_robots_doc_lists_every_cart_option_and_signal():
     from sim2d.cart import SPEC, CartOptions
 
     doc = (ROOT / "docs" / "robots.md").read_text()
-    for name, f in CartOptions.__dataclass_fields__.items():
+    for f in dataclasses.fields(CartOptions):
         default = "none" if f.default is None else str(f.default)
-        assert f"| `{name}` | {default} |" in doc, name
+        assert f"| `{f.name}` | {default} |" in doc, f.name
     for kind, signals in (("sensor", SPEC.sensors), ("motor", SPEC.motors)):
         for s in signals:
             index = "[i]" if s.indices else ""

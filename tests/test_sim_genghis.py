@@ -10,6 +10,7 @@ import pytest
 from pcbl.core.values import Vec
 from sim2d import genghis, registry
 from sim2d.legs import LEFT, LEGS, RIGHT, TRIPODS, neighbours
+from sim2d.options import OptionError
 from sim2d.robot import Robot
 
 
@@ -489,14 +490,15 @@ def test_options_from_strings_and_errors():
     assert robot.options.step_height == 60.0 and robot.options.seed == 3
     with pytest.raises(ValueError, match="unknown genghis option"):
         genghis.create(terain="flat")
-    with pytest.raises(ValueError, match="unknown terrain"):
+    with pytest.raises(OptionError, match="'terrain' must be one of flat, abrupt, step, hole, "
+                       "obstacle, got 'lava'"):
         genghis.create(terrain="lava")
-    with pytest.raises(ValueError, match="needs a float"):
+    with pytest.raises(OptionError, match="'height' must be a number > 0 and <= 10000, got 'tall'"):
         genghis.create(height="tall")
     with pytest.raises(ValueError, match="posture"):
         genghis.create(posture="sitting")
     assert genghis.create(touchdown_stop="yes").options.touchdown_stop is True
-    with pytest.raises(ValueError, match="needs a"):
+    with pytest.raises(OptionError, match="must be true or false"):
         genghis.create(touchdown_stop="maybe")
 
 

@@ -2,15 +2,24 @@
 dissertation's experiments (``pcbl experiment --list``, :mod:`pcbl.experiments`).
 
 Exit codes (docs/language.md section 10): 0 success (warnings allowed), 1 errors in the
-program (diagnostics, or a run-time fault with ``--strict``), 2 bad usage (unknown
-option, missing file, unknown simulator or simulator option), 3 an internal error of
-PCBL itself (with ``--debug`` for the traceback).  A user's mistake is never shown as
-a Python traceback unless ``--debug`` is given.
+program (diagnostics, or a run-time fault with ``--strict``), 2 bad usage (an unknown
+option or one out of its range, a missing file, an unknown simulator or simulator
+option, an output file that cannot be written), 3 an internal error of PCBL itself
+(with ``--debug`` for the traceback).  A user's mistake is never shown as a Python
+traceback unless ``--debug`` is given.
+
+One error model: every option is checked against its declared range
+(:mod:`sim2d.options`) before any work starts, and a mistake is a
+:class:`~pcbl.cli.usage.UsageError` or an :class:`~sim2d.options.OptionError` (from
+the simulators, the scenarios and the experiments); no command turns other exceptions
+into usage errors, so any other exception is a bug of PCBL (exit 3) whatever the
+command.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -19,9 +28,18 @@ from typing import Any, Sequence
 
 from pcbl.cli import learn as learn_command
 from pcbl.cli import plots
+from pcbl.cli.output import OutputFile, StandardOutput, StandardOutputError, writable
 from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
+from pcbl.core.limits import MAX_RECORDED_SLICES, MAX_REPEAT, MAX_SLICES
 from pcbl.core.source import PCBLError, RuntimeFault
-from sim2d.robot import bool_option
+from pcbl.core.values import printable
+from sim2d.options import SEED, OptionError, Range, shown
+
+SLICES = Range(int, 0, MAX_SLICES)
+REPEAT = Range(int, 1, MAX_REPEAT)
+RULES = Range(int, 1, 7_000)
+"""``bench compile --rules``: the largest generated learner that fits a PCBL file
+(MAX_SOURCE_BYTES; tests/test_cli_arguments.py checks it)."""
 
 # ----------------------------------------------------------------------------
 # Arguments
@@ -56,10 +74,11 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
     run.add_argument("file", metavar="FILE")
     run.add_argument("--sim", metavar="NAME",
                      help="simulator (default: the program's `robot`, else none)")
-    run.add_argument("--slices", type=_count, default=None, metavar="N",
-                     help="slices to run (default 100, or the scenario's)")
-    run.add_argument("--seed", type=int, default=None, metavar="S",
-                     help="seed (default 0, or the scenario's seeds)")
+    run.add_argument("--slices", type=_typed(SLICES), default=None, metavar="N",
+                     help=f"slices to run, {SLICES.describe()} (default 100, or the "
+                          "scenario's)")
+    run.add_argument("--seed", type=_typed(SEED), default=None, metavar="S",
+                     help=f"seed, {SEED.describe()} (default 0, or the scenario's seeds)")
     run.add_argument("--json", action="store_true",
                      help="print one JSON summary on stdout (log lines go to stderr)")
     run.add_argument("--trace", metavar="OUT.jsonl", help="write one JSON object per slice")
@@ -88,22 +107,23 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
                        help="scheduler: 51 instances vs py_trees; sim: the Genghis "
                             "simulator alone; genghis: the full controller on it; "
                             "compile: pcbl check of it and of a generated learner")
-    bench.add_argument("--slices", type=_count, default=None, metavar="N",
-                       help="slices per run (default: scheduler 2000, sim 20000, "
-                            "genghis 2000)")
-    bench.add_argument("--repeat", type=_count, default=None, metavar="R",
-                       help="runs, the best one reported, for compile the median "
-                            "(default: scheduler and compile 5, others 3)")
+    bench.add_argument("--slices", type=_typed(SLICES), default=None, metavar="N",
+                       help=f"slices per run, {SLICES.describe()} (default: scheduler "
+                            "2000, sim 20000, genghis 2000)")
+    bench.add_argument("--repeat", type=_typed(REPEAT), default=None, metavar="R",
+                       help=f"runs, {REPEAT.describe()}, the best one reported, for "
+                            "compile the median (default: scheduler and compile 5, others 3)")
     bench.add_argument("--terrain", default="flat", metavar="NAME",
                        help="sim, genghis: the terrain (default flat)")
     bench.add_argument("--controller", metavar="FILE",
                        help="genghis, compile: the controller (default "
                             "controllers/genghis/genghis.pcbl)")
-    bench.add_argument("--rules", type=_count, default=None, metavar="N",
-                       help="compile: the rules of the generated learner (default 5000)")
+    bench.add_argument("--rules", type=_typed(RULES), default=None, metavar="N",
+                       help=f"compile: the rules of the generated learner, "
+                            f"{RULES.describe()} (default 5000)")
     bench.add_argument("--json", action="store_true")
 
-    learn_command.add_parser(sub, _count)
+    learn_command.add_parser(sub, _typed, SLICES)
     _add_experiment_parser(sub, with_experiments)
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
@@ -123,16 +143,19 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
     import dataclasses
 
     from pcbl import experiments
+    from sim2d import options
 
     for name, experiment in experiments.experiments().items():
         one = names.add_parser(name, help=experiment.summary, description=experiment.summary)
         docs = experiments.field_docs(experiment.parameters)
+        ranges = options.ranges(experiment.parameters)
         for field in dataclasses.fields(experiment.parameters):
-            kind = _yes_no if isinstance(field.default, bool) else type(field.default)
+            valid = ranges[field.name]
             one.add_argument(experiments.option_name(field.name), dest=f"param_{field.name}",
-                             type=kind, default=field.default,
+                             type=_typed(valid), default=field.default,
                              metavar=field.name.upper(),
-                             help=f"{docs.get(field.name, '')} (default {field.default})")
+                             help=f"{docs.get(field.name, '')} ({valid.describe()}, "
+                                  f"default {field.default})")
         one.add_argument("--json", action="store_true",
                          help="print the report as one JSON object on stdout")
         if experiment.plot is not None:
@@ -140,38 +163,36 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
         one.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must not be negative: {text}")
-    return value
-
-
-def _yes_no(text: str) -> bool:
-    """An experiment's bool parameter, for argparse (its ``type=bool`` would take
-    "false" for True)."""
-    try:
-        return bool_option(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+def _typed(valid: Range):
+    """An argparse ``type`` taking the values of ``valid`` (a bool takes true/false,
+    yes/no, on/off, 1/0: argparse's ``type=bool`` would take "false" for True);
+    argparse's message names the option: ``argument --gamma: must be a number in
+    0..1, got 'nan'``."""
+    def convert(text: str):
+        try:
+            return valid.convert(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return convert
 
 
 def parse_option(text: str) -> tuple[str, Any]:
-    """``key=value`` -> (key, value) with numbers and true/false converted."""
+    """``key=value`` -> (key, value) with numbers and true/false converted; the
+    simulator checks each value against its option's range (:mod:`sim2d.options`),
+    so a value that is no finite number, or not one Python converts (an int of
+    thousands of digits), stays text and is reported as given."""
     key, sep, raw = text.partition("=")
     if not sep or not key:
-        raise UsageError(f"--option needs KEY=VALUE, got {text!r}")
+        raise UsageError(f"--option needs KEY=VALUE, got {shown(text)}")
     lowered = raw.strip().lower()
     if lowered in ("true", "false"):
         return key, lowered == "true"
     for kind in (int, float):
         try:
-            return key, kind(raw)
-        except ValueError:
-            pass
+            value = kind(raw)
+        except ValueError:             # not a number, or too many digits for int()
+            continue
+        return key, value if kind is int or math.isfinite(value) else raw
     return key, raw
 
 
@@ -185,6 +206,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv                # global: accepted anywhere on the line
     argv = [a for a in argv if a != "--debug"]
+    stdout = sys.stdout
+    sys.stdout = StandardOutput(stdout)
+    try:
+        return _main(argv, debug)
+    finally:
+        if isinstance(sys.stdout, StandardOutput):   # else dropped (_drop_stdout)
+            sys.stdout = stdout
+
+
+def _main(argv: list[str], debug: bool) -> int:
     try:
         try:
             args = build_parser(with_experiments="experiment" in argv).parse_args(argv)
@@ -196,8 +227,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return OK
         if args.command is None:
             raise UsageError("missing command; try `pcbl --help`")
-        return _run(COMMANDS[args.command], args)
-    except UsageError as exc:
+        code = _run(COMMANDS[args.command], args)
+        sys.stdout.flush()                   # a full disk shows here, not at exit
+        return code
+    except (UsageError, OptionError) as exc:
         _debug_traceback(debug)
         print(f"pcbl: error: {exc}", file=sys.stderr)
         return USAGE
@@ -213,17 +246,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("pcbl: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:                  # `pcbl ... | head`: the reader has gone
-        try:
-            sys.stdout = open(os.devnull, "w")
-        except OSError:
-            pass
+        _drop_stdout()
         return OK
+    except StandardOutputError as exc:      # `pcbl ... > /dev/full`
+        _drop_stdout()
+        print(f"pcbl: error: cannot write the standard output: {exc}", file=sys.stderr)
+        return USAGE
     except Exception as exc:  # a bug in PCBL itself
-        if debug:
-            traceback.print_exc()
-        print(f"pcbl: internal error: {type(exc).__name__}: {exc} "
-              "(run with --debug for the traceback)", file=sys.stderr)
-        return INTERNAL
+        return _internal_error(exc, debug)
+
+
+def _internal_error(exc: Exception, debug: bool) -> int:
+    if debug:
+        traceback.print_exception(exc)
+    print(f"pcbl: internal error: {type(exc).__name__}: {exc} — this is a bug in PCBL, "
+          "please report it (run with --debug for the traceback)", file=sys.stderr)
+    return INTERNAL
+
+
+def _drop_stdout() -> None:
+    """Send what is left for the standard output nowhere, so that the interpreter's
+    flush at exit fails no more."""
+    try:
+        sys.stdout = open(os.devnull, "w")
+    except OSError:
+        pass
 
 
 def _debug_traceback(debug: bool) -> None:
@@ -267,18 +314,19 @@ def cmd_check(args) -> int:
             continue
         result = next(results)
         if result.part_of is not None:
-            print(f"{path}: checked as part of {result.part_of}")
+            print(f"{printable(path)}: checked as part of {printable(result.part_of)}")
             continue
         for d in result.fresh:
             print(d.render(result.sources), file=sys.stderr)
         if result.errors:
             repeated = sum(d.is_error for d in result.diagnostics) - sum(d.is_error for d in result.fresh)
-            print(f"{path}: {_count_of(result.errors, 'error', repeated)}", file=sys.stderr)
+            print(f"{printable(path)}: {_count_of(result.errors, 'error', repeated)}",
+                  file=sys.stderr)
             code = max(code, ERRORS)
             continue
         warnings = len(result.diagnostics)
         tail = f" ({_count_of(warnings, 'warning', warnings - len(result.fresh))})" if warnings else ""
-        print(f"{path}: ok{tail}")
+        print(f"{printable(path)}: ok{tail}")  # a newline in a name forges no line
     return code
 
 
@@ -341,23 +389,23 @@ def cmd_run(args) -> int:
             program = program.upto(args.upto)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-    sim = args.sim or program.robot_name or "none"
+    sim = _simulator(args.sim or program.robot_name or "none")
     if program.robot_name and sim != program.robot_name:
-        print(f"pcbl: warning: {path} is written for robot '{program.robot_name}' but runs "
+        print(f"pcbl: warning: {printable(path)} is written for robot '{program.robot_name}' but runs "
               f"on '{sim}'; the sensors and motors that robot lacks will fault", file=sys.stderr)
+    plotting = bool(args.plot or args.plot_position)
+    if plotting:
+        plots.require_matplotlib()
+        _recorded(args.slices, 1, "--plot")
+        for plot_path in filter(None, (args.plot, args.plot_position)):
+            writable(plot_path)
     out = sys.stderr if args.json else sys.stdout
     log = lambda line: print(line, file=out)  # noqa: E731
-    trace_file = _open_output(args.trace) if args.trace else None
+    robot = api.make_robot(program, sim, options)     # OptionError for a bad option
+    trace_file = OutputFile(args.trace) if args.trace else None
     try:
-        try:
-            robot = api.make_robot(program, sim, options)
-        except (ValueError, TypeError) as exc:   # unknown simulator or option
-            raise UsageError(str(exc)) from None
         session = api.Session(program, robot, seed=args.seed, strict=args.strict, log=log,
                               tracer=api.JsonlTracer(trace_file) if trace_file else None)
-        plotting = bool(args.plot or args.plot_position)
-        if plotting:
-            plots.require_matplotlib()
         result = _run_session(session, args.slices, record=plotting)
     finally:
         if trace_file:
@@ -375,6 +423,24 @@ def cmd_run(args) -> int:
     return ERRORS if failed else OK
 
 
+def _simulator(name: str) -> str:
+    """``name`` if it is a simulator (``pcbl sims``), else a usage error."""
+    from sim2d import registry
+
+    if name not in registry.names():
+        raise UsageError(f"unknown simulator {name!r}; simulators: " + ", ".join(registry.names()))
+    return name
+
+
+def _recorded(slices: int, runs: int, what: str) -> None:
+    """A usage error unless the ``slices`` of ``runs`` runs kept in memory (for
+    ``what``) are within MAX_RECORDED_SLICES."""
+    if slices * runs > MAX_RECORDED_SLICES:
+        runs_text = f" of {runs} runs" if runs > 1 else ""
+        raise UsageError(f"{what} keeps every slice in memory: {slices} slices{runs_text} are "
+                         f"more than the {MAX_RECORDED_SLICES} it allows")
+
+
 def _run_scenario(args, path: str, options: dict) -> int:
     """``pcbl run FILE --scenario NAME``: the scenario's runs and their check
     (:mod:`pcbl.genghis.scenarios`); ``--slices``, ``--seed``, ``--option`` and ``--upto``
@@ -389,21 +455,20 @@ def _run_scenario(args, path: str, options: dict) -> int:
         raise UsageError(f"{unsupported[0]} cannot be used with --scenario")
     try:
         scenario = scenarios.get(args.scenario)
-    except ValueError as exc:
+    except OptionError as exc:
         raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
     if args.sim is not None and args.sim != scenario.sim:
         raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, not {args.sim}")
     if args.plot:
         plots.require_matplotlib()
+        writable(args.plot)
+    seeds = scenario.seeds if args.seed is None else (args.seed,)
+    _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
     program = api.load(path)
     _print_warnings(program)
-    try:
-        report = scenarios.run(program, scenario, slices=args.slices, options=options,
-                               seeds=None if args.seed is None else (args.seed,),
-                               upto=args.upto, strict=args.strict,
-                               log=lambda line: print(line, file=sys.stderr))
-    except (ValueError, TypeError) as exc:       # an unknown layer, option or input
-        raise UsageError(str(exc)) from None
+    report = scenarios.run(program, scenario, slices=args.slices, options=options,
+                           seeds=seeds, upto=args.upto, strict=args.strict,
+                           log=lambda line: print(line, file=sys.stderr))
     for run in report.runs:
         for fault in run.session.faults:
             print(run.session.render_fault(fault), file=sys.stderr)
@@ -432,28 +497,18 @@ def cmd_learn(args) -> int:
     program = api.load(path)
     _print_warnings(program)
     out = sys.stderr if args.json else sys.stdout
-    sim = args.sim or program.robot_name or "none"
+    sim = _simulator(args.sim or program.robot_name or "none")
     options = dict(parse_option(o) for o in args.option)
-    try:
-        session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
-                                               args.out, lambda line: print(line, file=out))
-    except (ValueError, TypeError) as exc:   # no learner, unknown simulator, unwritable out
-        raise UsageError(str(exc)) from None
+    session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
+                                           args.out, lambda line: print(line, file=out))
     for fault in session.faults:
         print(session.render_fault(fault), file=sys.stderr)
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:
         rules = ", ".join(f"{n}: {v['rules']} rules" for n, v in summary["learners"].items())
-        print(f"learned for {summary['slices']} slices ({rules}); wrote {args.out}")
+        print(f"learned for {summary['slices']} slices ({rules}); wrote {printable(args.out)}")
     return ERRORS if session.faults else OK
-
-
-def _open_output(path: str):
-    try:
-        return open(path, "w", encoding="utf-8")
-    except OSError as exc:
-        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
 
 
 def _run_session(session, slices: int, record: bool = False) -> dict:
@@ -504,7 +559,10 @@ def _summary(session, sim: str, args, result: dict) -> dict:
 
 def cmd_bench(args) -> int:
     from pcbl.experiments import benchmarks as bench
+    from sim2d.terrain import TERRAINS
 
+    if args.terrain not in TERRAINS:
+        raise UsageError(f"--terrain must be one of {', '.join(TERRAINS)}, got {shown(args.terrain)}")
     if args.what == "scheduler":
         report = bench.scheduler(slices=_given(args.slices, 2000), repeat=_given(args.repeat, 5))
         text = bench.format_report
@@ -533,10 +591,7 @@ def _given(value: int | None, default: int) -> int:
 
 
 def _bench_genghis(measure, args, **options) -> dict:
-    try:
-        return measure(repeat=_given(args.repeat, 3), terrain=args.terrain, **options)
-    except ValueError as exc:                      # unknown terrain
-        raise UsageError(str(exc)) from None
+    return measure(repeat=_given(args.repeat, 3), terrain=args.terrain, **options)
 
 
 def cmd_experiment(args) -> int:
@@ -556,11 +611,9 @@ def cmd_experiment(args) -> int:
     plot_path = getattr(args, "plot", None)
     if plot_path:
         plots.require_matplotlib()
+        writable(plot_path)
     parameters = experiment.parameters(**values)
-    try:
-        experiment.check(parameters)
-    except ValueError as exc:                      # a parameter out of range
-        raise UsageError(str(exc)) from None
+    experiment.check(parameters)                   # OptionError: parameters that do not fit
     try:
         report = experiment.run(parameters, progress=None if args.quiet else _progress_line())
     finally:

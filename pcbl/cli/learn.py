@@ -4,20 +4,27 @@ controller as PCBL (:mod:`pcbl.learning.export`): the learner's file with the le
 rules, marked ``frozen``, so that ``pcbl run LEARNED.pcbl`` follows the learned policy
 (the same Action Evaluation, guesses included; :mod:`pcbl.runtime.arbiter`).
 
-:func:`learn` raises ValueError for a mistake in how it was called; ``pcbl.cli``
-turns that into a usage error."""
+:func:`learn` raises :class:`~pcbl.cli.usage.UsageError` for a mistake in how it was
+called, before it learns; a learned program that would not fit a PCBL file is one too
+(a smaller ``mu`` keeps fewer rules)."""
 from __future__ import annotations
 
 import time
 
+from pcbl.cli.output import writable, write_text
+from pcbl.cli.usage import UsageError
 from pcbl.core.limits import MAX_SOURCE_BYTES
+from pcbl.core.source import PCBLError
+from sim2d.options import SEED, Range
 
 FINAL_SLICES = 500
 """The summary's ``final`` figures are those of the last this-many slices of learning:
 how the learner walked at the end, to compare with a frozen run of that length."""
 
 
-def add_parser(sub, count) -> None:
+def add_parser(sub, typed, slices: Range) -> None:
+    """``pcbl learn``'s options; ``typed(range)`` is the argparse type of a range, the
+    ``slices`` one of ``--slices``."""
     learn = sub.add_parser("learn", help="run a program with its learners learning and "
                            "write the learned rules as a frozen .pcbl")
     learn.add_argument("file", metavar="FILE")
@@ -25,9 +32,10 @@ def add_parser(sub, count) -> None:
                        help="where to write the learned program")
     learn.add_argument("--sim", metavar="NAME",
                        help="simulator (default: the program's `robot`, else none)")
-    learn.add_argument("--slices", type=count, default=1000, metavar="N",
-                       help="slices to learn for (default 1000)")
-    learn.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    learn.add_argument("--slices", type=typed(slices), default=1000, metavar="N",
+                       help=f"slices to learn for, {slices.describe()} (default 1000)")
+    learn.add_argument("--seed", type=typed(SEED), default=0, metavar="S",
+                       help=f"seed, {SEED.describe()} (default 0)")
     learn.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
                        help="simulator option (repeatable)")
     learn.add_argument("--json", action="store_true",
@@ -40,10 +48,11 @@ def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: st
 
     specs = program.linked.learners
     if not specs:
-        raise ValueError(f"{program.path} has no learner block to learn with")
+        raise UsageError(f"{program.path} has no learner block to learn with")
     frozen = [s.name for s in specs if s.frozen]
     if frozen:
-        raise ValueError(f"learner {', '.join(frozen)} is frozen; remove `frozen` to learn again")
+        raise UsageError(f"learner {', '.join(frozen)} is frozen; remove `frozen` to learn again")
+    writable(out_path)
     robot = api.make_robot(program, sim, options)
     session = api.Session(program, robot, seed=seed, log=log)
     start = time.perf_counter()
@@ -56,15 +65,15 @@ def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: st
     size = len(text.encode("utf-8"))
     if size > MAX_SOURCE_BYTES:
         rules = sum(arb.learner.table.size for arb in session.learners.values())
-        raise ValueError(f"the learned program would be {size} bytes ({rules} rules), over the "
+        raise UsageError(f"the learned program would be {size} bytes ({rules} rules), over the "
                          f"{MAX_SOURCE_BYTES}-byte limit of a PCBL file; a smaller `mu` keeps "
                          "fewer rules")
+    write_text(out_path, text)
     try:
-        with open(out_path, "w", encoding="utf-8") as f:
-            f.write(text)
-    except OSError as exc:
-        raise ValueError(f"cannot write {out_path!r}: {exc.strerror or exc}") from None
-    api.load(out_path)                        # the written program must check (else a bug)
+        api.load(out_path)
+    except PCBLError as exc:                  # what PCBL wrote must check
+        raise RuntimeError(f"the learned program {out_path} does not check:\n"
+                           f"{exc.render()}") from exc
     learners = {name: {"rules": arb.learner.table.size, "decisions": arb.decided,
                        "rules_created": arb.learner.rules_created,
                        "rules_removed": arb.learner.rules_removed}

@@ -3,6 +3,7 @@
 missing slice, sensor or writable file is a :class:`~pcbl.cli.usage.UsageError`."""
 from __future__ import annotations
 
+from pcbl.cli.output import cannot_write
 from pcbl.cli.usage import UsageError
 from pcbl.core.figures import new_figure, save_png
 
@@ -88,4 +89,4 @@ def save(draw, data, path: str, **options) -> None:
     try:
         draw(data, path, **options)
     except OSError as exc:
-        raise UsageError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+        raise cannot_write(path, exc) from None

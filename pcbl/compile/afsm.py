@@ -326,28 +326,39 @@ class _MachineBuilder:
         self.states[number] = replace(self.states[number], code=code)
 
     def block(self, stmts: tuple, k: Code) -> Code:
-        """Code that runs ``stmts`` and then continues with code ``k``."""
-        out = []
+        """Code that runs ``stmts`` and then continues with code ``k``.  A wait ends
+        the segment under way and starts the next one in a loop, not a recursion: a
+        rule may hold a thousand waits (an ``if`` that waits recurses, for the code
+        after it; the checker bounds how many: limits.MAX_RULE_DEPTH)."""
+        code: Code | None = None          # the first segment, returned
+        state = None                      # the state whose segment is under way
+        out: list = []
+
+        def end(segment: Code) -> None:
+            nonlocal code
+            if state is None:
+                code = segment
+            else:
+                self.fill(state, segment)
+
         for i, s in enumerate(stmts):
             if not contains_wait(s):
                 out.append(s)
-                continue
-            rest = stmts[i + 1:]
-            if isinstance(s, ast.Wait):
-                target = self.new_state("delay", None, s.span)
-                self.fill(target, self.block(rest, k))
-                return tuple(out) + (Goto(target, s.slices, s.span),)
-            if isinstance(s, ast.WaitUntil):
-                target = self.new_state("until", s.cond, s.span)
-                self.fill(target, self.block(rest, k))
-                return tuple(out) + (Goto(target, None, s.span),)
-            if isinstance(s, ast.If):
-                after = self.block(rest, k)
+            elif isinstance(s, (ast.Wait, ast.WaitUntil)):
+                wait = isinstance(s, ast.Wait)
+                target = self.new_state("delay" if wait else "until",
+                                        None if wait else s.cond, s.span)
+                end(tuple(out) + (Goto(target, s.slices if wait else None, s.span),))
+                state, out = target, []
+            elif isinstance(s, ast.If):
+                after = self.block(stmts[i + 1:], k)
                 arms = tuple((c, self.block(b, after)) for c, b in s.branches)
-                return tuple(out) + (Branch(arms, self.block(s.otherwise or (), after), s.span),)
-            # The checker rejects a wait inside a `for` (a loop runs within one slice).
-            raise PCBLError([error(s.span, "`wait` is not allowed inside a `for` loop")])
-        return tuple(out) + k
+                end(tuple(out) + (Branch(arms, self.block(s.otherwise or (), after), s.span),))
+                return code
+            else:  # the checker rejects a wait inside a `for` (a loop runs within one slice)
+                raise PCBLError([error(s.span, "`wait` is not allowed inside a `for` loop")])
+        end(tuple(out) + k)
+        return code
 
 
 def _lower_rule(index: int, rule, res: _Resolver) -> Machine:

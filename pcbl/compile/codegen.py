@@ -22,6 +22,13 @@ through ``_each``, which charges its work to ``W``, the budget (limits.MAX_LOOP_
 of the comprehensions an instance runs in one slice: a list made afresh by each ``run``
 that has comprehensions, and passed on to the defs that have some.
 
+Python's operators are PCBL's only for some operand types (``l[-1]``, ``3 and 4``,
+``"%d" % x``, ``True + 1`` are not PCBL): where the static type of an operand
+(:class:`_Types`) is known the checker has checked it and the plain operator is emitted;
+where it is ``any`` a helper (``_add``, ``_truth``, ``_at``...) applies the checker's rule
+at run time and faults otherwise.  Slots keep values of their types (``stored``), so
+the typed paths (float arithmetic, bool conditions) need no check.
+
 Each generated line is one PCBL statement (or condition); :attr:`CompiledProgram.spans`
 maps line numbers back to ``.pcbl`` spans, so the runtime locates a fault from the
 traceback's line number at no cost while nothing fails.
@@ -30,21 +37,25 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
+import re
 from itertools import chain
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from pcbl.compile import afsm
 from pcbl.compile.afsm import AfsmInstance, AfsmProgram, Branch, Const, Goto, Local, Machine
-from pcbl.core.limits import (MAX_INT_BITS, MAX_LOOP_WORK, MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS,
-                              MAX_VALUE_LENGTH)
+from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform
+from pcbl.core.limits import MAX_LOOP_WORK, MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS, MAX_VALUE_LENGTH
 from pcbl.core.source import PCBLError, Span, error
-from pcbl.core.values import BadIndex, ValueTooLarge, Vec, is_finite, type_name
+from pcbl.core.values import (INT_MAX, INT_MIN, OVERFLOW, BadIndex, ValueTooLarge, Vec,
+                              bounded_int, format_value, is_finite, power, type_name)
 from pcbl.lang import ast
 from pcbl.lang.behaviors import comprehension_work, def_call_costs, sub_nodes
 from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.lang.model import MotorEnd
-from pcbl.lang.typecheck import NO_KEY, part_type
+from pcbl.lang.typecheck import (NO_KEY, binary_type, element_type, part_type, unary_type,
+                                 value_type)
 from pcbl.lang.visitor import Visitor
 from sim2d.robot import signal_key
 
@@ -53,8 +64,6 @@ _FIELDS = {"x": 0, "y": 1, "z": 2}
 
 def type_default(type_name: str):
     """The value of an input or register of this type that has no declared default."""
-    from pcbl.core.builtins import Transform
-
     return {"bool": False, "int": 0, "float": 0.0, "vec2": Vec(0.0, 0.0),
             "vec3": Vec(0.0, 0.0, 0.0), "str": "", "list": (), "map": {},
             "set": frozenset(), "transform": Transform.identity()}.get(type_name)
@@ -134,6 +143,11 @@ class _Emitter:
         if v is None or isinstance(v, (bool, int, str)) or \
                 (isinstance(v, float) and math.isfinite(v)):
             return repr(v)
+        return self.entry(v)
+
+    def entry(self, v) -> str:
+        """A table entry for ``v`` (a message naming a user's port is one, so that no
+        user name appears in the code, even quoted)."""
         key = (type(v).__name__, repr(v))
         if key not in self._values:
             name = f"_k{len(self._values)}"
@@ -142,14 +156,118 @@ class _Emitter:
         return self._values[key]
 
 
+class _Types(Visitor):
+    """The static type of an expression of one instance (or def), as far as the
+    generated code can trust it: a type the value has at run time, or ``any``.  The
+    checker's types, and those of the values slots hold: a register, a shared register
+    or a send of a typed output gets a value of its type (``stored`` converts an int to
+    a float and checks an ``any``), an input gets one from its sources (a float input
+    fed by an int output may hold an int, so it is ``any`` here).  The generated code
+    checks at run time only what is ``any`` here."""
+
+    def __init__(self, gen: "_InstanceGen"):
+        self.gen = gen
+        self.bound: dict[str, str] = {}
+        """Python name of a let, for or comprehension variable -> its type."""
+        self._memo: dict[int, tuple[Any, str]] = {}
+
+    def of(self, e) -> str:
+        known = self._memo.get(id(e))
+        if known is None:
+            known = self._memo[id(e)] = (e, self.visit(e))    # e kept: its id stays unique
+        return known[1]
+
+    def bind(self, name: str, t: str) -> None:
+        self.bound[name] = t
+
+    def _Const(self, e) -> str:
+        return value_type(e.value)
+
+    _Literal = _Const
+
+    def _Local(self, e) -> str:
+        return self.bound.get(self.gen.locals.get(e.id, ""), "any")
+
+    def _Name(self, e) -> str:
+        return self.gen.slot_types.get(e.id, "any")
+
+    def _SliceNow(self, e) -> str:
+        return "int"
+
+    def _SensorRef(self, e) -> str:
+        robot = self.gen.g.program.linked.robot
+        signal = robot.find("sensor", e.name, e.field) if robot is not None else None
+        return signal.type if signal is not None else "any"
+
+    def _Unary(self, e) -> str:
+        t, problem = unary_type(e.op, self.of(e.operand))
+        return "any" if problem else t
+
+    def _Binary(self, e) -> str:
+        t, problem = binary_type(e.op, self.of(e.left), self.of(e.right))
+        return "any" if problem else t
+
+    def _Conditional(self, e) -> str:
+        then, otherwise = self.of(e.then), self.of(e.otherwise)
+        return then if then == otherwise else "any"      # int and float: either
+
+    def _Call(self, e) -> str:
+        builtin = BUILTINS.get(e.func)
+        if builtin is None or e.func in self.gen.g.program.functions \
+                or e.func in self.gen.g.natives:
+            return "any"
+        try:
+            return builtin.result_type([self.of(a) for a in e.args])
+        except ArgTypeError:
+            return "any"
+
+    def _Predicate(self, e) -> str:
+        return "bool"
+
+    def _Index(self, e) -> str:
+        obj = self.of(e.obj)
+        return "float" if obj in _VECTORS else "str" if obj == "str" else "any"
+
+    def _Field(self, e) -> str:
+        return "float" if self.of(e.obj) in _VECTORS and e.name in _FIELDS else "any"
+
+    def _ListLit(self, e) -> str:
+        return "list"
+
+    _RangeLit = _Comprehension = _ListLit
+
+    def _SetLit(self, e) -> str:
+        return "set"
+
+    def _MapLit(self, e) -> str:
+        return "map"
+
+
+def _element_type(collection, items, known: dict) -> str:
+    """The type of the elements a `for` or comprehension variable takes (``known``:
+    the types found so far, by the id of the collection, which the caller keeps alive:
+    two hundred loops over one 100,000-element constant look at it once)."""
+    if isinstance(collection, ast.RangeLit):
+        return "int"
+    if items is None:
+        return "any"
+    if id(items) not in known:
+        known[id(items)] = (items, element_type(afsm.iteration_items(items)))
+    return known[id(items)][1]
+
+
 class _InstanceGen(Visitor):
     """Generates ``_init_<i>`` and ``_make_<i>`` of one instance."""
 
     def __init__(self, gen: "_Generator", inst: AfsmInstance, layout: Layout):
         self.g, self.em, self.inst, self.lay = gen, gen.em, inst, layout
         self.port_types = {p.name: p.type for p in (*inst.outputs, *inst.registers)}
+        self.slot_types = {**gen.shared_slot_types, **{p.name: p.type for p in inst.registers},
+                           **{p.name: gen.input_type(inst.name, p) for p in inst.inputs}}
+        """The type a register, input or shared register always holds (_Types)."""
         self.locals: dict[str, str] = {}
         self.local_slots: dict[int, dict[str, str]] = {}
+        self.types = _Types(self)
 
     # -- expressions -------------------------------------------------------
     def expr(self, e) -> str:
@@ -182,21 +300,54 @@ class _InstanceGen(Visitor):
             return f"sensors[{key!r}]"
         return f"sensors[_skey({e.name!r}, {self.expr(e.index)}, {e.field!r})]"
 
+    def truth(self, e, where: str) -> str:
+        """Code for a condition: a value that is not a bool is a fault (Python would
+        take ``3`` or ``[]`` as true or false), checked only where ``e`` is not a bool
+        by its static type."""
+        code = self.expr(e)
+        if self.types.of(e) == "bool":
+            return code
+        if _SIMPLE.fullmatch(code):      # read twice: cheaper than a call where it is a bool
+            return f"({code} is True or {code} is not False and _truth({code}, {where!r}))"
+        return f"_truth({code}, {where!r})"
+
     def _Unary(self, e: ast.Unary) -> str:
-        return f"(not {self.expr(e.operand)})" if e.op == "not" else f"(-{self.expr(e.operand)})"
+        if e.op == "not":
+            return f"(not {self.truth(e.operand, '`not`')})"
+        if self.types.of(e.operand) in _NUMERIC:
+            return f"(-{self.expr(e.operand)})"
+        return f"_neg({self.expr(e.operand)})"
 
     def _Binary(self, e: ast.Binary) -> str:
+        op = e.op
+        if op in ("and", "or"):
+            return f"({self.truth(e.left, f'`{op}`')} {op} {self.truth(e.right, f'`{op}`')})"
         left, right = self.expr(e.left), self.expr(e.right)
-        # Integer `*` and `**` can grow without bound (limits.MAX_INT_BITS); a float
-        # literal on either side (gains, the common case) cannot make an int.
-        if e.op == "**":
+        lt, rt = self.types.of(e.left), self.types.of(e.right)
+        # Operands of known types were checked by the checker, and Python's operator is
+        # PCBL's, but for the results that can grow (limits.MAX_INT_BITS,
+        # MAX_VALUE_LENGTH) and `**` (a negative float to a fractional power); operands of
+        # type `any` go through the helper that checks PCBL's rule (typecheck.binary_type).
+        if op in ("==", "!="):
+            return f"({left} {op} {right})"
+        if op == "**":
             return f"_pow({left}, {right})"
-        if e.op == "*" and not (_is_float_literal(e.left) or _is_float_literal(e.right)):
-            return f"_mul({left}, {right})"
-        return f"({left} {e.op} {right})"
+        if "any" in (lt, rt):
+            helper = f"{_CHECKED[op]}({left}, {right})"
+            if op != "in" and _SIMPLE.fullmatch(left) and _SIMPLE.fullmatch(right):
+                # two floats, the common case in defs, without the call
+                return (f"(({left} {op} {right}) if {left}.__class__ is float is "
+                        f"{right}.__class__ else {helper})")
+            return helper
+        if op == "in" and rt == "str" and lt != "str":
+            return f"_in({left}, {right})"
+        if op == "*" and lt == rt == "int" or op == "+" and lt in ("str", "list"):
+            return f"{_CHECKED[op]}({left}, {right})"
+        return f"({left} {op} {right})"
 
     def _Conditional(self, e: ast.Conditional) -> str:
-        return f"({self.expr(e.then)} if {self.expr(e.cond)} else {self.expr(e.otherwise)})"
+        return (f"({self.expr(e.then)} if {self.truth(e.cond, 'a conditional')} "
+                f"else {self.expr(e.otherwise)})")
 
     def _Call(self, e: ast.Call) -> str:
         args = [self.expr(a) for a in e.args]
@@ -217,10 +368,17 @@ class _InstanceGen(Visitor):
         return f"(t < S[{self.lay.monostables[e.target]}])"
 
     def _Index(self, e: ast.Index) -> str:
-        return f"{self.expr(e.obj)}[{self.expr(e.index)}]"
+        """``obj[i]``: Python's own indexing only where it is PCBL's: a map's key, or a
+        constant position from 0 (``l[-1]`` would count from the end, ``l[true]`` be
+        ``l[1]``; Python faults what cannot be indexed)."""
+        obj, key = self.expr(e.obj), self.expr(e.index)
+        if self.types.of(e.obj) == "map" or isinstance(e.index, (Const, ast.Literal)) \
+                and e.index.value.__class__ is int and e.index.value >= 0:
+            return f"{obj}[{key}]"
+        return f"_at({obj}, {key})"
 
     def _Field(self, e: ast.Field) -> str:
-        if e.name in _FIELDS:
+        if e.name in _FIELDS and self.types.of(e.obj) in _VECTORS:
             return f"{self.expr(e.obj)}[{_FIELDS[e.name]}]"
         return f"_field({self.expr(e.obj)}, {e.name!r})"
 
@@ -234,7 +392,7 @@ class _InstanceGen(Visitor):
         return "{" + ", ".join(f"{self.expr(k)}: {self.expr(v)}" for k, v in e.items) + "}"
 
     def _RangeLit(self, e: ast.RangeLit) -> str:
-        return f"tuple(range({self.expr(e.lo)}, {self.expr(e.hi)} + 1))"
+        return f"_range({self.expr(e.lo)}, {self.expr(e.hi)})"
 
     def _Comprehension(self, e: ast.Comprehension) -> str:
         """A Python list comprehension, made a tuple (lists are tuples).  Its variable is
@@ -254,9 +412,11 @@ class _InstanceGen(Visitor):
         self.g.comprehensions += 1
         outer = self.locals.get(e.var)
         self.locals[e.var] = var
+        self.types.bind(var, _element_type(e.collection, items, self.g.element_types))
         try:
             element = self.expr(e.element)
-            cond = "" if e.cond is None else f" if {self.expr(e.cond)}"
+            cond = "" if e.cond is None else \
+                f" if {self.truth(e.cond, 'the condition of a comprehension')}"
         finally:
             if outer is None:
                 del self.locals[e.var]
@@ -278,32 +438,36 @@ class _InstanceGen(Visitor):
 
     def _Send(self, s: ast.Send, ind: int, m: Machine) -> None:
         k = self.lay.outputs[s.port]
-        value = self.stored(s.value, self.port_types[s.port])
+        t = self.port_types[s.port]
+        value = self.stored(s.value, t, f"output `{s.port}`")
+        targets = self.g.typed_targets.get(k, ())
+        if t == "any" and targets and self.types.of(s.value) == "any":
+            value = f"_sent({value}, {self.em.entry(targets)})"
         if k in self.g.motor_outputs:
-            value = f"_fin({value})"
+            value = f"_fin({value}, {self.g.motor_outputs[k]!r})"
         self.em.line(ind, f"OV[{k}] = {value}; snd({k})", s.span)
 
     def _Assign(self, s: ast.Assign, ind: int, m: Machine) -> None:
         if s.name in self.lay.registers:
             slot, t = f"S[{self.lay.registers[s.name]}]", self.port_types[s.name]
             initial = self.g.initial[self.inst.name].get(s.name)
-            value = self.update(slot, s, t, initial) if s.path else self.stored(s.value, t)
+            value = self.update(slot, s, t, initial) if s.path else \
+                self.stored(s.value, t, f"register `{s.name}`")
             self.em.line(ind, f"{slot} = {value}", s.span)
         else:
             k = self.g.shared[s.name]
             t = self.g.shared_types.get(s.name, "any")
             initial = self.g.program.linked.shared.get(s.name)
-            value = self.update(f"SH[{k}]", s, t, initial) if s.path else self.stored(s.value, t)
+            value = self.update(f"SH[{k}]", s, t, initial) if s.path else \
+                self.stored(s.value, t, f"shared register `{s.name}`")
             self.em.line(ind, f"SHN[{k}] = {value}; shw({k})", s.span)
 
     def update(self, whole: str, s: ast.Assign, t: str, initial) -> str:
         """``r[i].x = v``: the new value of ``r`` (``_upd``), with the part's type as
         the checker found it (typecheck.part_type): an int into a float part becomes
-        a float, as an int initial value of a float register does."""
+        a float (``stored``), as an int initial value of a float register does."""
         kinds, keys, samples = "", [], (initial,)
-        whole_type = t
         for step in s.path:
-            whole_type = t
             if isinstance(step, str):
                 kinds, key = kinds + "f", str(_FIELDS[step])
             else:
@@ -314,20 +478,19 @@ class _InstanceGen(Visitor):
             else:     # the same key as the checker's: a literal or a named constant
                 known = isinstance(step, ast.Literal) or isinstance(step, Const) and step.name
                 t, samples, _, _ = part_type(t, samples, None, step.value if known else NO_KEY)
-        value = self.stored(s.value, t)
-        if t == "float" and whole_type not in ("vec2", "vec3") and not _is_float_literal(s.value):
-            number = s.value.value if isinstance(s.value, (Const, ast.Literal)) else None
-            value = (self.em.value(float(number)) if number.__class__ is int
-                     else f"_flt({value})")
+        value = self.stored(s.value, t, f"a part of `{s.name}`")
         return f"_upd({whole}, {kinds!r}, ({''.join(k + ', ' for k in keys)}), {value})"
 
     def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
-        self.em.line(ind, f"{self.target(s.name)} = {self.stored(s.value, 'any')}", s.span)
+        name = self.target(s.name)
+        self.types.bind(name, self.types.of(s.value))
+        self.em.line(ind, f"{name} = {self.stored(s.value, 'any', '')}", s.span)
 
     def _If(self, s: ast.If | Branch, ind: int, m: Machine) -> None:
         arms = s.branches if isinstance(s, ast.If) else s.arms
         for i, (c, body) in enumerate(arms):
-            self.em.line(ind, f"{'if' if i == 0 else 'elif'} {self.expr(c)}:", c.span)
+            self.em.line(ind, f"{'if' if i == 0 else 'elif'} "
+                              f"{self.truth(c, 'the condition of `if`')}:", c.span)
             self.block(body, ind + 1, m)
         if s.otherwise:
             self.em.line(ind, "else:")
@@ -336,9 +499,16 @@ class _InstanceGen(Visitor):
     _Branch = _If
 
     def _For(self, s: ast.For, ind: int, m: Machine) -> None:
+        """A `for` charges its work to the slice's budget ``W``, shared with the
+        comprehensions (``_each``): the checker bounds each loop over a constant
+        collection, this bounds them all together, and the loops over run-time values."""
         items = afsm.const_collection(s.collection)
-        coll = self.em.value(items) if items is not None else f"_items({self.expr(s.collection)})"
-        self.em.line(ind, f"for {self.target(s.var)} in {coll}:", s.span)
+        coll = self.em.value(items) if items is not None else self.expr(s.collection)
+        work = _pass_work(s.body, self.g.def_costs)
+        self.types.bind(self.target(s.var),
+                        _element_type(s.collection, items, self.g.element_types))
+        self.em.line(ind, f"for {self.target(s.var)} in _each(W, {coll}, {work}, '`for`'):",
+                     s.span)
         self.block(s.body, ind + 1, m)
 
     def _StartTimer(self, s: ast.StartTimer, ind: int, m: Machine) -> None:
@@ -363,11 +533,29 @@ class _InstanceGen(Visitor):
     def _Goto(self, s: Goto, ind: int, m: Machine) -> None:
         self.goto(s, ind, m)
 
-    def stored(self, value, type_: str) -> str:
-        """Code for a value about to be kept (register, send, shared write, let): sized
-        by limits.MAX_INT_BITS / MAX_VALUE_LENGTH unless its type cannot grow."""
-        code = self.expr(value)
-        return code if type_ in _FIXED_SIZE_TYPES else f"_sized({code})"
+    def stored(self, value, type_: str, what: str) -> str:
+        """Code for a value about to be kept (register, send, shared write, let) in a
+        slot of type ``type_`` (``what`` names it): a value of type ``any`` in a typed
+        slot is checked (and sized), an int in a float slot becomes a float, so a
+        slot holds what its type says (_Types); an int is within limits.MAX_INT_BITS
+        (``+`` and ``-`` do not check, the store does, inline), a string or collection
+        within MAX_VALUE_LENGTH and the other value limits (``_sized``)."""
+        code, t = self.expr(value), self.types.of(value)
+        if type_ != "any" and t == "any":
+            return f"_typed({code}, {type_!r}, {self.em.entry(what)})"
+        if type_ == "float" and t == "int":
+            if isinstance(value, (Const, ast.Literal)) and INT_MIN <= value.value <= INT_MAX:
+                return self.em.value(float(value.value))
+            return f"_flt({code})"
+        if t == "int":
+            if isinstance(value, (Const, ast.Literal)) and INT_MIN <= value.value <= INT_MAX \
+                    or isinstance(value, (ast.Name, ast.SliceNow)):     # kept checked
+                return code
+            return f"(_v if {INT_MIN} <= (_v := {code}) <= {INT_MAX} else _overflow(_v))"
+        if t in _FIXED_SIZE_TYPES or isinstance(value, (ast.ListLit, ast.SetLit)) and all(
+                self.types.of(item) in _FIXED_SIZE_TYPES for item in value.items):
+            return code           # a literal of numbers, bools, vectors: nothing to grow
+        return f"_sized({code})"
 
     def block(self, stmts, ind: int, m: Machine) -> None:
         # A body may generate nothing (empty, or only a transition of a machine that
@@ -393,7 +581,7 @@ class _InstanceGen(Visitor):
     def guard(self, m: Machine) -> str:
         head = m.states[0]
         if head.kind == "test":
-            return self.expr(head.guard)
+            return self.truth(head.guard, "the condition of `whenever`")
         if head.kind == "start":
             return "t == 0"
         return f"t % {self.expr(head.guard)} == 0"
@@ -401,6 +589,7 @@ class _InstanceGen(Visitor):
     def machine(self, m: Machine) -> None:
         em = self.em
         self.locals = dict(self.local_slots.get(m.index, {}))
+        self.types = _Types(self)          # the locals of this machine
         pc, deadline = self.lay.machines[m.index]
         for name in m.locals:
             if name not in self.locals:
@@ -422,7 +611,8 @@ class _InstanceGen(Visitor):
             if st.kind == "delay":
                 em.line(3, f"if t >= S[{deadline}]:")
             else:
-                em.line(3, f"if {self.expr(st.guard)}:", st.guard.span, "(wait until)")
+                em.line(3, f"if {self.truth(st.guard, 'the condition of `wait until`')}:",
+                        st.guard.span, "(wait until)")
             self.block(st.code, 4, m)
 
     def allocate(self) -> None:
@@ -454,16 +644,23 @@ class _InstanceGen(Visitor):
         if self.g.needs_budget(p.init for p in (*self.inst.registers, *self.inst.inputs)):
             em.line(1, f"W = [{MAX_LOOP_WORK}]  # work left to the comprehensions")
         for p in self.inst.registers:
-            value = self.expr(p.init) if p.init is not None else em.value(type_default(p.type))
-            em.line(1, f"S[{lay.registers[p.name]}] = {value}", p.span)
+            em.line(1, f"S[{lay.registers[p.name]}] = {self.initial(p)}", p.span)
         for p in self.inst.inputs:
-            value = self.expr(p.init) if p.init is not None else em.value(type_default(p.type))
-            em.line(1, f"S[{lay.inputs[p.name][0]}] = {value}", p.span)
+            em.line(1, f"S[{lay.inputs[p.name][0]}] = {self.initial(p)}", p.span)
         for pc, _ in lay.machines:
             if pc >= 0:
                 em.line(1, f"S[{pc}] = 0")
         em.line(1, "return S")
         em.line(0, "")
+
+    def initial(self, p) -> str:
+        """The initial value of a register or input: a float slot starts with a float
+        (``= 1`` is ``1.0``), as it keeps one (``stored``)."""
+        if p.init is None:
+            return self.em.value(type_default(p.type))
+        if p.type == "float" and self.types.of(p.init) == "int":
+            return self.stored(p.init, "float", "")
+        return self.expr(p.init)
 
     def make(self, i: int) -> None:
         """``_make_<i>(...)``: binds the buffers and returns ``run(t, sensors)``."""
@@ -487,9 +684,19 @@ class _Generator:
         linked = program.linked
         self.shared = {name: i for i, name in enumerate(linked.shared)}
         self.shared_types = linked.shared_types
+        self.shared_slot_types = {n: "any" if t == "float" and linked.shared.get(n).__class__
+                                  is not float else t for n, t in linked.shared_types.items()}
+        """The type a shared register always holds (_Types): a float one that starts
+        with an int may hold one."""
         self.natives = linked.natives
         self.learners = {spec.name for spec in linked.learners}
-        self.motor_outputs: set[int] = set()
+        self.motor_outputs: dict[int, tuple[str, ...]] = {}
+        """Output number -> the types of the motors it drives (checked at the send)."""
+        self.typed_targets: dict[int, tuple[tuple[str, str], ...]] = {}
+        """Output number -> (type, name) of the typed inputs it feeds (an `any` output
+        is checked against them at the send)."""
+        self.input_sources: dict[tuple[str, str], set[str]] = {}
+        """(instance, input) -> the types of the outputs that feed it."""
         self.outputs: list[tuple[str, str]] = []
         self.sensing = sensing_defs(program.functions)
         """Defs that read sensors (directly or through other defs): they take the
@@ -501,10 +708,23 @@ class _Generator:
         self.comprehensions = 0
         """Comprehensions generated so far (their variables are numbered)."""
         self.initial = {inst.name: inst.initial for inst in linked.instances}
+        self.element_types: dict[int, tuple[Any, str]] = {}
+        """id of a constant collection -> (it, the type of its elements) (_element_type)."""
+
+    def motor_type(self, key: str) -> str:
+        """The type of the motor with :func:`sim2d.robot.signal_key` ``key``."""
+        robot = self.program.linked.robot
+        name, fld = re.fullmatch(r"([^\[.]+)(?:\[.*\])?(?:\.([^.\]]+))?", key).groups()
+        signal = robot.find("motor", name, fld) if robot is not None else None
+        return signal.type if signal is not None else "any"
+
+    def input_type(self, instance: str, port) -> str:
+        """The type an input always holds (_Types): its own, but ``any`` for a float
+        input that an output of another type feeds (it may hold an int)."""
+        sources = self.input_sources.get((instance, port.name), set())
+        return "any" if port.type == "float" and sources - {"float"} else port.type
 
     def function(self, name: str, span: Span) -> str:
-        from pcbl.core.builtins import BUILTINS
-
         if name in self.program.functions:
             return f"_f_{name}"
         if name == ARBITER_CALL:
@@ -518,8 +738,9 @@ class _Generator:
         raise PCBLError([error(span, f"internal: unknown function `{name}`")])
 
     def needs_budget(self, nodes) -> bool:
-        """Whether some expression inside ``nodes`` runs a comprehension."""
-        return any(isinstance(node, ast.Comprehension)
+        """Whether some statement or expression inside ``nodes`` runs a `for` or a
+        comprehension."""
+        return any(isinstance(node, (ast.Comprehension, ast.For))
                    or isinstance(node, ast.Call) and node.func in self.budgeted
                    for root in nodes for node in _expression_nodes(root))
 
@@ -545,9 +766,21 @@ class _Generator:
                 self.outputs.append((inst.name, p.name))
             layouts.append(lay)
         index = {o: k for k, o in enumerate(self.outputs)}
+        ports = {(inst.name, p.name): p.type for inst in program.instances
+                 for p in (*inst.inputs, *inst.outputs)}
         for ch in program.linked.channels:
+            k = index[(ch.source, ch.output)]
             if isinstance(ch.target, MotorEnd):
-                self.motor_outputs.add(index[(ch.source, ch.output)])
+                t = self.motor_type(ch.target.key)
+                if t not in self.motor_outputs.get(k, ()):
+                    self.motor_outputs[k] = (*self.motor_outputs.get(k, ()), t)
+                continue
+            end = (ch.target.instance, ch.target.port)
+            self.input_sources.setdefault(end, set()).add(ports[(ch.source, ch.output)])
+            if ports[end] != "any":
+                target = (ports[end], f"{end[0]}.{end[1]}")
+                if target not in self.typed_targets.get(k, ()):
+                    self.typed_targets[k] = (*self.typed_targets.get(k, ()), target)
         self.defs()
         for i, (inst, lay) in enumerate(zip(program.instances, layouts)):
             gen = _InstanceGen(self, inst, lay)
@@ -568,44 +801,214 @@ class _Generator:
 _EMPTY = AfsmInstance("<def>", "<def>", None, (), (), (), (), (), (), ())
 
 
-def _fin(value):
-    """A value sent on a channel to a motor must be finite (docs/language.md section 8: a fault)."""
-    if not is_finite(value):
-        raise ValueError(f"non-finite value {value!r} sent to a motor")
+def _fin(value, types: tuple[str, ...]):
+    """A value sent on a channel to motors of these types (docs/language.md section 8:
+    else a fault of the sender): a finite number for a float motor (not a bool, a str,
+    a list or nothing, which the simulator would read as 0), a bool for a bool motor.
+    An int is within limits.MAX_INT_BITS (``stored``), so a float can hold it."""
+    cls = value.__class__
+    if cls is float and -math.inf < value < math.inf and types == ("float",):
+        return value                                            # the common case
+    for t in types:
+        if t == "float" and cls is not float and cls is not int \
+                or t == "bool" and cls is not bool:
+            raise TypeError(f"a {t} motor cannot take {_a_value(value)}")
+        if not is_finite(value):
+            raise ValueError(f"non-finite value {format_value(value)} sent to a motor")
     return value
 
 
-# Types whose values cannot grow fast: ints grow only through `*` and `**`, which
-# check their results; `+` adds at most one bit per operation.
-_FIXED_SIZE_TYPES = frozenset({"bool", "int", "float", "vec2", "vec3", "transform"})
-_INT_LIMIT = 1 << (MAX_INT_BITS - 1)
-_OVERFLOW = (f"integer overflow: the result is outside the {MAX_INT_BITS}-bit range "
-             f"(-2**{MAX_INT_BITS - 1} .. 2**{MAX_INT_BITS - 1} - 1)")
+def _a_value(value) -> str:
+    """``a str``, ``an int``, ``nothing (no value yet)``: a value's type in a message."""
+    if value is None:
+        return "nothing (no value yet)"
+    kind = "transform" if value.__class__ is Transform else type_name(value)
+    return ("an " if kind[0] in "aeiou" else "a ") + kind
 
 
-def _is_float_literal(e) -> bool:
-    return isinstance(e, (Const, ast.Literal)) and isinstance(e.value, float)
+# Types whose values cannot grow fast: ints are checked where they are kept (stored),
+# and `*` and `**` check their results, since they grow exponentially within an
+# expression.
+_FIXED_SIZE_TYPES = frozenset({"bool", "float", "vec2", "vec3", "transform"})
+_NUMERIC = frozenset({"int", "float", "vec2", "vec3"})
+_VECTORS = frozenset({"vec2", "vec3"})
+
+
+_SIMPLE = re.compile(r"[A-Za-z_]\w*(\[(\d+|'[^'\\]*')\])*")
+"""Generated code that reads a name or a slot (``p_x``, ``S[3]``, ``sensors['leg[1].x']``):
+no effect and cheap, so it may be read twice."""
 
 
 def _overflow(value):
-    if value.__class__ is int and not -_INT_LIMIT <= value < _INT_LIMIT:
-        raise ValueTooLarge(_OVERFLOW)
-    return value
+    """The fault of an int result out of range (``stored`` tests the range inline)."""
+    raise ValueTooLarge(OVERFLOW)
+
+
+def _kind(value) -> str:
+    return "transform" if value.__class__ is Transform else type_name(value)
+
+
+def _pcbl_rule(op: str, a, b) -> None:
+    """PCBL's rule for ``a op b`` (typecheck.binary_type, the checker's words): a
+    fault where Python would give ``True + 1``, ``"%d" % 5``, ``"ab" * 3``, ``{1} < {2}``."""
+    _, problem = binary_type(op, _kind(a), _kind(b))
+    if problem:
+        raise TypeError(problem)
+
+
+def _room(n: int, kind: str) -> None:
+    """A string or list about to be built of ``n`` elements (limits.MAX_VALUE_LENGTH)."""
+    if n > MAX_VALUE_LENGTH:
+        raise ValueTooLarge(f"a {kind} of {n} elements would be longer than {MAX_VALUE_LENGTH}")
+
+
+def _add(a, b):
+    ca, cb = a.__class__, b.__class__
+    if (ca is float or ca is int) and (cb is float or cb is int) or ca is cb is Vec:
+        return a + b
+    _pcbl_rule("+", a, b)
+    if ca is str or ca is tuple:       # joined: sized before it is built
+        _room(len(a) + len(b), type_name(a))
+    return a + b
+
+
+def _sub(a, b):
+    ca, cb = a.__class__, b.__class__
+    if not ((ca is float or ca is int) and (cb is float or cb is int) or ca is cb is Vec):
+        _pcbl_rule("-", a, b)
+    return a - b
 
 
 def _mul(a, b):
-    return _overflow(a * b)
+    ca, cb = a.__class__, b.__class__
+    if ca is float and (cb is float or cb is int) or cb is float and ca is int:
+        return a * b
+    if ca is int and cb is int:
+        value = a * b
+        if not INT_MIN <= value <= INT_MAX:
+            raise ValueTooLarge(OVERFLOW)
+        return value
+    if not ((ca is float or ca is int) and (cb is float or cb is int)):
+        _pcbl_rule("*", a, b)
+    return a * b
+
+
+def _div(a, b):
+    ca, cb = a.__class__, b.__class__
+    if not ((ca is float or ca is int) and (cb is float or cb is int)):
+        _pcbl_rule("/", a, b)
+    return a / b
+
+
+def _mod(a, b):
+    ca, cb = a.__class__, b.__class__
+    if not ((ca is float or ca is int) and (cb is float or cb is int)):
+        _pcbl_rule("%", a, b)       # `%` on a str would format it
+    return a % b
 
 
 def _pow(a, b):
-    if a.__class__ is int and b.__class__ is int and b > 0:
-        # |a| >= 2 ** (bits - 1), so a ** b has at least (bits - 1) * b + 1 bits: refuse
-        # that before computing (2 ** 10**9 would take minutes); anything below is at most
-        # twice MAX_INT_BITS wide, cheap to compute and check exactly.
-        if (a.bit_length() - 1) * b >= MAX_INT_BITS:
-            raise ValueTooLarge(_OVERFLOW)
-        return _overflow(a ** b)
-    return a ** b
+    ca, cb = a.__class__, b.__class__
+    if not ((ca is float or ca is int) and (cb is float or cb is int)):
+        _pcbl_rule("**", a, b)
+    return power(a, b)
+
+
+def _order(op: str):
+    compare = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge}[op]
+
+    def checked(a, b):
+        ca, cb = a.__class__, b.__class__
+        if not ((ca is float or ca is int) and (cb is float or cb is int)):
+            _pcbl_rule(op, a, b)     # not lists (Python orders them), sets (subsets), bools
+        return compare(a, b)
+    return checked
+
+
+def _in(a, b):
+    _pcbl_rule("in", a, b)
+    cls = b.__class__
+    if cls is str and a.__class__ is not str:
+        raise TypeError(f"`in` a str needs a str on the left, got {type_name(a)}")
+    if cls is not str and cls is not tuple:
+        _map_key(a)                    # a set's element, a map's key: hashable
+    return a in b
+
+
+def _neg(a):
+    _, problem = unary_type("-", _kind(a))
+    if problem:
+        raise TypeError(problem)
+    return -a
+
+
+def _truth(value, where: str):
+    """A condition, an operand of `not`, `and`, `or`: a bool (consteval says the same)."""
+    if value.__class__ is bool:
+        return value
+    raise TypeError(f"{where} needs a bool, got {_a_value(value)}")
+
+
+def _at(obj, key):
+    """``obj[key]``, PCBL's indexing (consteval's): a list, str or vector from 0 to its
+    length - 1 (Python would count ``-1`` from the end), a map by key."""
+    cls = obj.__class__
+    if cls is dict:
+        return obj[_map_key(key)]
+    if cls is not tuple and cls is not str and cls is not Vec:
+        raise TypeError(f"cannot index {_a_value(obj)}")
+    if key.__class__ is not int:
+        raise TypeError(f"an index must be an int, got {type_name(key)}")
+    if not 0 <= key < len(obj):
+        size = f"0..{len(obj) - 1}" if obj else f"the {type_name(obj)} is empty"
+        raise BadIndex(f"index {key} is out of range ({size}; indices are 0-based)")
+    return obj[key]
+
+
+def _range(lo, hi) -> tuple:
+    """``lo..hi`` at run time: ints, and sized (limits.MAX_VALUE_LENGTH) before it is built."""
+    if lo.__class__ is not int or hi.__class__ is not int:
+        raise TypeError(f"range bounds must be ints, got {type_name(lo)} and {type_name(hi)}")
+    if hi - lo + 1 > MAX_VALUE_LENGTH:
+        raise ValueTooLarge(f"the range {lo}..{hi} has {hi - lo + 1} elements: more than "
+                            f"{MAX_VALUE_LENGTH}")
+    return tuple(range(lo, hi + 1))
+
+
+_CHECKED = {"+": "_add", "-": "_sub", "*": "_mul", "/": "_div", "%": "_mod", "**": "_pow",
+            "<": "_lt", "<=": "_le", ">": "_gt", ">=": "_ge", "in": "_in"}
+"""The helper of each binary operator for operands of type ``any``."""
+
+
+def _fits(value, t: str) -> bool:
+    """Whether ``value`` may be kept in a slot of PCBL type ``t`` (an int in a float one)."""
+    cls = value.__class__
+    if t == "float":
+        return cls is float or cls is int
+    if t in _VECTORS:
+        return cls is Vec and len(value) == int(t[-1])
+    return _kind(value) == t or t == "any"
+
+
+def _typed(value, t: str, what: str):
+    """A value of type ``any`` kept in a slot of type ``t`` (``what``): of that type
+    (a fault otherwise: the checker's words), an int made a float for a float slot,
+    and sized as any kept value."""
+    if not _fits(value, t):
+        raise TypeError(f"cannot assign {type_name(value) if value is not None else 'nothing'}"
+                        f" to {what} of type {t}")
+    if t == "float":
+        return float(value)
+    return value if t in _FIXED_SIZE_TYPES else _sized(value)
+
+
+def _sent(value, targets: tuple[tuple[str, str], ...]):
+    """A value of type ``any`` sent to typed inputs ((type, name) each): of their types
+    (a fault of the sender otherwise, not a surprise in the receiver)."""
+    for t, name in targets:
+        if not _fits(value, t):
+            raise TypeError(f"cannot send {_a_value(value)} to input `{name}` of type {t}")
+    return value
 
 
 _NESTING = (tuple, dict, frozenset)      # the classes of lists, maps and sets (not Vec)
@@ -617,8 +1020,10 @@ def _sized(value):
     MAX_VALUE_DEPTH and MAX_VALUE_ELEMENTS; the runtime reports each as a fault of the
     instance."""
     cls = value.__class__
+    if cls is float or cls is bool or cls is Vec:
+        return value
     if cls is int:
-        return _overflow(value)
+        return bounded_int(value)
     if cls in (str, tuple, dict, frozenset) and len(value) > MAX_VALUE_LENGTH:
         raise ValueTooLarge(f"a {type_name(value)} of {len(value)} elements is longer "
                             f"than {MAX_VALUE_LENGTH}")
@@ -697,6 +1102,24 @@ def _defs_reaching(functions: dict, wanted: Callable[[Any], bool]) -> set[str]:
     return found
 
 
+def _pass_work(body, costs: dict[str, int]) -> int:
+    """The work of one pass through a `for` body (limits.MAX_LOOP_WORK): 1, plus the
+    def calls it makes (``costs``: def_call_costs), but for those in nested loops and
+    comprehensions, which charge their own work when they run."""
+    work, stack = 1, list(body)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, tuple):
+            stack.extend(node)
+        elif isinstance(node, (ast.For, ast.Comprehension)):
+            stack.append(node.collection)
+        elif dataclasses.is_dataclass(node) and not isinstance(node, Const):
+            if isinstance(node, ast.Call):
+                work += costs.get(node.func, 0)
+            stack.extend(sub_nodes(node))
+    return work
+
+
 def _expression_nodes(root):
     """Every AST/IR node inside ``root`` (any tree of dataclasses and tuples), but not
     inside folded constants."""
@@ -712,17 +1135,16 @@ def _expression_nodes(root):
         stack.extend(sub_nodes(node))
 
 
-def _each(W, value, work: int) -> tuple:
-    """The elements of a comprehension's collection, in the order of `for` (a list's,
-    a map's keys, a set sorted), once ``len * work`` is charged to the budget ``W``: a
-    fault, before anything is computed, over limits.MAX_VALUE_LENGTH elements or when
-    the comprehensions of the instance would do more than limits.MAX_LOOP_WORK work in
-    the slice."""
+def _each(W, value, work: int, what: str = "comprehension") -> tuple:
+    """The elements of the collection of a comprehension or a `for` (``what``), in the
+    order of `for` (a list's, a map's keys, a set sorted), once ``len * work`` is
+    charged to the budget ``W``: a fault, before anything is computed, over
+    limits.MAX_VALUE_LENGTH elements or when the loops and comprehensions of the
+    instance would do more than limits.MAX_LOOP_WORK work in the slice."""
     cls = value.__class__
     if cls is not tuple and cls is not dict and cls is not frozenset:
-        what = "nothing (no value yet)" if value is None else f"a {type_name(value)}"
-        raise TypeError(f"a comprehension iterates over a list, a set or a map, not {what}")
-    _charge(W, len(value), work)
+        raise TypeError(f"a {what} iterates over a list, a set or a map, not {_a_value(value)}")
+    _charge(W, len(value), work, what)
     return value if cls is tuple else afsm.iteration_items(value)
 
 
@@ -730,23 +1152,22 @@ def _each_range(W, lo, hi, work: int) -> tuple:
     """``lo..hi`` for a comprehension, charged (as ``_each``) before it is built."""
     if lo.__class__ is not int or hi.__class__ is not int:
         raise TypeError(f"range bounds must be ints, got {type_name(lo)} and {type_name(hi)}")
-    _charge(W, max(0, hi - lo + 1), work)
+    _charge(W, max(0, hi - lo + 1), work, "comprehension")
     return tuple(range(lo, hi + 1))
 
 
-def _charge(W, n: int, work: int) -> None:
+def _charge(W, n: int, work: int, what: str) -> None:
     if n > MAX_VALUE_LENGTH:
-        raise ValueTooLarge(f"a comprehension over {n} elements: more than "
-                            f"{MAX_VALUE_LENGTH}")
+        raise ValueTooLarge(f"a {what} over {n} elements: more than {MAX_VALUE_LENGTH}")
     W[0] -= n * work
     if W[0] < 0:
-        raise ValueTooLarge(f"the comprehensions of this slice would make more than "
-                            f"{MAX_LOOP_WORK} steps of work (this one: {n} elements"
+        raise ValueTooLarge(f"the comprehensions and `for` loops of this slice would make "
+                            f"more than {MAX_LOOP_WORK} steps of work (this one: {n} elements"
                             + (f", each calling defs {work - 1} times)" if work > 1 else ")"))
 
 
 def _flt(value):
-    """An int kept in a float part of a value (``gains[i] = 1``) becomes a float."""
+    """An int kept in a float slot or part of a value (``gains[i] = 1``) becomes a float."""
     return float(value) if value.__class__ is int else value
 
 
@@ -834,19 +1255,21 @@ def _duration(n):
 def _field(value, name: str):
     """``value.name`` for a field other than x, y, z (only on an ``any`` value): an
     entry of a map, never a Python attribute."""
-    if isinstance(value, dict) and name in value:
+    if value.__class__ is Vec and name in _FIELDS and _FIELDS[name] < len(value):
+        return value[_FIELDS[name]]
+    if value.__class__ is dict and name in value:
         return value[name]
-    raise TypeError(f"a {type_name(value)} has no field `{name}`")
-
-
-def _items(value) -> tuple:
-    return afsm.iteration_items(value)
+    raise TypeError(f"{_a_value(value)} has no field `{name}`")
 
 
 _HELPERS: dict[str, Callable] = {
-    "_fin": _fin, "_wait": _wait, "_duration": _duration, "_mul": _mul, "_pow": _pow, "_sized": _sized, "_field": _field, "_items": _items, "_skey": signal_key,
-    "_upd": _upd, "_flt": _flt, "_each": _each, "_each_range": _each_range,
-    "tuple": tuple, "range": range, "frozenset": frozenset,
+    "_fin": _fin, "_wait": _wait, "_duration": _duration, "_sized": _sized, "_field": _field,
+    "_skey": signal_key, "_upd": _upd, "_flt": _flt, "_each": _each,
+    "_each_range": _each_range, "_overflow": _overflow, "_truth": _truth, "_neg": _neg,
+    "_at": _at, "_range": _range, "_typed": _typed, "_sent": _sent,
+    "_add": _add, "_sub": _sub, "_mul": _mul, "_div": _div, "_mod": _mod, "_pow": _pow,
+    "_lt": _order("<"), "_le": _order("<="), "_gt": _order(">"), "_ge": _order(">="), "_in": _in,
+    "tuple": tuple, "frozenset": frozenset, "float": float,
 }
 
 

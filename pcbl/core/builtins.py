@@ -17,10 +17,12 @@ the way a chain of link transforms is written in robotics texts.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Callable
 
-from pcbl.core.values import Vec, format_value
+from pcbl.core.values import (OVERFLOW, ValueTooLarge, Vec, bounded_int, format_value,
+                              printable)
 
 NUMBERS = ("int", "float")
 
@@ -134,7 +136,15 @@ def _clamp(x, lo, hi):
     _number(x), _number(lo), _number(hi)
     if lo > hi:
         raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
-    return min(max(x, lo), hi)
+    return _widened(min(max(x, lo), hi), (x, lo, hi))
+
+
+def _widened(result, args):
+    """A float when some argument is (the type rule's result, _numeric): ``min(1, 2.5)``
+    is ``1.0``, as the checker types it, not Python's int ``1``."""
+    if result.__class__ is int and any(a.__class__ is float for a in args):
+        return float(result)
+    return result
 
 
 def _minmax(pick):
@@ -144,7 +154,7 @@ def _minmax(pick):
             raise ValueError(f"{pick.__name__} of an empty list")
         for item in items:
             _number(item, "element")
-        return pick(items)
+        return _widened(pick(items), items)
     return impl
 
 
@@ -162,6 +172,8 @@ def _mean(items):
     items = _collection(items)
     if not items:
         raise ValueError("mean of an empty list")
+    for item in items:          # a float, as its type rule says (not a mean vector)
+        _number(item, "element")
     total = _sum(items)
     return total / len(items)
 
@@ -196,21 +208,49 @@ def _sqrt(x):
     return math.sqrt(x)
 
 
+# The int results of conversions (int, floor, ceil, round) are within
+# limits.MAX_INT_BITS like those of arithmetic: int(1e300) would have 997 bits.
 def _round(x, digits=None):
     x = _number(x)
-    return round(x) if digits is None else float(round(x, int(_number(digits))))
+    return bounded_int(round(x)) if digits is None else float(round(x, int(_number(digits))))
+
+
+# What int() and float() read from a str: ASCII digits, an optional sign, for a float
+# a point and an exponent; no spaces, no `_`, no other script's digits, no "nan" or
+# "inf" (Python's int() and float() accept all of these).
+_INT_TEXT = re.compile(r"[+-]?[0-9]+", re.ASCII)
+_FLOAT_TEXT = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?", re.ASCII)
+_LONGEST_INT_TEXT = 40
+"""More characters than any int within limits.MAX_INT_BITS is written with (a sign,
+leading zeros aside); longer text is not converted (Python refuses 4,300 digits)."""
 
 
 def _int(x):
     if isinstance(x, str):
-        return int(x.strip())
-    return int(_number(x) if not isinstance(x, bool) else x)
+        if not _INT_TEXT.fullmatch(x):
+            raise ValueError(f"int: \"{_shown(x)}\" is not a whole number (ASCII digits "
+                             "with an optional sign)")
+        if len(x.lstrip("+-").lstrip("0")) > _LONGEST_INT_TEXT:
+            raise ValueTooLarge(OVERFLOW)
+        return bounded_int(int(x))
+    return bounded_int(int(_number(x) if not isinstance(x, bool) else x))
 
 
 def _float(x):
     if isinstance(x, str):
-        return float(x.strip())
+        if not _FLOAT_TEXT.fullmatch(x):
+            raise ValueError(f"float: \"{_shown(x)}\" is not a number (ASCII digits with an "
+                             "optional sign, point and exponent)")
+        value = float(x)
+        if not math.isfinite(value):
+            raise ValueError(f"float: \"{_shown(x)}\" is too large for a float")
+        return value
     return float(_number(x) if not isinstance(x, bool) else x)
+
+
+def _shown(text: str) -> str:
+    """A str argument in a message: escaped, and at most 40 characters of it."""
+    return printable(text[:40]) + ("..." if len(text) > 40 else "")
 
 
 def _str(x):
@@ -373,8 +413,10 @@ BUILTINS: dict[str, Builtin] = dict([
        "angle of (x, y) in radians"),
     _b("exp", 1, 1, _math1(math.exp), _numeric("exp", "float"), "e to the power x"),
     _b("log", 1, 2, _log, _numeric("log", "float"), "natural logarithm, or log(x, base)"),
-    _b("floor", 1, 1, _math1(math.floor), _numeric("floor", "int"), "largest int <= x"),
-    _b("ceil", 1, 1, _math1(math.ceil), _numeric("ceil", "int"), "smallest int >= x"),
+    _b("floor", 1, 1, lambda x: bounded_int(math.floor(_number(x))), _numeric("floor", "int"),
+       "largest int <= x"),
+    _b("ceil", 1, 1, lambda x: bounded_int(math.ceil(_number(x))), _numeric("ceil", "int"),
+       "smallest int >= x"),
     _b("round", 1, 2, _round, lambda ts: _numeric("round", "int" if len(ts) == 1 else "float")(ts),
        "nearest int (halves to even), or round(x, digits) as a float"),
     _b("sign", 1, 1, _sign, _numeric("sign"), "-1, 0 or 1 (same type as x)"),

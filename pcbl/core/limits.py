@@ -46,3 +46,46 @@ MAX_VALUE_ELEMENTS = 10 * MAX_COLLECTION
 each shared part counted where it appears, when stored as above, is a fault:
 ``r = [r, r]`` doubles a value's printed and hashed size every slice while its
 memory grows by one pair."""
+MAX_SLICES = 1_000_000
+"""Most slices one command runs: ``--slices`` of ``pcbl run``, ``learn``, ``bench`` and
+of the experiments (at a few thousand slices a second for Genghis, hours of work:
+far past any run of the dissertation, 40,000 at most)."""
+MAX_RECORDED_SLICES = 100_000
+"""Most slices ``pcbl run`` keeps in memory to draw (``--plot``, ``--plot-position``)
+or to check (``--scenario``: slices times seeds), a few kilobytes each."""
+MAX_REPEAT = 1_000
+"""Most repetitions of a measurement (``pcbl bench --repeat``, ``--repeat`` of an
+experiment)."""
+MAX_LEARNER_FILE_BYTES = 64_000_000
+"""Largest saved learner document (``pcbl.learning.persistence.load``/``loads``),
+checked before it is parsed."""
+MAX_LEARNER_CELLS = 20_000_000
+"""Most cells a loaded learner's tables may have: rule slots times (valid combinations
++ motors + feature words + 16) for a partial rule learner, states times valid
+combinations for a Q-learner (and most random draws kept): a saved document cannot
+make the loader allocate gigabytes."""
+MAX_RUNS = 10_000
+"""Most runs, postures or trials an experiment repeats (``pcbl experiment NAME
+--runs``; the dissertation's experiments: 100 at most)."""
+MAX_FOR_NESTING = 16
+"""Deepest nesting of ``for`` loops in a rule: each becomes a Python loop, and Python
+compiles at most 20 loops inside each other."""
+MAX_RULE_DEPTH = 1000
+"""Deepest nesting of one rule's compiled code, where each ``elif`` counts one level
+deeper than the branch before it and each ``wait`` one state deeper (Python nests an
+``elif`` inside the ``else`` before it, and its compiler recurses on that nesting).
+The indented blocks of a rule's compiled code, counting the copies of the code after
+an ``if`` that waits in each of its branches, nest at most MAX_NESTING deep."""
+MAX_PROGRAM_NODES = 100_000
+"""Largest compiled program: the statements and expression nodes of every rule and
+member of every instance (a behavior's code counts once per instance, the code after
+an ``if`` that waits once per branch it is copied into).  Compiling takes about 40
+microseconds a node, so the largest program compiles in about four seconds (the
+Genghis controller has 6,000 nodes)."""
+MAX_PROGRAM_BYTES = 2 * MAX_SOURCE_BYTES
+"""Most bytes of source in one program, the file checked and every file it includes
+together (parsing takes a few seconds a megabyte)."""
+MAX_IRRELEVANT_DETECTORS = 100
+"""Most irrelevant random detectors of the gait-learning task (``pcbl experiment
+gait-irrelevant --irrelevant``; Figure 6.12: 6): each slows every slice of the
+learner (100: about 50 ms a slice)."""

@@ -18,6 +18,7 @@ compiler's "In file included from".
 """
 from __future__ import annotations
 
+import functools
 import os
 import stat
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ from pathlib import Path
 
 from pcbl.core import limits
 from pcbl.core.frozen import FrozenBase, frozen
+from pcbl.core.values import printable
 
 
 class NotASourceFile(OSError):
@@ -78,11 +80,16 @@ class Source:
                                  f"(limits.MAX_SOURCE_BYTES)")
         return cls(name, data.decode("utf-8"))
 
+    @functools.cached_property
+    def _lines(self) -> list[str]:
+        # Split once (40,000 diagnostics must not split the file 40,000 times), on
+        # "\n" only: lark counts lines that way (splitlines() also breaks on \f,
+        # \x1c, \u2028, which would show the wrong line above the caret).
+        return self.text.split("\n")
+
     def line(self, number: int) -> str:
         """The text of 1-based line ``number`` without its newline ('' if out of range)."""
-        # Split on "\n" only: lark counts lines that way (splitlines() also breaks
-        # on \f, \x1c, \u2028, which would show the wrong line above the caret).
-        lines = self.text.split("\n")
+        lines = self._lines
         return lines[number - 1].rstrip("\r") if 1 <= number <= len(lines) else ""
 
 
@@ -137,8 +144,7 @@ class Diagnostic:
             width = 1
             if self.span.end_line == self.span.line and self.span.end_column:
                 width = max(1, self.span.end_column - self.span.column + 1)
-            out.append(f"    {text}")
-            out.append("    " + _caret_indent(text, self.span.column) + "^" + "~" * (width - 1))
+            out.extend("    " + line for line in _echo(text, self.span.column, width))
         if self.hint:
             out.append(f"    hint: {self.hint}")
         out.extend(f"    note: {note}" for note in self.notes)
@@ -152,10 +158,33 @@ class Diagnostic:
                           self.notes + tuple(notes))
 
 
-def _caret_indent(text: str, column: int) -> str:
-    """Whitespace up to ``column``, keeping tabs so the caret lines up."""
-    prefix = text[: max(0, column - 1)]
-    return "".join(ch if ch == "\t" else " " for ch in prefix)
+ECHO_WIDTH = 160
+"""Most characters of a source line shown above a caret: a line of a megabyte (one
+long literal) is shown around the caret, between ``...``."""
+
+
+def _echo(text: str, column: int, width: int) -> tuple[str, str]:
+    """The source line as shown and its caret line.  A character that a terminal would
+    not show as itself (a control character, an escape sequence's ESC, a bidi override)
+    is shown escaped, as ``log`` shows strings (pcbl.core.values.printable): a line of
+    the program must not drive the terminal or reorder what it shows.  Tabs are kept,
+    in the caret line too, so that the caret lines up."""
+    start = max(0, min(column - 1 - ECHO_WIDTH // 2, len(text) - ECHO_WIDTH))
+    end = min(len(text), start + ECHO_WIDTH)
+    shown, under = ["..."] if start else [], ["   "] if start else []
+    for i in range(start, end):
+        ch = text[i]
+        piece = ch if ch == "\t" else printable(ch)
+        shown.append(piece)
+        marks = "\t" if ch == "\t" else " " * len(piece)
+        if column - 1 <= i < column - 1 + width:
+            marks = ("^" if i == column - 1 else "~") + "~" * (len(marks) - 1)
+        under.append(marks)
+    if end < len(text):
+        shown.append("...")
+    if column - 1 >= end:                      # the span starts past the line's end
+        under.append("^")
+    return "".join(shown), "".join(under).rstrip()
 
 
 def error(span: Span, message: str, hint: str | None = None) -> Diagnostic:
@@ -178,7 +207,26 @@ class PCBLError(Exception):
         super().__init__(self.render())
 
     def render(self) -> str:
-        return "\n".join(d.render(self.sources) for d in self.diagnostics)
+        return render_diagnostics(self.diagnostics, self.sources)
+
+
+SHOWN_DIAGNOSTICS = 100
+"""Most diagnostics :func:`render_diagnostics` shows (errors first): a program with
+40,000 mistakes gets the first hundred and a count of the rest."""
+
+
+def render_diagnostics(diagnostics, sources: dict[str, Source] | None = None) -> str:
+    """The text of sorted ``diagnostics``: the errors, then as many warnings as fit in
+    SHOWN_DIAGNOSTICS, in order; a last line counts those not shown."""
+    errors = [d for d in diagnostics if d.is_error][:SHOWN_DIAGNOSTICS]
+    room = SHOWN_DIAGNOSTICS - len(errors)
+    warnings = [d for d in diagnostics if not d.is_error][:room]
+    shown = {id(d) for d in errors + warnings}
+    text = [d.render(sources) for d in diagnostics if id(d) in shown]
+    left = len(diagnostics) - len(shown)
+    if left:
+        text.append(f"... and {left} more diagnostic{'s' * (left != 1)} not shown")
+    return "\n".join(text)
 
 
 class RuntimeFault(Exception):
@@ -195,9 +243,22 @@ class RuntimeFault(Exception):
         super().__init__(f"{span}: runtime error: {message}")
 
 
+HINT_CANDIDATES = 1000
+"""Most names a 'did you mean' hint compares with: beyond, no hint (each comparison
+is slow, and a program of 40,000 constants with as many unknown names would take
+hours)."""
+
+
 def nearest_name(name: str, candidates) -> str | None:
     """The candidate closest to ``name`` (for 'did you mean' hints), or None."""
     import difflib
 
-    found = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
+    if hasattr(candidates, "__len__") and len(candidates) > HINT_CANDIDATES:
+        return None
+    names: set[str] = set()
+    for candidate in candidates:         # stops early: a caller may pass a lazy chain
+        names.add(candidate)
+        if len(names) > HINT_CANDIDATES:
+            return None
+    found = difflib.get_close_matches(name, sorted(names), n=1, cutoff=0.6)
     return found[0] if found else None

@@ -3,18 +3,54 @@
 PCBL values are Python values: ``bool``, ``int``, ``float``, ``str``, :class:`Vec`
 (``vec2``/``vec3``), tuples (``list``, immutable), dicts (``map``, never mutated
 after construction) and frozensets (sets).  Operators follow Python semantics
-(``/`` is true division, ``%`` floors), with :class:`Vec` adding element-wise
-arithmetic, so generated code can use Python operators directly and the constant
-evaluator and the runtime agree by construction.
+(``/`` is true division, ``%`` floors) on the operand types PCBL allows
+(pcbl.lang.typecheck.binary_type), with :class:`Vec` adding element-wise arithmetic,
+so generated code uses Python operators directly where the types are known; where
+Python would do something PCBL does not (a complex power, an int past
+limits.MAX_INT_BITS), :func:`power` and :func:`bounded_int` say so.
 """
 from __future__ import annotations
 
 import math
 
+from pcbl.core.limits import MAX_INT_BITS
+
 
 class ValueTooLarge(OverflowError):
     """A run-time value over limits.MAX_INT_BITS or limits.MAX_VALUE_LENGTH, or the
     comprehensions of a slice over limits.MAX_LOOP_WORK (pcbl.compile.codegen)."""
+
+
+INT_MIN, INT_MAX = -(1 << (MAX_INT_BITS - 1)), (1 << (MAX_INT_BITS - 1)) - 1
+"""The range of a run-time int (limits.MAX_INT_BITS, signed)."""
+OVERFLOW = (f"integer overflow: the result is outside the {MAX_INT_BITS}-bit range "
+            f"(-2**{MAX_INT_BITS - 1} .. 2**{MAX_INT_BITS - 1} - 1)")
+
+
+def bounded_int(value: int) -> int:
+    """``value``, or :class:`ValueTooLarge` (integer overflow) outside INT_MIN..INT_MAX."""
+    if not INT_MIN <= value <= INT_MAX:
+        raise ValueTooLarge(OVERFLOW)
+    return value
+
+
+def power(a, b):
+    """``a ** b`` for two numbers, real or a fault: a negative number to a fractional
+    power (a complex number in Python), a float result too large, an int result past
+    limits.MAX_INT_BITS (refused before it is computed: ``2 ** 10**9`` takes minutes)."""
+    if a.__class__ is int and b.__class__ is int and b > 0:
+        # |a| >= 2 ** (bits - 1), so a ** b has at least (bits - 1) * b + 1 bits;
+        # anything below is at most twice MAX_INT_BITS wide, cheap to compute.
+        if (a.bit_length() - 1) * b >= MAX_INT_BITS:
+            raise ValueTooLarge(OVERFLOW)
+        return bounded_int(a ** b)
+    if a < 0 and b.__class__ is float and math.isfinite(b) and not b.is_integer():
+        raise ValueError(f"a negative number ({format_value(a)}) to a fractional power "
+                         f"({format_value(b)}) has no real value")
+    try:
+        return a ** b
+    except OverflowError:
+        raise ValueTooLarge("the result of `**` is too large for a float") from None
 
 
 class BadIndex(IndexError):
@@ -122,8 +158,15 @@ def format_value(value) -> str:
                                for k, v in value.items()) + "}"
     if isinstance(value, str):
         return printable(value)
+    if isinstance(value, int) and value.bit_length() > TEXT_INT_BITS:
+        return f"<a {value.bit_length()}-bit integer>"
     return str(value)
 
+
+TEXT_INT_BITS = 14_000
+"""Ints wider than this (about 4,200 digits) print as ``<a N-bit integer>``: Python
+refuses to write an int of more than 4,300 digits as text, and such a number is
+unreadable anyway (an ``int`` register doubled by ``+`` for thousands of slices)."""
 
 _ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
 _LITERAL_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r", "\0": "\\0"}

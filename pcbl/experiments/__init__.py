@@ -26,6 +26,8 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from sim2d import options
+
 MODULES = ("pcbl.experiments.gait_speed", "pcbl.experiments.gait_learning", "pcbl.experiments.landmarks",
            "pcbl.experiments.tree_vs_brute")
 """Modules that register experiments (imported lazily by :func:`experiments`)."""
@@ -51,8 +53,9 @@ class Experiment:
     plot: Callable[[dict[str, Any], str], Any] | None = None
     """``plot(report, path)`` draws a PNG (``--plot OUT.png``), or None."""
     check: Callable[[Any], None] = lambda parameters: None
-    """Raises ValueError for parameters out of range, before anything runs (the
-    command line reports it as bad usage)."""
+    """Raises :class:`~sim2d.options.OptionError` for parameters out of range, before
+    anything runs (the command line reports it as bad usage); every number field of
+    ``parameters`` has its range declared in ``RANGES`` (:mod:`sim2d.options`)."""
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -63,6 +66,7 @@ def register(experiment: Experiment) -> Experiment:
     """Add ``experiment`` (replacing one of the same name)."""
     if not dataclasses.is_dataclass(experiment.parameters):
         raise TypeError(f"experiment {experiment.name!r}: parameters must be a dataclass")
+    options.ranges(experiment.parameters)        # TypeError for a number without a range
     _REGISTRY[experiment.name] = experiment
     return experiment
 
@@ -92,7 +96,8 @@ def field_docs(cls: type) -> dict[str, str]:
     for base in reversed(cls.__mro__):
         if dataclasses.is_dataclass(base):
             docs.update(_own_field_docs(base))
-    return docs
+    fields = {f.name for f in dataclasses.fields(cls)}       # not RANGES
+    return {name: doc for name, doc in docs.items() if name in fields}
 
 
 def _own_field_docs(cls: type) -> dict[str, str]:

@@ -32,13 +32,18 @@ from __future__ import annotations
 import statistics
 import time
 from dataclasses import asdict, dataclass, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from pcbl.core.limits import MAX_IRRELEVANT_DETECTORS, MAX_RUNS, MAX_SLICES
 from pcbl.experiments import Experiment, Progress, register
+from sim2d import options
+from sim2d.options import SEED, OptionError, Range, shown
 
 ALGORITHMS = ("partial_rule", "no_generation", "qlearning", "tokens", "tokens_no_ccn")
+MAX_RULES = 1_000_000
+"""Largest μ (and η, τ): the learner allocates its table of μ rules up front."""
 
 
 @dataclass
@@ -65,6 +70,14 @@ class GaitLearningParameters:
     falls: str = "rule"
     """rule: two neighbouring legs in the air is a fall at once (rule 3.1, section 3.6.1);
     physics: only the simulator's centre-of-gravity test (see pcbl.genghis.gait_task)."""
+
+    RANGES: ClassVar[dict[str, Range]] = {
+        "runs": Range(int, 1, MAX_RUNS), "slices": Range(int, 1, MAX_SLICES), "seed": SEED,
+        "smooth": Range(int, 1, MAX_SLICES), "final": Range(int, 0, MAX_SLICES),
+        "falls_after": Range(int, -1, MAX_SLICES - 1),
+        "falls": Range(str, choices=("rule", "physics"))}
+    """The valid values of each parameter (:mod:`sim2d.options`); :func:`check`
+    relates them to ``slices``."""
 
 
 @dataclass
@@ -100,6 +113,14 @@ class PartialRuleParameters(GaitLearningParameters):
     """Q-learning's discount (not given; the partial rule learner's γ)."""
     irrelevant: int = 0
     """Irrelevant random detectors added to the 12 (Figure 6.12: 6)."""
+
+    RANGES: ClassVar[dict[str, Range]] = {
+        **dict.fromkeys(("gamma", "beta", "alpha", "lam", "q_alpha", "q_epsilon", "q_gamma"),
+                        Range(float, 0.0, 1.0)),
+        "eta": Range(int, 1, MAX_RULES), "tau": Range(int, 1, MAX_RULES),
+        "mu": Range(int, 1, MAX_RULES), "irrelevant": Range(int, 0, MAX_IRRELEVANT_DETECTORS),
+        "evaluation": Range(str, choices=("brute", "tree")),
+        "structure": Range(str, choices=("6.1", "6.5"))}
 
 
 @dataclass
@@ -140,7 +161,9 @@ class FreeGaitParameters(PartialRuleParameters):
     tau: int = 150
     """τ: most new rules per wrong prediction (6.4.4: 150)."""
     heading_every: int = 10
-    """Slices between random heading commands (6.4.4: 10)."""
+    """Slices between random heading commands (6.4.4: 10); 0 walks straight."""
+
+    RANGES: ClassVar[dict[str, Range]] = {"heading_every": Range(int, 0, MAX_SLICES)}
 
 
 @dataclass
@@ -160,6 +183,8 @@ class QExplorationParameters(GaitLearningParameters):
     q_gamma: float = 0.2
     """Q-learning's discount (not given; the partial rule learner's γ)."""
 
+    RANGES: ClassVar[dict[str, Range]] = dict.fromkeys(("q_alpha", "q_gamma"), Range(float, 0.0, 1.0))
+
 
 # -- running -----------------------------------------------------------------------------
 
@@ -167,7 +192,7 @@ def _algorithms(text: str) -> list[str]:
     names = [s.strip() for s in text.split(",") if s.strip()]
     unknown = [s for s in names if s not in ALGORITHMS]
     if unknown or not names:
-        raise ValueError(f"unknown algorithm {unknown[0] if unknown else '(none)'!r}; "
+        raise OptionError(f"unknown algorithm {unknown[0] if unknown else '(none)'!r}; "
                          "algorithms: " + ", ".join(ALGORITHMS))
     return names
 
@@ -176,9 +201,9 @@ def _explorations(text: str) -> list[float]:
     try:
         values = [float(s) for s in text.split(",") if s.strip()]
     except ValueError:
-        raise ValueError(f"explorations must be numbers separated by commas, got {text!r}") from None
-    if not values or not all(0.0 <= v <= 1.0 for v in values):
-        raise ValueError(f"explorations must be in [0, 1], got {text!r}")
+        raise OptionError(f"explorations must be numbers separated by commas, got {shown(text)}") from None
+    if not values or not all(0.0 <= v <= 1.0 for v in values):       # NaN is not
+        raise OptionError(f"explorations must be in 0..1, got {shown(text)}")
     return values
 
 
@@ -193,24 +218,16 @@ def _with_window(params):
 
 
 def check(params: GaitLearningParameters) -> None:
-    """ValueError for parameters out of range, before anything runs."""
-    if params.runs < 1 or params.slices < 1 or params.smooth < 1:
-        raise ValueError("runs, slices and smooth must be at least 1")
+    """OptionError for parameters out of range, before anything runs."""
+    options.check(params, "parameter")
     params = _with_window(params)
     if not 1 <= params.final <= params.slices:
-        raise ValueError(f"final must be in 1..slices ({params.slices}), got {params.final}")
+        raise OptionError(f"final must be in 1..slices ({params.slices}), got {params.final}")
     if not 0 <= params.falls_after < params.slices:
-        raise ValueError(f"falls_after must be in 0..slices-1, got {params.falls_after}")
-    if params.falls not in ("rule", "physics"):
-        raise ValueError(f"falls is rule or physics, got {params.falls!r}")
+        raise OptionError(f"falls_after must be in 0..slices-1 ({params.slices - 1}), "
+                          f"got {params.falls_after}")
     if isinstance(params, PartialRuleParameters):
         _algorithms(params.algorithms)
-        if params.evaluation not in ("brute", "tree"):
-            raise ValueError(f"evaluation is brute or tree, got {params.evaluation!r}")
-        if params.structure not in ("6.1", "6.5"):
-            raise ValueError(f"structure is 6.1 or 6.5, got {params.structure!r}")
-        if params.eta < 1 or params.tau < 1 or params.mu < 1 or params.irrelevant < 0:
-            raise ValueError("eta, tau and mu must be at least 1, irrelevant at least 0")
     if isinstance(params, QExplorationParameters):
         _explorations(params.explorations)
 

@@ -25,12 +25,15 @@ import statistics
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
+from pcbl.core.limits import MAX_RUNS, MAX_SLICES
 from pcbl.core.resources import controller
 from pcbl.experiments import Experiment, Progress, register
 from pcbl.genghis import gait
 from pcbl.genghis.phases import ASSIGNED_BY, initial_advance, token_state
+from sim2d import options
+from sim2d.options import SEED, OptionError, Range
 
 CONTROLLERS = controller("genghis")
 
@@ -69,6 +72,12 @@ class GaitSpeedParameters:
     controllers: str = str(CONTROLLERS)
     """Directory holding tripod.pcbl, genghis.pcbl and tokens_no_ccn.pcbl."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "terrain": Range(str, choices=TERRAINS), "postures": Range(int, 1, MAX_RUNS),
+        "slices": Range(int, 1, MAX_SLICES), "seed": SEED,
+        "holes": Range(float, 0.0, 1.0)}     # check: not 1, ground is needed
+    """The valid values of each parameter (:mod:`sim2d.options`)."""
+
 
 def posture_seed(seed: int, posture: int) -> int:
     """The simulator seed of posture ``posture`` of an experiment seeded ``seed``:
@@ -88,22 +97,20 @@ def _strategies(params: GaitSpeedParameters) -> list[str]:
     names = [s.strip() for s in params.strategies.split(",") if s.strip()]
     unknown = [s for s in names if s not in STRATEGIES]
     if unknown or not names:
-        raise ValueError(f"unknown strategy {unknown[0] if unknown else '(none)'!r}; "
+        raise OptionError(f"unknown strategy {unknown[0] if unknown else '(none)'!r}; "
                          "strategies: " + ", ".join(STRATEGIES))
     return names
 
 
 def check(params: GaitSpeedParameters) -> None:
-    """ValueError for an unknown terrain or strategy, or no posture or slice."""
+    """OptionError for a parameter out of its range, an unknown strategy, or holes
+    on a terrain other than abrupt."""
+    options.check(params, "parameter")
     _strategies(params)
-    if params.terrain not in TERRAINS:
-        raise ValueError(f"unknown terrain {params.terrain!r}; terrains: " + ", ".join(TERRAINS))
-    if params.postures < 1 or params.slices < 1:
-        raise ValueError("gait-speed needs at least 1 posture and 1 slice")
-    if not 0.0 <= params.holes < 1.0:
-        raise ValueError(f"gait-speed holes is a fraction in [0, 1), got {params.holes}")
+    if params.holes == 1.0:
+        raise OptionError("gait-speed holes is a fraction in 0..1, not 1 (no ground at all)")
     if params.holes != HOLES and params.terrain != "abrupt":
-        raise ValueError("gait-speed holes applies to abrupt terrain only")
+        raise OptionError("gait-speed holes applies to abrupt terrain only")
 
 
 def run_one(program, terrain: str, sim_seed: int, slices: int,

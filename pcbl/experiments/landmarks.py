@@ -21,11 +21,14 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from pcbl.core.limits import MAX_RUNS
 from pcbl.experiments import Experiment, Progress, register
+from sim2d import options
+from sim2d.options import SEED, OptionError, Range
 
 ALGORITHMS = {"6.1": False, "6.5": True}
 """Algorithm name -> ``PartialRuleConfig.restructured``."""
@@ -51,6 +54,13 @@ class LandmarksParameters:
     trace_rows: int = 3
     """Combinations shown per time slice in the trace (highest guesses first)."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "runs": Range(int, 1, MAX_RUNS), "trials": Range(int, 1, MAX_RUNS), "seed": SEED,
+        "late_first": Range(int, 0, MAX_RUNS),
+        "evaluation": Range(str, choices=("brute", "tree")),
+        "algorithm": Range(str, choices=tuple(ALGORITHMS)), "trace_rows": Range(int, 1, 1000)}
+    """The valid values of each parameter (:mod:`sim2d.options`)."""
+
 
 def _with_window(params: LandmarksParameters) -> LandmarksParameters:
     """``params`` with ``late_first = 0`` made trial 4/5 of the trials (40 of 50)."""
@@ -60,18 +70,11 @@ def _with_window(params: LandmarksParameters) -> LandmarksParameters:
 
 
 def check(params: LandmarksParameters) -> None:
-    """ValueError for no run or trial, a window outside the trials, or unknown options."""
-    if params.runs < 1 or params.trials < 1:
-        raise ValueError("landmarks needs at least 1 run and 1 trial")
+    """OptionError for a parameter out of its range or a window outside the trials."""
+    options.check(params, "parameter")
     params = _with_window(params)
     if not 1 <= params.late_first <= params.trials:
-        raise ValueError(f"--late-first must be in 1..{params.trials} (the trials)")
-    if params.evaluation not in ("brute", "tree"):
-        raise ValueError(f"unknown evaluation {params.evaluation!r}; evaluations: brute, tree")
-    if params.algorithm not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {params.algorithm!r}; algorithms: " + ", ".join(ALGORITHMS))
-    if params.trace_rows < 1:
-        raise ValueError("--trace-rows must be at least 1")
+        raise OptionError(f"--late-first must be in 1..{params.trials} (the trials)")
 
 
 def make_learner(evaluation: str, algorithm: str, seed: int, space=None, learner=None, **options):

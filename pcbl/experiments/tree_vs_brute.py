@@ -38,14 +38,17 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from pcbl.core.limits import MAX_REPEAT, MAX_RUNS
 from pcbl.experiments import Experiment, Progress, register
 from pcbl.experiments.landmarks import ALGORITHMS, make_learner
 from pcbl.learning import PartialRuleLearner
 from pcbl.learning.evaluation import Evaluation, Tree, brute_force, from_winners
+from sim2d import options
+from sim2d.options import SEED, Range
 
 
 @dataclass
@@ -68,15 +71,16 @@ class TreeVsBruteParameters:
     input; the fastest counts (less noise from other processes, and the first runs of
     a process pay the memory allocator's page faults)."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "void_motors": Range(int, 0, 12),         # 9 x 2^12 = 36864 combinations
+        "runs": Range(int, 1, MAX_RUNS), "trials": Range(int, 1, MAX_RUNS), "seed": SEED,
+        "algorithm": Range(str, choices=tuple(ALGORITHMS)), "repeat": Range(int, 1, MAX_REPEAT)}
+    """The valid values of each parameter (:mod:`sim2d.options`)."""
+
 
 def check(params: TreeVsBruteParameters) -> None:
-    """ValueError for a negative or too large number of void motors, no run or trial."""
-    if not 0 <= params.void_motors <= 12:
-        raise ValueError("--void-motors must be in 0..12 (9 x 2^12 = 36864 combinations)")
-    if params.runs < 1 or params.trials < 1 or params.repeat < 1:
-        raise ValueError("tree-vs-brute needs at least 1 run, 1 trial and 1 repeat")
-    if params.algorithm not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {params.algorithm!r}; algorithms: " + ", ".join(ALGORITHMS))
+    """OptionError for a parameter out of its range."""
+    options.check(params, "parameter")
 
 
 class VoidMotors:

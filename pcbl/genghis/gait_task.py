@@ -98,19 +98,28 @@ our choice (the detectors' "advanced" is forward).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from pcbl.core.limits import MAX_IRRELEVANT_DETECTORS, MAX_SLICES
 from pcbl.core.values import Vec
 from pcbl.genghis import gait as gaits
-from pcbl.learning import (ActionSpace, FeatureDetectors, Motor, PartialCommand, PartialRule,
-                           PartialView)
+from pcbl.learning import (
+    ActionSpace,
+    FeatureDetectors,
+    Motor,
+    PartialCommand,
+    PartialRule,
+    PartialView,
+)
 from pcbl.learning.actions import ElementaryAction
 from pcbl.learning.features import Literal
-from sim2d import genghis
+from sim2d import genghis, options
 from sim2d.legs import CIRCUIT, LEFT, LEGS, neighbours
+from sim2d.options import Range
 from sim2d.robot import signal_key
+from sim2d.terrain import TERRAINS
 
 IN_THE_AIR = tuple(f"In_the_air({leg})" for leg in LEGS)
 ADVANCED = tuple(f"Advanced({leg})" for leg in LEGS)
@@ -226,6 +235,14 @@ class GaitLearningConfig:
     True: it lifts the leg again (what the Step behavior does for Retract and foothold
     search), so a learner can keep legs hovering."""
 
+    RANGES: ClassVar[dict[str, Range]] = {
+        "actions": Range(str, choices=tuple(ACTION_SETS)),
+        "irrelevant": Range(int, 0, MAX_IRRELEVANT_DETECTORS),
+        "random_probability": Range(float, 0.0, 1.0), "heading_every": Range(int, 0, MAX_SLICES),
+        "heading_min": Range(float, 0.0, 1.0), "terrain": Range(str, choices=TERRAINS),
+        "falls": Range(str, choices=("rule", "physics"))}
+    """The valid values of each option (:mod:`sim2d.options`)."""
+
 
 class GaitLearning:
     """The gait-learning environment (see the module docstring).
@@ -236,12 +253,7 @@ class GaitLearning:
 
     def __init__(self, config: GaitLearningConfig | None = None):
         self.config = config = config or GaitLearningConfig()
-        if config.actions not in ACTION_SETS:
-            raise ValueError(f"unknown action set {config.actions!r}; sets: {', '.join(ACTION_SETS)}")
-        if config.falls not in ("rule", "physics"):
-            raise ValueError(f"falls is rule or physics, got {config.falls!r}")
-        if config.irrelevant < 0 or config.heading_every < 0 or not 0.0 <= config.heading_min <= 1.0:
-            raise ValueError("irrelevant and heading_every must be >= 0, heading_min in [0, 1]")
+        options.check(config, "gait task option")
         self.detectors = feature_names(config.irrelevant)
         self.space = action_space(config.actions)
         self.observation_shape = (len(self.detectors),)

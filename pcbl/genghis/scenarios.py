@@ -34,6 +34,7 @@ from typing import Any
 from pcbl.core.values import Vec
 from pcbl.genghis.gait import LEGS, Phase
 from pcbl.genghis.phases import LIFT, MOVED, leg_phases
+from sim2d.options import OptionError
 
 # -- the recorded run ---------------------------------------------------------------
 
@@ -380,11 +381,11 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
 
 
 def get(name: str) -> Scenario:
-    """The scenario called ``name``; ValueError naming the others."""
+    """The scenario called ``name``; OptionError naming the others."""
     try:
         return SCENARIOS[name]
     except KeyError:
-        raise ValueError(f"unknown scenario {name!r}; scenarios: "
+        raise OptionError(f"unknown scenario {name!r}; scenarios: "
                          + ", ".join(SCENARIOS)) from None
 
 
@@ -436,15 +437,19 @@ def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
         log: Callable[[str], None] | None = None) -> Report:
     """Run ``scenario`` with ``program`` (a :class:`pcbl.api.Program`) on each of its
     seeds (or ``seeds``); ``slices``, ``options`` (over the scenario's) and ``upto``
-    override the scenario's.  ValueError for an unknown layer or simulator option,
-    or a command to an input the program lacks."""
+    override the scenario's.  OptionError for an unknown layer or simulator option
+    (before anything runs), or a command to an input the program lacks (when it is
+    due); any other exception is a bug."""
     from pcbl.api import Session, make_robot
 
     options = {**scenario.options, **(options or {})}
     slices = scenario.slices if slices is None else slices
     layer = upto if upto is not None else scenario.upto
     if layer is not None:
-        program = program.upto(layer)
+        try:
+            program = program.upto(layer)
+        except ValueError as exc:                 # an unknown layer (Program.upto)
+            raise OptionError(str(exc)) from None
     runs = []
     for seed in seeds if seeds is not None else scenario.seeds:
         robot = make_robot(program, scenario.sim, options)
@@ -455,8 +460,8 @@ def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
             for c in [c for c in pending if c.due(k, frames)]:
                 try:
                     session.inject(c.instance, c.port, c.value)
-                except KeyError:
-                    raise ValueError(f"scenario {scenario.name} commands {c.instance}.{c.port}, "
+                except KeyError:                 # no such input (Session.inject)
+                    raise OptionError(f"scenario {scenario.name} commands {c.instance}.{c.port}, "
                                      f"which {program.path} does not have") from None
                 pending.remove(c)
                 given.append(k)

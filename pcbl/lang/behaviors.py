@@ -14,10 +14,11 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from pcbl.core.limits import MAX_FOR_NESTING
 from pcbl.core.source import Span, nearest_name, warning
 from pcbl.core.values import format_value
 from pcbl.lang import ast
-from pcbl.lang.consteval import ConstError, Poisoned
+from pcbl.lang.consteval import ConstError, Poisoned, hashable
 from pcbl.lang.pass_helpers import where
 from pcbl.lang.typecheck import (COMPREHENSION_COLLECTION, NO_KEY, VECTORS, ExprTyper, Symbol,
                                  combine_error, compatible, element_type, member_kind, part_type)
@@ -68,6 +69,13 @@ def replication_values(checker, info) -> None:
         return
     seen = set()
     for v in values:
+        if not hashable(v):     # a value names its instance and keys the wires to it
+            from pcbl.lang.typecheck import value_type
+            checker.error(clause.collection.span, f"a {value_type(v)} cannot be a replication "
+                                                  f"value of `{info.decl.name}`",
+                          "replicate over ints, strings or other values that can be map keys")
+            info.broken = True
+            return
         key = (type(v).__name__, v)
         if key in seen:
             checker.error(clause.collection.span, f"value {v!r} appears twice in the replication "
@@ -361,6 +369,10 @@ class _Body(Visitor):
             self.block(s.otherwise, scope.child(), rule)
 
     def _For(self, s: ast.For, scope, rule):
+        if len(self.for_stack) == MAX_FOR_NESTING:     # once, at the first loop too deep
+            self.c.error(s.span, f"`for` loops nest more than {MAX_FOR_NESTING} deep",
+                         "loop over a list of the combinations instead (a comprehension "
+                         "can build it)")
         self.typer(scope).type_of(s.collection)
         calls = [c for stmt in s.body for c in calls_in(stmt)]
         work = 1 + sum(self.c.def_costs.get(c, 0) for c in calls)
@@ -378,6 +390,8 @@ class _Body(Visitor):
 
     def _first_elements(self, expr) -> str:
         """Element type, evaluating with the first replication value if needed."""
+        if isinstance(expr, ast.RangeLit):     # ints, known without typing 100,000 of them
+            return "int"
         clause, values = self.info.decl.replicate, self.info.values
         bindings = {clause.var: values[0]} if clause and values else {}
         ok, value = self.c.env.try_eval(expr, bindings)

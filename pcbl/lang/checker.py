@@ -6,13 +6,15 @@ names, evaluates constants (:mod:`pcbl.lang.consteval`), types every expression
 then expands replication into instances and wires into channels
 (:mod:`pcbl.lang.wiring`).  All diagnostics of all files are collected; any error
 raises one :class:`PCBLError`.  No input, however wrong, makes it raise anything
-else: an unexpected exception becomes an "internal error" diagnostic (a bug to fix).
+else: any other exception is a bug of PCBL, and it propagates as it is (the CLI
+reports it as an internal error, exit 3), never dressed as a diagnostic of the program.
 A diagnostic in an included file carries ``note: included from ...`` lines
 (:meth:`pcbl.lang.loader.Loaded.annotate`).  :func:`check_files` checks several files
 as ``pcbl check`` does (included files through their includers, each diagnostic once).
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
@@ -146,15 +148,13 @@ def check_program(program: ast.Program, source: Source | None = None,
         from pcbl.lang.parser import parse
     checker = Checker(natives, robots)
     checker.where = program.span
-    loaded = checker.guarded(lambda: load(program, source, parse))
-    if loaded is None:
-        raise PCBLError(checker.diagnostics, {source.path: source} if source else {})
+    loaded = load(program, source, parse)
     checker.diagnostics.extend(loaded.diagnostics)
     if loaded.parse_failed:
         raise PCBLError([loaded.annotate(d) for d in checker.diagnostics], loaded.sources)
-    linked = checker.guarded(lambda: checker.run(program.path, loaded.decls, loaded.sources))
+    linked = checker.run(program.path, loaded.decls, loaded.sources)
     errors = [d for d in checker.diagnostics if d.is_error]
-    if errors or linked is None:
+    if errors:
         raise PCBLError([loaded.annotate(d) for d in checker.diagnostics], loaded.sources)
     # Where each included file was included from, as `note:` lines (gcc's "In file
     # included from").
@@ -179,6 +179,8 @@ class BehaviorInfo:
     """(whenever span, input) for rules that can fire only when the input receives."""
     instances: dict = field(default_factory=dict)
     """(type, value) of the replication value (None unreplicated) -> instance name."""
+    nodes: int = 0
+    """The size of one instance's compiled code (pcbl.lang.compiled_size)."""
 
 
 class Checker:
@@ -231,20 +233,11 @@ class Checker:
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
         self.report(error(span, message, hint))
 
-    def guarded(self, work: Callable):
-        """Run ``work``; an unexpected exception becomes an internal-error diagnostic."""
-        try:
-            return work()
-        except Exception as exc:  # last resort: a checker bug must not reach the user raw
-            self.error(self.where, f"internal error in the checker: {type(exc).__name__}: {exc}",
-                       "this is a bug in PCBL, not in your program; please report it")
-            return None
-
     # -- the phases -------------------------------------------------------------
 
     def run(self, path: str, decls: list, sources: dict[str, Source]) -> LinkedProgram:
         from pcbl.lang import behaviors as rules
-        from pcbl.lang import learner_lowering, wiring
+        from pcbl.lang import compiled_size, learner_lowering, wiring
 
         for decl in decls:
             self.declare(decl, None)
@@ -255,6 +248,7 @@ class Checker:
         for info in self.behaviors.values():
             self.where = info.decl.span
             rules.check_behavior(self, info)
+            compiled_size.check_behavior(self, info)
         instances = wiring.expand_instances(self)
         channels, inhibitions = wiring.expand_wires(self)
         if not any(d.is_error for d in self.diagnostics):  # else mostly noise from broken wires
@@ -459,7 +453,8 @@ class Checker:
             what = "a constant" if context == "a constant" else context
             self.error(exc.span, f"{what} must be a compile-time constant, but `{name}` is not")
         elif scope is None:
-            near = nearest_name(name, list(self.consts) + list(bindings))
+            near = nearest_name(name, itertools.chain(self.consts, bindings) if bindings
+                                else self.consts)
             self.error(exc.span, f"unknown name `{name}`", f"did you mean `{near}`?" if near else None)
 
     def warn_no_behaviors(self, path: str, decls: list) -> None:

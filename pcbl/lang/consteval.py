@@ -13,14 +13,13 @@ as broken (so one mistake gives one diagnostic).
 """
 from __future__ import annotations
 
-import math
 import operator
 from typing import Any
 
 from pcbl.core.builtins import BUILTINS, arity_text
-from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH
+from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH, MAX_INT_BITS
 from pcbl.core.source import Span
-from pcbl.core.values import Vec, format_value, type_name
+from pcbl.core.values import INT_MAX, INT_MIN, OVERFLOW, Vec, format_value, power, type_name
 from pcbl.lang import ast
 from pcbl.lang.typecheck import (COLLECTION_HINT, COMPREHENSION_COLLECTION, COMPREHENSION_CONDITION,
                                  CONDITION_HINT, SHADOW_HINT, already_defined, binary_type,
@@ -69,7 +68,7 @@ class Poisoned(Exception):
 _FAILED = object()
 
 _ARITH = {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
-          "%": operator.mod, "**": operator.pow}
+          "%": operator.mod, "**": power}
 _COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
             ">": operator.gt, ">=": operator.ge}
 _PY_ERRORS = (ZeroDivisionError, ValueError, IndexError, TypeError, KeyError,
@@ -207,7 +206,7 @@ class _Evaluator(Visitor):
         if e.op == "not":
             return not self._bool(v, e.operand, "`not`")
         self._check(e, *unary_type("-", value_type(v)))
-        return self._py(e, operator.neg, v)
+        return self._bounded(e, self._py(e, operator.neg, v))
 
     def _Binary(self, e: ast.Binary):
         if e.op in ("and", "or"):
@@ -221,9 +220,10 @@ class _Evaluator(Visitor):
             return self._py(e, _COMPARE[e.op], left, right)
         if e.op == "in":
             return self._py(e, lambda a, b: a in b, left, right)
-        if e.op == "**":
-            self._power_bound(e, left, right)
-        return self._sized(e, self._py(e, _ARITH[e.op], left, right))
+        if e.op == "*" and _int_pair(left, right) and \
+                left.bit_length() + right.bit_length() > 2 * MAX_INT_BITS:
+            raise ConstError(e.span, OVERFLOW)      # refused before it is computed
+        return self._sized(e, self._bounded(e, self._py(e, _ARITH[e.op], left, right)))
 
     def _Conditional(self, e: ast.Conditional):
         cond = self._bool(self.eval(e.cond), e.cond, "a conditional")
@@ -239,7 +239,7 @@ class _Evaluator(Visitor):
         if n < builtin.min_args or (builtin.max_args is not None and n > builtin.max_args):
             raise ConstError(e.span, f"`{e.func}` takes {arity_text(builtin)}, got {n}")
         args = [self.eval(a) for a in e.args]
-        return self._sized(e, self._py(e, builtin.impl, *args))
+        return self._sized(e, self._bounded(e, self._py(e, builtin.impl, *args)))
 
     def _call_def(self, e: ast.Call, d: ast.DefDecl):
         if len(e.args) != len(d.params):
@@ -259,7 +259,7 @@ class _Evaluator(Visitor):
     def _Index(self, e: ast.Index):
         obj, key = self.eval(e.obj), self.eval(e.index)
         if isinstance(obj, dict):
-            if not _hashable(key) or key not in obj:
+            if not hashable(key) or key not in obj:
                 raise ConstError(e.index.span, f"key {format_value(key)} is not in the map")
             return obj[key]
         if isinstance(obj, (tuple, str)) and not isinstance(obj, frozenset):
@@ -287,7 +287,7 @@ class _Evaluator(Visitor):
         out = {}
         for k, v in e.items:
             key = self.eval(k)
-            if not _hashable(key):
+            if not hashable(key):
                 raise ConstError(k.span, f"a {value_type(key)} cannot be a map key")
             out[key] = self.eval(v)
         return self._sized(e, out)
@@ -341,11 +341,12 @@ class _Evaluator(Visitor):
         if problem:
             raise ConstError(e.span, problem)
 
-    def _power_bound(self, e, base, exp) -> None:
-        """Refuse integer powers with absurdly many digits (they would hang)."""
-        if isinstance(base, int) and isinstance(exp, int) and abs(base) > 1 and exp > 0:
-            if exp * math.log2(abs(base)) > 100_000:
-                raise ConstError(e.span, "the result of `**` is too large")
+    def _bounded(self, e, value):
+        """An int result outside the signed 64-bit range is an error, as the same
+        operation is a fault at run time (limits.MAX_INT_BITS)."""
+        if value.__class__ is int and not INT_MIN <= value <= INT_MAX:
+            raise ConstError(e.span, OVERFLOW)
+        return value
 
     def _sized(self, e, value):
         if isinstance(value, (tuple, dict, frozenset, str)) and not isinstance(value, Vec):
@@ -374,7 +375,11 @@ def iteration_items(value, span: Span) -> tuple:
                      COLLECTION_HINT)
 
 
-def _hashable(v) -> bool:
+def _int_pair(a, b) -> bool:
+    return a.__class__ is int and b.__class__ is int
+
+
+def hashable(v) -> bool:
     try:
         hash(v)
     except TypeError:

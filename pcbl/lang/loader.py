@@ -16,7 +16,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Callable
 
-from pcbl.core.limits import MAX_INCLUDES
+from pcbl.core.limits import MAX_INCLUDES, MAX_PROGRAM_BYTES
 from pcbl.core.source import Diagnostic, PCBLError, Source, Span, error
 from pcbl.lang import ast
 
@@ -68,11 +68,14 @@ class _Loader:
         self.parse = parse
         self.out = Loaded()
         self.seen: set[str] = set()
+        self.bytes = 0
+        """The size of the files read so far (limits.MAX_PROGRAM_BYTES)."""
 
     def program(self, program: ast.Program, source: Source | None) -> None:
         """Merge an already parsed program (the root)."""
         if source is not None:
             self.out.sources[source.path] = source
+            self.bytes = len(source.text.encode("utf-8"))
         self.seen.add(file_identity(program.path))
         self.out.root = program.path
         self._merge(program)
@@ -95,7 +98,7 @@ class _Loader:
         base = "" if including.startswith("<") else os.path.dirname(including)
         path = os.path.normpath(os.path.join(base, inc.path))
         key = file_identity(path)
-        if key in self.seen:
+        if key in self.seen or self.bytes > MAX_PROGRAM_BYTES:   # over: reported once
             return
         if len(self.seen) > MAX_INCLUDES:
             self.out.diagnostics.append(error(
@@ -108,6 +111,16 @@ class _Loader:
             reason = "no such file" if isinstance(exc, FileNotFoundError) else _reason(exc)
             self.out.diagnostics.append(error(
                 inc.span, f'cannot include "{inc.path}": {reason}', f"looked for {path}"))
+            return
+        self.bytes += len(source.text.encode("utf-8"))
+        if self.bytes > MAX_PROGRAM_BYTES:
+            # Each file is at most MAX_SOURCE_BYTES; 256 of them would be too many to
+            # parse in seconds.
+            self.out.diagnostics.append(error(
+                inc.span, f'cannot include "{inc.path}": the program\'s files would hold '
+                          f"more than {MAX_PROGRAM_BYTES} bytes together "
+                          f"({self.bytes} with this one)"))
+            self.out.parse_failed = True
             return
         self.out.sources[source.path] = source
         self.out.included_from[source.path] = inc.span

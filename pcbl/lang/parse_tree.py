@@ -8,7 +8,11 @@ Problems that the grammar cannot express (a bad escape, an unknown ``combine`` m
 """
 from __future__ import annotations
 
+import math
+import sys
+
 from pcbl.core.source import Span, error
+from pcbl.core.values import INT_MAX
 from pcbl.lang import ast
 
 #: Rules whose nodes are expressions (their nesting is bounded, see pcbl/core/limits.py).
@@ -296,10 +300,21 @@ class ToAst:
         return ast.SliceNow(span=span)
 
     def int_lit(self, span, tok):
-        return ast.Literal(int(tok), span=span)
+        # Counted before converting: Python refuses to convert more than 4300 digits.
+        digits = str(tok).lstrip("0") or "0"
+        if len(digits) > len(str(INT_MAX)) or int(digits) > INT_MAX:
+            self.diagnostics.append(error(span, f"this integer is larger than {INT_MAX}, "
+                                                "the largest int (signed 64 bits)"))
+            return ast.Literal(0, span=span)
+        return ast.Literal(int(digits), span=span)
 
     def float_lit(self, span, tok):
-        return ast.Literal(float(tok), span=span)
+        value = float(tok)
+        if math.isinf(value):
+            self.diagnostics.append(error(span, "this float is too large (the largest is "
+                                                f"about {sys.float_info.max:.6g})"))
+            return ast.Literal(0.0, span=span)
+        return ast.Literal(value, span=span)
 
     def string_lit(self, span, tok):
         return ast.Literal(self._string(tok), span=span)

@@ -1,7 +1,9 @@
 """Elaboration: replicated behaviors become instances, wires become channels.
 
 An instance of ``behavior Step[leg in LEGS]`` is named ``Step[3]`` (a string
-value is shown bare: ``Balance[x]``).  Each ``connect``/``inhibit`` is expanded
+value is shown bare: ``Balance[x]``, with a newline, a control or a bidi character
+escaped, as ``log`` shows strings, so that no name forges or hides a line of output;
+two values whose names would be the same, as ``1`` and ``"1"``, are an error).  Each ``connect``/``inhibit`` is expanded
 over its ``for`` clauses (first outermost); index expressions are evaluated per
 combination and checked against the replication values of the behavior they
 name, motor ends against the robot's signals.  Channels are numbered in
@@ -12,9 +14,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from pcbl.core.limits import MAX_CHANNELS, MAX_COLLECTION, MAX_INSTANCES, MAX_LOOP_WORK
+from pcbl.core.limits import (MAX_CHANNELS, MAX_COLLECTION, MAX_INSTANCES, MAX_LOOP_WORK,
+                              MAX_PROGRAM_NODES)
 from pcbl.core.source import error, warning
-from pcbl.core.values import format_value
+from pcbl.core.values import format_value, printable, string_literal
 from pcbl.lang import ast
 from pcbl.lang.behaviors import collection_values, iteration_order, names_in
 from pcbl.lang.consteval import ConstError, NotConstant, Poisoned
@@ -34,7 +37,7 @@ def value_key(value) -> tuple:
 
 
 def show(value) -> str:
-    return value if isinstance(value, str) else format_value(value)
+    return printable(value) if isinstance(value, str) else format_value(value)
 
 
 def instance_name(behavior: str, value) -> str:
@@ -47,6 +50,7 @@ def instance_name(behavior: str, value) -> str:
 
 def expand_instances(checker) -> list[Instance]:
     out: list[Instance] = []
+    nodes = 0
     for info in checker.behaviors.values():
         if info.broken:
             continue
@@ -57,15 +61,37 @@ def expand_instances(checker) -> list[Instance]:
                                           "behavior instances")
             info.broken = True
             break
+        nodes += info.nodes * len(values)
+        if nodes > MAX_PROGRAM_NODES:
+            many = f" times {len(values)} instances" if info.values is not None else ""
+            checker.error(info.decl.span, f"the program would compile to more than "
+                                          f"{MAX_PROGRAM_NODES} nodes of code (`{info.decl.name}` "
+                                          f"has {info.nodes}{many}, {nodes} so far)",
+                          "replicate fewer instances or make the behavior smaller (a def "
+                          "or a `for` loop keeps one copy of its code)")
+            info.broken = True
+            break
         var = info.decl.replicate.var if info.decl.replicate else None
+        names: dict[str, Any] = {}
         for value in values:
             bindings = {} if value is None else {var: value}
             name = instance_name(info.decl.name, value)
+            if name in names:
+                checker.error(info.decl.replicate.collection.span,
+                              f"the replication values {_literal(names[name])} and "
+                              f"{_literal(value)} would both name the instance `{name}`",
+                              "replicate over values of one type")
+                continue
+            names[name] = value
             initial = _instance_sites(checker, info, bindings, name if value is not None else "")
             info.instances[None if value is None else value_key(value)] = name
             out.append(Instance(name, info.decl, info.layer, tuple(bindings.items()),
                                 types=dict(info.types), initial=initial))
     return out
+
+
+def _literal(value) -> str:
+    return string_literal(value) if isinstance(value, str) else format_value(value)
 
 
 def _instance_sites(checker, info, bindings, name: str) -> dict[str, Any]:

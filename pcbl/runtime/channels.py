@@ -13,13 +13,23 @@ Delivery is event driven: only outputs that sent are looked at.  An input fed by
 connection only (the common case) is written directly; the others collect their
 arrivals and are arbitrated.  :class:`TracedRouter` does the same work and also
 records every message for the trace; the runtime picks one of the two once.
+
+Messages that their input's ``combine`` cannot merge (a str and an int to ``sum``,
+maps to ``min``), or whose merge is over the run-time value limits, are a fault of the
+receiving instance, located at the input's declaration, never of the whole run: the
+router lists them in :attr:`Router.faults` (nothing is delivered to that input in that
+slice) and the runtime stops those instances.
 """
 from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field
 from functools import reduce
+from itertools import chain
 
+from pcbl.core.limits import MAX_VALUE_LENGTH
+from pcbl.core.source import Span
+from pcbl.core.values import ValueTooLarge, type_name
 from pcbl.lang.model import InputEnd
 from pcbl.runtime.trace import trace_value
 
@@ -31,6 +41,15 @@ NEVER = -(1 << 60)
 
 
 def _sum(values):
+    """Numbers and vectors added; strings and lists joined, their length checked before
+    they are built (adding thousands of long lists one by one is quadratic)."""
+    cls = values[0].__class__
+    if cls in (str, tuple) and all(v.__class__ is cls for v in values):
+        total = sum(map(len, values))
+        if total > MAX_VALUE_LENGTH:
+            raise ValueTooLarge(f"a {type_name(values[0])} of {total} elements is longer than "
+                                f"{MAX_VALUE_LENGTH}")
+        return "".join(values) if cls is str else tuple(chain.from_iterable(values))
     return reduce(operator.add, values)
 
 
@@ -76,6 +95,10 @@ class Table:
     value_slot: int = -1
     stamp_slot: int = -1
     key: str | None = None
+    instance: str = ""
+    """The receiving instance of an input."""
+    span: Span | None = None
+    """The input's declaration."""
     arrivals: list = field(default_factory=list)
     """Messages arrived in this slice, collected before arbitration."""
 
@@ -86,6 +109,12 @@ class Router:
     def __init__(self, compiled, states: list[list]):
         self.tables: list[Table] = []
         self.by_input: dict[tuple[str, str], Table] = {}
+        self.faults: list[tuple[str, Span | None, Exception, str]] = []
+        """(instance, span, exception, what the message begins with) of each fault found
+        since the runtime last took them."""
+        self._kept = compiled.namespace["_sized"]     # the limits of a kept value
+        self._inputs = {(inst.name, p.name): p.span for inst in compiled.afsm.instances
+                        for p in inst.inputs}
         n = len(compiled.outputs)
         out_index = {o: k for k, o in enumerate(compiled.outputs)}
         layouts = {lay.name: (lay, states[i]) for i, lay in enumerate(compiled.layouts)}
@@ -114,6 +143,8 @@ class Router:
             lay, state = layouts[t.end.instance]
             table.state = state
             table.value_slot, table.stamp_slot = lay.inputs[t.end.port]
+            table.instance, table.span = t.end.instance, self._inputs.get((t.end.instance,
+                                                                           t.end.port))
             self.by_input[(t.end.instance, t.end.port)] = table
         else:
             table.key = t.end.key
@@ -211,8 +242,7 @@ class Router:
             table.state[table.stamp_slot] = t
         injects.clear()
 
-    @staticmethod
-    def _settle(table: "Table", t: int):
+    def _settle(self, table: "Table", t: int):
         """The value delivered to ``table`` in slice t from the arrivals collected in
         it (then cleared); a lone, unblockable arrival skips arbitration."""
         arrived = table.arrivals
@@ -226,32 +256,48 @@ class Router:
                 if link.suppress:
                     link.delivered = t
         else:
-            value = arbitrate(table, arrived, t)[0]
+            value = self.arbitrate(table, arrived, t)[0]
         arrived.clear()
         return value
+
+    def arbitrate(self, table: Table, arrived: list, t: int):
+        """(merged value or NOTHING, surviving links) of the messages arriving at one
+        input or motor in slice t; updates the suppression clocks of surviving links.
+        Survivors that cannot be merged are a fault of the receiver (NOTHING, ())."""
+        open_ = [(link, v) for link, v in arrived
+                 if not any(b.delivered + b.suppress > t for b in link.blockers)]
+        if not open_:
+            return NOTHING, ()
+        top = max(link.priority for link, _ in open_)
+        survivors = sorted(((link, v) for link, v in open_ if link.priority == top),
+                           key=lambda lv: lv[0].number)
+        for link, _ in survivors:
+            if link.suppress:
+                link.delivered = t
+        if len(survivors) == 1:
+            return survivors[0][1], (survivors[0][0],)
+        values = [v for _, v in survivors]
+        try:
+            value = self._kept(COMBINE[table.combine](values))
+        except Exception as exc:  # the runtime tells a PCBL bug from the program's fault
+            self.faults.append((table.instance, table.span, _combine_problem(values, exc),
+                                f"combine {table.combine} at input {table.target}"))
+            return NOTHING, ()
+        return value, tuple(link for link, _ in survivors)
 
 
 def _table_index(table: "Table") -> int:
     return table.index
 
 
-def arbitrate(table: Table, arrived: list, t: int):
-    """(merged value or NOTHING, surviving links) of the messages arriving at one
-    input or motor in slice t; updates the suppression clocks of surviving links."""
-    open_ = [(link, v) for link, v in arrived
-             if not any(b.delivered + b.suppress > t for b in link.blockers)]
-    if not open_:
-        return NOTHING, ()
-    top = max(link.priority for link, _ in open_)
-    survivors = sorted(((link, v) for link, v in open_ if link.priority == top),
-                       key=lambda lv: lv[0].number)
-    for link, _ in survivors:
-        if link.suppress:
-            link.delivered = t
-    if len(survivors) == 1:
-        return survivors[0][1], (survivors[0][0],)
-    value = COMBINE[table.combine]([v for _, v in survivors])
-    return value, tuple(link for link, _ in survivors)
+def _combine_problem(values: list, exc: Exception) -> Exception:
+    """The exception to report for survivors that a combine mode could not merge: a
+    TypeError (Python's words) becomes one naming the PCBL types."""
+    if exc.__class__ is not TypeError:
+        return exc
+    kinds = list(dict.fromkeys(type_name(v) for v in values))
+    what = " and ".join(kinds) if len(kinds) > 1 else f"{kinds[0]} values"
+    return TypeError(f"cannot merge {what}")
 
 
 def _take_sends(sent: list, values: list) -> list:
@@ -305,7 +351,7 @@ class TracedRouter(Router):
                 value, won = injected[index], ()
                 self._note(table, "inject", None, value, True, -1)
             else:
-                value, won = arbitrate(table, arrived, t)
+                value, won = self.arbitrate(table, arrived, t)
             for link, v in arrived:
                 self._note(table, link.source, link.priority, v, link in won, link.number)
             if value is not NOTHING:
@@ -329,7 +375,7 @@ class TracedRouter(Router):
         commands = {}
         for index in sorted(arrivals):
             table = self.tables[index]
-            value, won = arbitrate(table, arrivals[index], t)
+            value, won = self.arbitrate(table, arrivals[index], t)
             for link, v in arrivals[index]:
                 self._note(table, link.source, link.priority, v, link in won, link.number)
             if value is not NOTHING:

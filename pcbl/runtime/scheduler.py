@@ -10,10 +10,14 @@ One slice ``t`` (docs/language.md section 7, normative):
    messages of slice t are collected, the motor ones arbitrated into the commands of
    slice t, and ``robot.step(commands)`` gives the sensors of t+1.
 
-A fault (any exception raised by a rule) stops only its instance: the generated
+A fault (an exception raised by a rule) stops only its instance: the generated
 line in the traceback's innermost frame of ``run`` is mapped back to the ``.pcbl``
 statement (:attr:`pcbl.compile.codegen.CompiledProgram.spans`), so locating faults costs
-nothing while nothing fails.  Tracing is chosen once, at construction: without a
+nothing while nothing fails.  So do the faults the router finds (messages an input
+cannot combine) and those of native functions.
+The kinds of exception that only a bug of PCBL raises (NameError, AttributeError,
+AssertionError, ...: :data:`INTERNAL`) are no fault of the program: they end the run
+as an :class:`InternalError`.  Tracing is chosen once, at construction: without a
 tracer the plain step and :class:`~pcbl.runtime.channels.Router` run, with one the traced
 step and :class:`~pcbl.runtime.channels.TracedRouter`.
 
@@ -38,10 +42,23 @@ from __future__ import annotations
 from typing import Any, Callable
 
 from pcbl.compile.codegen import CompiledProgram
-from pcbl.core.source import NO_SPAN, RuntimeFault
-from pcbl.core.values import BadIndex, ValueTooLarge, format_value
+from pcbl.core.builtins import Transform
+from pcbl.core.source import NO_SPAN, RuntimeFault, Span
+from pcbl.core.values import BadIndex, ValueTooLarge, format_value, type_name
+from pcbl.runtime.boundary import to_value
 from pcbl.runtime.channels import NOTHING, Router, TracedRouter
 from pcbl.runtime.trace import trace_value
+
+INTERNAL = (NameError, AttributeError, SyntaxError, AssertionError, ImportError,
+            SystemError, NotImplementedError)
+"""Exceptions that no program raises through correct generated code: a bug of PCBL's
+code generator or runtime (a native's own exceptions arrive as NativeError)."""
+
+
+class InternalError(Exception):
+    """A bug of PCBL met while running a program (an :data:`INTERNAL` exception from the
+    generated code or the router): not the program's fault; the CLI reports it as an
+    internal error (exit 3)."""
 
 
 def explain(exc: BaseException) -> str:
@@ -58,6 +75,8 @@ def explain(exc: BaseException) -> str:
         return "number too large"
     if isinstance(exc, RecursionError):
         return "recursion too deep"
+    if isinstance(exc, MemoryError):
+        return "out of memory"
     return str(exc) or type(exc).__name__
 
 
@@ -155,6 +174,8 @@ class Runtime:
         t = self._t
         if self._inbox or self._injects:
             self._router.deliver(self._inbox, self._injects, t)
+            if self._router.faults:
+                self._router_faults(t)
         self._run_instances(t)
         self._end_slice(t)
 
@@ -197,6 +218,8 @@ class Runtime:
     def _step_traced(self) -> None:
         t = self._t
         self._router.deliver(self._inbox, self._injects, t)
+        if self._router.faults:
+            self._router_faults(t)
         self._run_instances(t)
         if not self._sent:
             self._router.collect(self._sent, self._values, t)
@@ -231,9 +254,17 @@ class Runtime:
     def _log(self, t: int, instance: str, *values) -> None:
         self._sink(f"t={t} {instance}: " + " ".join(format_value(v) for v in values))
 
-    def _fault(self, i: int, exc: Exception, t: int) -> None:
+    def _fault(self, i: int, exc: Exception, t: int, span: Span | None = None,
+               what: str | None = None) -> None:
+        """Stop instance ``i`` for ``exc``, located at ``span`` (default: the statement
+        that raised it), its message beginning with ``what``; an INTERNAL exception
+        raises :class:`InternalError` instead."""
         name = self._names[i]
-        fault = RuntimeFault(self._locate(exc), explain(exc), name)
+        span = span or self._locate(exc)
+        if isinstance(exc, INTERNAL):
+            raise InternalError(f"{type(exc).__name__} running {name} at {span}: {exc}") from exc
+        message = explain(exc) if what is None else f"{what}: {explain(exc)}"
+        fault = RuntimeFault(span, message, name)
         self.faults.append(fault)
         self.stopped.add(name)
         self._runs = tuple(r for r in self._runs if self._run_index[id(r)] != i)
@@ -244,6 +275,14 @@ class Runtime:
         if self.tracer is not None:
             self._slice_faults.append({"instance": name, "at": str(fault.span),
                                        "message": fault.message})
+
+    def _router_faults(self, t: int) -> None:
+        """Stop the instances of the faults the router found (a stopped instance's
+        input may still be delivered to: it is not faulted twice)."""
+        faults, self._router.faults = self._router.faults, []
+        for instance, span, exc, what in faults:
+            if instance not in self.stopped:
+                self._fault(self._index[instance], exc, t, span or NO_SPAN, what)
 
     def _locate(self, exc: BaseException):
         """The span of the PCBL statement whose generated line raised ``exc``: the
@@ -270,8 +309,11 @@ class Runtime:
         return state[lay.registers[name]]
 
     def set_register(self, instance: str, name: str, value: Any) -> None:
+        """Write a register (TypeError or ValueError for a value it cannot hold, as for
+        :meth:`inject`)."""
         lay, state = self._layout(instance)
-        state[lay.registers[name]] = value
+        slot = lay.registers[name]
+        state[slot] = self._host_value(instance, "register", name, value)
 
     def shared(self, name: str) -> Any:
         return self._shared[self.compiled.shared.index(name)]
@@ -286,8 +328,43 @@ class Runtime:
         table = self._router.by_input.get((instance, input))
         if table is None:
             raise KeyError(f"{instance} has no input {input!r}")
-        self._injects.append((table, value))
+        self._injects.append((table, self._host_value(instance, "input", input, value)))
+
+    def _host_value(self, instance: str, kind: str, port: str, value: Any) -> Any:
+        """``value`` from the host as a PCBL value of the port's declared type
+        (:func:`pcbl.runtime.boundary.to_value`; an int for a float becomes a float):
+        TypeError for a value of another type or none of PCBL's, ValueError for one
+        over the run-time limits."""
+        try:
+            value = to_value(value)
+        except ValueTooLarge as exc:
+            raise ValueError(f"{instance}.{port}: {exc}") from None
+        except TypeError as exc:
+            raise TypeError(f"{instance}.{port}: {exc}") from None
+        declared = self._declared(instance, kind, port)
+        if declared == "float" and value.__class__ is int:
+            return float(value)
+        if not _fits(value, declared):
+            raise TypeError(f"{instance}.{port} is a {declared} {kind}; "
+                            f"a {_type_of(value)} does not fit")
+        return value
+
+    def _declared(self, instance: str, kind: str, port: str) -> str:
+        inst = self.compiled.afsm.instances[self._index[instance]]
+        ports = inst.inputs if kind == "input" else inst.registers
+        return next((p.type for p in ports if p.name == port), "any")
 
 
 def _same(a, b) -> bool:
     return type(a) is type(b) and (a is b or a == b)
+
+
+def _type_of(value) -> str:
+    return "transform" if isinstance(value, Transform) else type_name(value)
+
+
+def _fits(value, declared: str) -> bool:
+    """Whether a PCBL value has the declared type (its outer part: ``list[int]`` takes
+    any list); anything fits ``any``, None only ``any``."""
+    base = declared.split("[", 1)[0]
+    return base == "any" or _type_of(value) == base
