@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
-from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Source
+from pcbl.core.source import Diagnostic, PCBLError, RuntimeFault, Source, render_diagnostics
 from pcbl.lang.model import LinkedProgram
 from pcbl.runtime.trace import JsonlTracer
 from sim2d import registry
@@ -135,7 +135,7 @@ class Program:
             raise ValueError(f"{problem.message}{hint}") from None
 
     def render_warnings(self) -> str:
-        return "\n".join(d.render(self.linked.sources) for d in self.warnings)
+        return render_diagnostics(self.warnings, self.linked.sources)
 
     def bind(self, robot: str | Robot | None = DECLARED, *, seed: int = 0,
              strict: bool = False, tracer: Any = None,

@@ -56,6 +56,8 @@ class Case:
     exits: frozenset = CLEAN_EXITS
     absent: str | None = None
     """A regular expression that must not match the output (a forged line)."""
+    present: str | None = None
+    """A regular expression that must match the output (the fault or error expected)."""
 
     def check(self, code: int | None, output: str, seconds: float) -> list[str]:
         """What is wrong with a finished run (nothing: an empty list)."""
@@ -67,8 +69,11 @@ class Case:
         if FORBIDDEN.search(output):
             problems.append("internal error or traceback: "
                             + FORBIDDEN.search(output).group(0))
-        if self.absent and re.search(self.absent, output, re.M):
+        lines = "\n".join(output.splitlines())   # every line break a reader may split at
+        if self.absent and re.search(self.absent, lines, re.M):
             problems.append(f"forged output: /{self.absent}/ matched")
+        if self.present and not re.search(self.present, lines, re.M):
+            problems.append(f"expected output: /{self.present}/ did not match")
         if seconds > TIME_LIMIT:
             problems.append(f"took {seconds:.1f} s")
         return problems
@@ -273,25 +278,32 @@ def isolation() -> list[Case]:
 
 # -- 6. Python semantics -----------------------------------------------------------------
 
+FAULT_OR_ERROR = r"runtime error at p\.pcbl|^p\.pcbl:\d+:\d+: error"
+"""Where Python would compute something, PCBL faults (or the checker refuses)."""
+
+
 def semantics() -> list[Case]:
     cases = []
     members = ('  register l: any = [1, 2, 3]\n  register a: any = 3\n  register b: any = 4\n'
                '  register s: any = "%d"\n  register x: any = 0\n  register f: any = -8.0\n'
-               '  register u: any = "\\u0661\\u0662"')
+               '  register u: any = "\u0661\u0662"')
     for stmt in ("x = l[-1]", "x = l[0 - 1]", "if a { x = 1 }", "x = not a", "x = a and b",
                  "x = a or b", "x = f ** 0.5", "x = s % a", "x = int(u)", 'x = int("1_000")',
                  'x = int(" 12 ")', "x = a if l else b", "whenever_ok = 0", "x = l < a",
                  "x = -s", "x = l + a", "x = l * 1.5", "x = a / 0", "x = a % 0",
-                 "x = 0.0 ** -1.0", "x = a ** -1", 'x = float("nan")', "x = s[5]",
-                 "x = l[a]", "x = {l: 1}"):
+                 "x = 0.0 ** -1.0", 'x = float("nan")', "x = s[5]",
+                 "x = l[a]"):
         body = _rule(f"    {stmt}", members) + SIBLING
-        cases.append(_case(6, stmt, body))
+        cases.append(_case(6, stmt, body, present=FAULT_OR_ERROR))
+    for stmt in ("x = a ** -1", "x = {l: 1}", 'x = int("-12")', 'x = float("-1.5e3")'):
+        body = _rule(f"    {stmt}", members) + SIBLING
+        cases.append(_case(6, stmt, body, absent=FAULT_OR_ERROR))
     for value in ('"fast"', "[1.0]", "none_yet", "[]", "{}", "true"):
         body = ("robot cart\nbehavior B {\n  input none_yet: any\n  output o: any\n"
                 f"  whenever true {{ o <- {value} }}\n}}\n"
                 "connect B.o -> motor.wheel[1].target\n" + SIBLING)
         cases.append(Case(6, f"{value} to a float motor", ("run", "p.pcbl", "--slices", "5"),
-                          {"p.pcbl": body}))
+                          {"p.pcbl": body}, present=FAULT_OR_ERROR))
     return cases
 
 
@@ -304,10 +316,11 @@ FORGED = r"^t=\d+ \S+: runtime error at (?!p\.pcbl)"
 def injection() -> list[Case]:
     cases = []
     for text in ("\\nt=3 B: runtime error at evil.pcbl:1:1: boom; behavior stopped",
-                 "\\u202e", "\\u001b[2J", "\\rt=9 X: runtime error at x:1:1: y",
-                 "\\u2028t=1 Y: runtime error at z:1:1: w"):
+                 "\u202e", "\x1b[2J", "\\rt=9 X: runtime error at x:1:1: y",
+                 "\u2028t=1 Y: runtime error at z:1:1: w", "\x85t=2 Z: runtime error at q:1:1: v"):
         cases.append(_case(7, f"log {text[:20]!r}", _rule(f'    log "{text}"'), absent=FORGED))
-    for name in ('"a\\nt=1 X: runtime error at q:1:1: z"', '"\\u202e"', '"a b"', '"\\u001b[31m"'):
+    for name in ('"a\\nt=1 X: runtime error at q:1:1: z"', '"\u202e"', '"a b"', '"\x1b[31m"',
+                 '"\u2028t=1 X: runtime error at q:1:1: z"'):
         body = (f"behavior B[k in [{name}, \"ok\"]] {{\n  register r: int = 0\n"
                 "  whenever true { r = r + 1; log r }\n}\n")
         cases += _both(7, f"instance named by {name[:20]}", body, absent=FORGED)
@@ -375,11 +388,14 @@ def timers() -> list[Case]:
         cases += _both(9, f"wait {n}", _rule(f"    wait {n}; log 1"))
         cases += _both(9, f"start t {n}", _rule(f"    start t {n}", "  timer t"))
     members = "  timer t\n  register n: any = 0\n  register x: any = 0"
+    BELOW_ONE = ("0", "-5", "0.0 / 0.0", '"3"', "true")
     for value in ("0", "-5", "0.0 / 0.0", "10 ** 18", "1.0e300", '"3"', "true"):
         body = _rule(f"    n = {value}; start t n", members) + SIBLING
-        cases.append(_case(9, f"start t (run time {value})", body))
+        cases.append(_case(9, f"start t (run time {value})", body,
+                           present=FAULT_OR_ERROR if value in BELOW_ONE else None))
         body = _rule(f"    n = {value}; wait n; log 1", members) + SIBLING
-        cases.append(_case(9, f"wait (run time {value})", body))
+        cases.append(_case(9, f"wait (run time {value})", body,
+                           present=FAULT_OR_ERROR if value in BELOW_ONE else None))
     for expr in ("2 ** 33", "2 ** 63", "(0 - 2) ** 63", "3 ** 40", "n ** n"):
         cases.append(_case(9, f"x = {expr}", _rule(f"    n = 7; x = {expr}", members) + SIBLING))
     return cases
@@ -446,7 +462,12 @@ def capped(seconds: float = TIME_LIMIT):
 
 
 def run_in_process(case: Case) -> dict:
-    """One process per case: the installed ``pcbl`` (``python -m pcbl``) under the caps."""
+    """One process per case: the installed ``pcbl`` (``python -m pcbl``) under the caps.
+    A command line with a NUL character cannot be passed to a process at all (the
+    batch runs it through ``main``): it is skipped here."""
+    if any("\x00" in arg for arg in case.argv):
+        return {"name": case.name, "class": case.klass, "code": None, "seconds": 0.0,
+                "problems": [], "output": "", "skipped": True}
     with tempfile.TemporaryDirectory() as tmp:
         _write(case, Path(tmp))
         start = time.perf_counter()
@@ -543,7 +564,7 @@ def main(argv=None) -> int:
         result = run_in_process(case)
         worst = max(worst, result["seconds"])
         stats = by_class.setdefault(case.klass, [0, 0, 0.0])
-        stats[0] += 1
+        stats[0] += not result.get("skipped")
         stats[1] += bool(result["problems"])
         stats[2] = max(stats[2], result["seconds"])
         if result["problems"]:
@@ -553,8 +574,10 @@ def main(argv=None) -> int:
     print(f"{'class':>5} {'cases':>6} {'failed':>7} {'slowest s':>10}")
     for klass, (count, bad, slowest) in sorted(by_class.items()):
         print(f"{klass:>5} {count:>6} {bad:>7} {slowest:>10.2f}")
-    print(f"{'all':>5} {len(cases):>6} {len(failed):>7} {worst:>10.2f}  "
-          f"(caps: {MEMORY_CAP >> 30} GiB address space, {TIME_LIMIT:g} s)")
+    ran = sum(count for count, _, _ in by_class.values())
+    print(f"{'all':>5} {ran:>6} {len(failed):>7} {worst:>10.2f}  "
+          f"(caps: {MEMORY_CAP >> 30} GiB address space, {TIME_LIMIT:g} s; "
+          f"{len(cases) - ran} with a NUL in an argument skipped)")
     for result in failed:
         print(f"FAILED class {result['class']}: {result['name']!r}: "
               + "; ".join(result["problems"]))

@@ -305,3 +305,33 @@ def test_many_loops_over_long_ranges_check_in_a_second():
     start = time.perf_counter()
     checker.check_text(whenever_rule(loops))
     assert time.perf_counter() - start < 4
+
+
+def test_pcbl_check_and_the_api_show_at_most_the_capped_number_of_warnings(tmp_path, capsys):
+    from pcbl.cli import main
+
+    consts = "".join(f"const unused_{i} = {i}\n" for i in range(SHOWN_DIAGNOSTICS + 50))
+    text = consts + "behavior B {\n  whenever true { log 1 }\n}\n"
+    path = tmp_path / "many.pcbl"
+    path.write_text(text)
+    assert main(["check", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err.count(": warning: ") == SHOWN_DIAGNOSTICS
+    assert "... and 50 more diagnostics not shown" in err
+    warnings = pcbl.loads(text).render_warnings()
+    assert warnings.count(": warning: ") == SHOWN_DIAGNOSTICS
+    assert warnings.endswith("... and 50 more diagnostics not shown")
+
+
+def test_the_constant_comprehensions_of_a_program_share_one_budget():
+    """Each of these is within MAX_COLLECTION; together (each `for` site evaluates its
+    own collection, in two passes) they pass MAX_CONST_WORK: 200 of them took 40 s."""
+    sites = limits.MAX_CONST_WORK // (2 * limits.MAX_COLLECTION) + 1
+    loops = "".join(f"    for k{i} in [x for x in 1..{limits.MAX_COLLECTION}] {{ r = r + 1 }}\n"
+                    for i in range(sites))
+    text = "behavior B {\n  register r: int = 0\n  whenever true {\n" + loops + "  }\n}\n"
+    with pytest.raises(PCBLError) as caught:
+        pcbl.loads(text)
+    assert "constant comprehensions compute more than 1000000 elements in all" in str(caught.value)
+    one = loops.splitlines()[0]
+    pcbl.loads("behavior B {\n  register r: int = 0\n  whenever true {\n" + one + "\n  }\n}\n")

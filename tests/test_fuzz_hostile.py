@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 import pcbl
 from pcbl.cli import main
 from pcbl.cli.commands import build_parser
-from pcbl.core.values import Vec
+from pcbl.core.values import Vec, hashable
 from pcbl.runtime.trace import JsonlTracer
 
 SCALE = 20 if os.environ.get("PCBL_FUZZ") == "long" else 1
@@ -129,20 +129,12 @@ VALUES = st.recursive(
     max_leaves=12)
 
 
-def _hashable(value) -> bool:
-    try:
-        hash(value)
-    except TypeError:
-        return False
-    return True
-
-
 @st.composite
 def deep_values(draw):
     """A value nested up to 3,000 levels in lists, maps or sets."""
     value = draw(VALUES)
     for _ in range(draw(st.integers(0, 3000))):
-        kinds = ["list", "map", "set"] if _hashable(value) else ["list", "map"]
+        kinds = ["list", "map", "set"] if hashable(value) else ["list", "map"]
         kind = draw(st.sampled_from(kinds))
         value = (value,) if kind == "list" else {0: value} if kind == "map" else \
             frozenset([value])

@@ -96,6 +96,23 @@ behavior Other {{
     assert session.register("Other", "k") == 5
 
 
+@pytest.mark.parametrize("value, message", [
+    ("true", "the duration of `start` must be a number of slices, got a bool"),
+    ('"3"', "the duration of `start` must be a number of slices, got a str"),
+    ("[2]", "the duration of `start` must be a number of slices, got a list")])
+def test_a_timer_duration_that_is_not_a_number_is_a_fault(value, message):
+    """`true` would have run a timer of 1 slice (Python's bool is an int), `"3"` faulted
+    with Python's words."""
+    session = faults_after(f"""
+behavior Clock {{
+  timer t
+  register n: any = {value}
+  on start {{ start t n }}
+}}
+""", 3)
+    assert [f.message for f in session.faults] == [message]
+
+
 def test_a_constant_timer_duration_is_not_checked_again_at_run_time():
     program = pcbl.loads("behavior C {\n  timer t\n  on start { start t 5 }\n}\n")
     assert "_duration(" not in program.compiled.python_source

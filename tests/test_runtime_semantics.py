@@ -207,6 +207,41 @@ connect A.o -> C.i
     assert session.register("C", "seen") == 0
 
 
+@pytest.mark.parametrize("value, sent", [('"no"', "a str"), ("3", "an int"), ("[true]", "a list")])
+def test_a_value_of_a_known_type_on_an_any_output_is_checked_against_the_input(value, sent):
+    """The value's type is known, but not the output's: `whenever i` would have taken
+    "no" for true."""
+    text = f"""
+behavior A {{
+  output o: any
+  whenever true {{ o <- {value} }}
+}}
+behavior C {{
+  input i: bool = false
+  register seen: int = 0
+  whenever i {{ seen = seen + 1 }}
+}}
+connect A.o -> C.i
+""" + SIBLING
+    session = pcbl.loads(text, path="send.pcbl").bind(None, log=None)
+    session.run(3)
+    assert [(f.instance, f.message) for f in session.faults] == \
+        [("A", f"cannot send {sent} to input `C.i` of type bool")]
+    assert session.register("C", "seen") == 0
+
+
+def test_a_value_that_fits_is_sent_on_an_any_output_without_a_check():
+    text = ("behavior A {\n  output o: any\n  output f: any\n"
+            "  whenever true { o <- true; f <- 2 }\n}\n"
+            "behavior C {\n  input i: bool\n  input x: float\n  whenever i { log x }\n}\n"
+            "connect A.o -> C.i\nconnect A.f -> C.x\n")
+    program = pcbl.loads(text)
+    assert "_sent(" not in program.compiled.python_source
+    session = program.bind(None, log=None)
+    session.run(3)
+    assert not session.faults
+
+
 @pytest.mark.parametrize("value, message", [
     ('"fast"', "a float motor cannot take a str"),
     ("[1.0]", "a float motor cannot take a list"),

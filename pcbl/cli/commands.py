@@ -31,7 +31,7 @@ from pcbl.cli import plots
 from pcbl.cli.output import OutputFile, StandardOutput, StandardOutputError, writable
 from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
 from pcbl.core.limits import MAX_RECORDED_SLICES, MAX_REPEAT, MAX_SLICES
-from pcbl.core.source import PCBLError, RuntimeFault
+from pcbl.core.source import PCBLError, RuntimeFault, render_diagnostics
 from pcbl.core.values import printable
 from sim2d.options import SEED, OptionError, Range, shown
 
@@ -259,7 +259,9 @@ def _main(argv: list[str], debug: bool) -> int:
 def _internal_error(exc: Exception, debug: bool) -> int:
     if debug:
         traceback.print_exception(exc)
-    print(f"pcbl: internal error: {type(exc).__name__}: {exc} — this is a bug in PCBL, "
+    # the text may carry a program's strings (a KeyError's key): escaped, one line
+    print(f"pcbl: internal error: {type(exc).__name__}: {printable(str(exc))} — this is a "
+          "bug in PCBL, "
           "please report it (run with --debug for the traceback)", file=sys.stderr)
     return INTERNAL
 
@@ -316,8 +318,8 @@ def cmd_check(args) -> int:
         if result.part_of is not None:
             print(f"{printable(path)}: checked as part of {printable(result.part_of)}")
             continue
-        for d in result.fresh:
-            print(d.render(result.sources), file=sys.stderr)
+        if result.fresh:             # at most SHOWN_DIAGNOSTICS of them, errors first
+            print(render_diagnostics(result.fresh, result.sources), file=sys.stderr)
         if result.errors:
             repeated = sum(d.is_error for d in result.diagnostics) - sum(d.is_error for d in result.fresh)
             print(f"{printable(path)}: {_count_of(result.errors, 'error', repeated)}",

@@ -441,7 +441,11 @@ class _InstanceGen(Visitor):
         t = self.port_types[s.port]
         value = self.stored(s.value, t, f"output `{s.port}`")
         targets = self.g.typed_targets.get(k, ())
-        if t == "any" and targets and self.types.of(s.value) == "any":
+        vt = self.types.of(s.value)
+        if t == "any" and any(not (vt == tt or vt == "int" and tt == "float")
+                              for tt, _ in targets):
+            # An `any` output is not checked against its wires: a value that may not
+            # fit a typed input is checked here, so the fault is the sender's.
             value = f"_sent({value}, {self.em.entry(targets)})"
         if k in self.g.motor_outputs:
             value = f"_fin({value}, {self.g.motor_outputs[k]!r})"
@@ -539,7 +543,7 @@ class _InstanceGen(Visitor):
         slot is checked (and sized), an int in a float slot becomes a float, so a
         slot holds what its type says (_Types); an int is within limits.MAX_INT_BITS
         (``+`` and ``-`` do not check, the store does, inline), a string or collection
-        within MAX_VALUE_LENGTH and the other value limits (``_sized``)."""
+        within MAX_VALUE_LENGTH and the other value limits (``sized``)."""
         code, t = self.expr(value), self.types.of(value)
         if type_ != "any" and t == "any":
             return f"_typed({code}, {type_!r}, {self.em.entry(what)})"
@@ -999,7 +1003,7 @@ def _typed(value, t: str, what: str):
                         f" to {what} of type {t}")
     if t == "float":
         return float(value)
-    return value if t in _FIXED_SIZE_TYPES else _sized(value)
+    return value if t in _FIXED_SIZE_TYPES else sized(value)
 
 
 def _sent(value, targets: tuple[tuple[str, str], ...]):
@@ -1014,7 +1018,7 @@ def _sent(value, targets: tuple[tuple[str, str], ...]):
 _NESTING = (tuple, dict, frozenset)      # the classes of lists, maps and sets (not Vec)
 
 
-def _sized(value):
+def sized(value):
     """A value to keep (type ``any``, ``str``, ``list``, ``map``): ints within
     MAX_INT_BITS, collections and strings within MAX_VALUE_LENGTH, collections within
     MAX_VALUE_DEPTH and MAX_VALUE_ELEMENTS; the runtime reports each as a fault of the
@@ -1239,16 +1243,22 @@ def _map_key(key):
 
 
 def _wait(n):
-    if not n >= 1:            # `not >=`: NaN fails it too
-        raise ValueError(f"wait needs at least 1 slice, got {n!r}")
-    return n
+    return _slices(n, "wait needs")
 
 
 def _duration(n):
     """A run-time timer duration: at least 1 slice, as the checker asks of a constant
     one (0, a negative number or NaN would make a timer that never runs)."""
+    return _slices(n, "the duration of `start` must be")
+
+
+def _slices(n, what: str):
+    """A number of slices given at run time: a number (not a bool, which Python would
+    take for 0 or 1) of at least 1 (`not >=`: NaN fails it too)."""
+    if n.__class__ is not int and n.__class__ is not float:
+        raise TypeError(f"{what} a number of slices, got {_a_value(n)}")
     if not n >= 1:
-        raise ValueError(f"the duration of `start` must be at least 1 slice, got {n!r}")
+        raise ValueError(f"{what} at least 1 slice, got {format_value(n)}")
     return n
 
 
@@ -1263,7 +1273,7 @@ def _field(value, name: str):
 
 
 _HELPERS: dict[str, Callable] = {
-    "_fin": _fin, "_wait": _wait, "_duration": _duration, "_sized": _sized, "_field": _field,
+    "_fin": _fin, "_wait": _wait, "_duration": _duration, "_sized": sized, "_field": _field,
     "_skey": signal_key, "_upd": _upd, "_flt": _flt, "_each": _each,
     "_each_range": _each_range, "_overflow": _overflow, "_truth": _truth, "_neg": _neg,
     "_at": _at, "_range": _range, "_typed": _typed, "_sent": _sent,

@@ -31,9 +31,11 @@ MAX_EXPR_DEPTH = 100
 """Deepest nesting of operators, calls, indexing and literals inside one expression
 (later phases walk expressions recursively; parentheses alone do not count)."""
 MAX_INT_BITS = 64
-"""At run time an integer result of ``*`` or ``**`` wider than this is a fault
-("integer overflow"): without it ``r = r * r`` would double a register's size every
-slice until memory runs out (``+`` and ``-`` add at most a bit per operation)."""
+"""Ints are signed 64-bit: a literal, a constant, an int kept at run time (register,
+send, shared write, ``let``) or made by ``*``, ``**``, ``int``, ``floor``, ``ceil``,
+``round`` outside -2**63 .. 2**63 - 1 is an error or a fault ("integer overflow"):
+without it ``r = r * r`` would double a register's size every slice until memory runs
+out, and ``r = r + r`` in a loop would slow down quadratically."""
 MAX_VALUE_LENGTH = MAX_COLLECTION
 """At run time a string, list, map or set longer than this, when stored in a register,
 sent, written to a shared register or bound with ``let``, is a fault (``s = s + s``)."""
@@ -89,3 +91,8 @@ MAX_IRRELEVANT_DETECTORS = 100
 """Most irrelevant random detectors of the gait-learning task (``pcbl experiment
 gait-irrelevant --irrelevant``; Figure 6.12: 6): each slows every slice of the
 learner (100: about 50 ms a slice)."""
+MAX_CONST_WORK = 10 * MAX_COLLECTION
+"""Most elements the constant comprehensions of one program compute in all, at check
+time (each is evaluated where it stands, in every `for` site and for every instance,
+by more than one pass): 200 sites of a 100,000-element comprehension took 40 s to
+check.  The controllers in controllers/ compute none."""

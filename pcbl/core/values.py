@@ -109,6 +109,15 @@ class Vec(tuple):
         return "vec(" + ", ".join(format_value(c) for c in self) + ")"
 
 
+def hashable(value) -> bool:
+    """Whether ``value`` can be a map key or a set element (a map inside cannot)."""
+    try:
+        hash(value)
+    except TypeError:
+        return False
+    return True
+
+
 def type_name(value) -> str:
     """The PCBL type name of a run-time value."""
     if isinstance(value, bool):

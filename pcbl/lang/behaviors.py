@@ -16,9 +16,9 @@ from typing import Any
 
 from pcbl.core.limits import MAX_FOR_NESTING
 from pcbl.core.source import Span, nearest_name, warning
-from pcbl.core.values import format_value
+from pcbl.core.values import format_value, hashable
 from pcbl.lang import ast
-from pcbl.lang.consteval import ConstError, Poisoned, hashable
+from pcbl.lang.consteval import ConstError, Poisoned
 from pcbl.lang.pass_helpers import where
 from pcbl.lang.typecheck import (COMPREHENSION_COLLECTION, NO_KEY, VECTORS, ExprTyper, Symbol,
                                  combine_error, compatible, element_type, member_kind, part_type)

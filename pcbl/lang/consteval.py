@@ -17,9 +17,11 @@ import operator
 from typing import Any
 
 from pcbl.core.builtins import BUILTINS, arity_text
-from pcbl.core.limits import MAX_COLLECTION, MAX_DEF_CALLS, MAX_DEF_DEPTH, MAX_INT_BITS
+from pcbl.core.limits import (MAX_COLLECTION, MAX_CONST_WORK, MAX_DEF_CALLS, MAX_DEF_DEPTH,
+                              MAX_INT_BITS)
 from pcbl.core.source import Span
-from pcbl.core.values import INT_MAX, INT_MIN, OVERFLOW, Vec, format_value, power, type_name
+from pcbl.core.values import (INT_MAX, INT_MIN, OVERFLOW, Vec, format_value, hashable, power,
+                              type_name)
 from pcbl.lang import ast
 from pcbl.lang.typecheck import (COLLECTION_HINT, COMPREHENSION_COLLECTION, COMPREHENSION_CONDITION,
                                  CONDITION_HINT, SHADOW_HINT, already_defined, binary_type,
@@ -102,6 +104,9 @@ class ConstEnv:
         self.steps = 0
         """Comprehension elements computed by the evaluation under way
         (limits.MAX_COLLECTION)."""
+        self.all_steps = 0
+        """Comprehension elements computed by all evaluations of the program
+        (limits.MAX_CONST_WORK): each `for` site and instance evaluates its own."""
 
     def const(self, name: str, span: Span) -> Any:
         """The value of constant ``name``, evaluating it (and what it needs) first."""
@@ -150,6 +155,11 @@ class ConstEnv:
             raise ConstError(expr.span, f"evaluating this makes more than {MAX_DEF_CALLS} "
                                         "calls of defs") from None
         except _OverWork:
+            if self.all_steps > MAX_CONST_WORK:
+                raise ConstError(expr.span, "the program's constant comprehensions compute more "
+                                            f"than {MAX_CONST_WORK} elements in all with this "
+                                            "one", "name the collection once as a `const` and "
+                                            "use the name") from None
             raise ConstError(expr.span, f"evaluating this computes more than {MAX_COLLECTION} "
                                         "elements of comprehensions",
                              "compute fewer elements (as many as the largest constant "
@@ -317,7 +327,8 @@ class _Evaluator(Visitor):
         out = []
         for item in items:
             self.env.steps += 1
-            if self.env.steps > MAX_COLLECTION:
+            self.env.all_steps += 1
+            if self.env.steps > MAX_COLLECTION or self.env.all_steps > MAX_CONST_WORK:
                 raise _OverWork()
             inner.bindings[e.var] = item
             if e.cond is not None:
@@ -377,14 +388,6 @@ def iteration_items(value, span: Span) -> tuple:
 
 def _int_pair(a, b) -> bool:
     return a.__class__ is int and b.__class__ is int
-
-
-def hashable(v) -> bool:
-    try:
-        hash(v)
-    except TypeError:
-        return False
-    return True
 
 
 def _explain(exc: Exception) -> str:

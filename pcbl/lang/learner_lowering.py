@@ -28,7 +28,7 @@ import re
 from dataclasses import fields, is_dataclass, replace
 
 from pcbl.core.source import Span, nearest_name
-from pcbl.core.values import format_value
+from pcbl.core.values import format_value, printable
 from pcbl.lang import ast
 from pcbl.lang.behaviors import collection_values
 from pcbl.lang.learner_spec import (ARBITER_CALL, ARBITER_PARAMETERS, PARAMETER_FIELDS, LearnerSpec,
@@ -456,7 +456,7 @@ def _key(value) -> tuple:
 
 
 def _show(value) -> str:
-    return "" if value is None else value if isinstance(value, str) else format_value(value)
+    return "" if value is None else printable(value) if isinstance(value, str) else format_value(value)
 
 
 def _display(base: str, value) -> str:

@@ -14,7 +14,7 @@ from typing import Any, Callable
 
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform, arity_text
 from pcbl.core.source import Diagnostic, Span, error, nearest_name
-from pcbl.core.values import Vec, type_name
+from pcbl.core.values import Vec, hashable, type_name
 from pcbl.lang import ast
 from pcbl.lang.learner_spec import ARBITER_CALL
 from pcbl.lang.pass_helpers import where
@@ -144,7 +144,7 @@ def part_type(t: str, samples: tuple, step: str | None,
         maps = [s for s in samples if isinstance(s, dict)]
         keys = tuple(k for s in maps for k in s)
         values = tuple(v for s in maps for v in s.values())
-        if maps and key is not NO_KEY and _hashable(key) and all(key in s for s in maps):
+        if maps and key is not NO_KEY and hashable(key) and all(key in s for s in maps):
             values = tuple(s[key] for s in maps)
         return element_type(values), values, element_type(keys), None
     if t == "any":
@@ -152,14 +152,6 @@ def part_type(t: str, samples: tuple, step: str | None,
     if t == "str":
         return "any", (), "int", "cannot update a character of a str"
     return "any", (), "any", f"cannot index a {t}"
-
-
-def _hashable(value) -> bool:
-    try:
-        hash(value)
-    except TypeError:
-        return False
-    return True
 
 
 def combine_error(mode: str, t: str) -> str | None:

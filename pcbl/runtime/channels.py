@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from functools import reduce
 from itertools import chain
 
+from pcbl.compile.codegen import sized
 from pcbl.core.limits import MAX_VALUE_LENGTH
 from pcbl.core.source import Span
 from pcbl.core.values import ValueTooLarge, type_name
@@ -112,7 +113,6 @@ class Router:
         self.faults: list[tuple[str, Span | None, Exception, str]] = []
         """(instance, span, exception, what the message begins with) of each fault found
         since the runtime last took them."""
-        self._kept = compiled.namespace["_sized"]     # the limits of a kept value
         self._inputs = {(inst.name, p.name): p.span for inst in compiled.afsm.instances
                         for p in inst.inputs}
         n = len(compiled.outputs)
@@ -278,7 +278,7 @@ class Router:
             return survivors[0][1], (survivors[0][0],)
         values = [v for _, v in survivors]
         try:
-            value = self._kept(COMBINE[table.combine](values))
+            value = sized(COMBINE[table.combine](values))
         except Exception as exc:  # the runtime tells a PCBL bug from the program's fault
             self.faults.append((table.instance, table.span, _combine_problem(values, exc),
                                 f"combine {table.combine} at input {table.target}"))
