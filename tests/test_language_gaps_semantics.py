@@ -16,7 +16,7 @@ import textwrap
 
 import pytest
 
-from pcbl.compile import afsm, codegen
+from pcbl.compile import afsm, codegen, operations
 from pcbl.core.source import PCBLError, RuntimeFault
 from pcbl.core.values import Vec
 from pcbl.lang import ast, checker
@@ -547,7 +547,7 @@ def test_dynamic_update_faults(update, message):
 
 
 def test_a_map_grown_beyond_the_value_limit_faults(monkeypatch):
-    monkeypatch.setattr(codegen, "MAX_VALUE_LENGTH", 3)
+    monkeypatch.setattr(operations, "MAX_VALUE_LENGTH", 3)
     rt, lines, _ = run("""
         behavior U {
           register m: map = {}

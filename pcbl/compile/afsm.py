@@ -28,6 +28,7 @@ from typing import Any
 from pcbl.core.source import NO_SPAN, PCBLError, Span, error
 from pcbl.core.values import format_value, string_literal, type_name
 from pcbl.lang import ast
+from pcbl.lang.compiled_size import waits
 from pcbl.lang.model import Channel, Inhibition, InputEnd, LinkedProgram, MotorEnd
 from pcbl.lang.visitor import Visitor
 
@@ -301,17 +302,6 @@ def iteration_items(value) -> tuple:
     return tuple(value)
 
 
-def contains_wait(s) -> bool:
-    if isinstance(s, (ast.Wait, ast.WaitUntil)):
-        return True
-    if isinstance(s, ast.If):
-        return any(contains_wait(x) for _, b in s.branches for x in b) or \
-            any(contains_wait(x) for x in (s.otherwise or ()))
-    if isinstance(s, ast.For):
-        return any(contains_wait(x) for x in s.body)
-    return False
-
-
 class _MachineBuilder:
     """The CPS-like transform of one rule body into states (module docstring)."""
 
@@ -342,7 +332,7 @@ class _MachineBuilder:
                 self.fill(state, segment)
 
         for i, s in enumerate(stmts):
-            if not contains_wait(s):
+            if not waits(s):
                 out.append(s)
             elif isinstance(s, (ast.Wait, ast.WaitUntil)):
                 wait = isinstance(s, ast.Wait)

@@ -113,7 +113,8 @@ def _nodes(value) -> int:
 
 
 def waits(s) -> bool:
-    """Whether statement ``s`` holds a ``wait`` (pcbl.compile.afsm.contains_wait)."""
+    """Whether statement ``s`` holds a ``wait`` (so lowering splits its rule into states;
+    pcbl.compile.afsm uses this too)."""
     if isinstance(s, (ast.Wait, ast.WaitUntil)):
         return True
     if isinstance(s, ast.If):

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from functools import reduce
 from itertools import chain
 
-from pcbl.compile.codegen import sized
+from pcbl.compile.operations import sized
 from pcbl.core.limits import MAX_VALUE_LENGTH
 from pcbl.core.source import Span
 from pcbl.core.values import ValueTooLarge, type_name

@@ -42,9 +42,9 @@ from __future__ import annotations
 from typing import Any, Callable
 
 from pcbl.compile.codegen import CompiledProgram
-from pcbl.core.builtins import Transform
+from pcbl.compile.operations import fits, kind_of
 from pcbl.core.source import NO_SPAN, RuntimeFault, Span
-from pcbl.core.values import BadIndex, ValueTooLarge, format_value, type_name
+from pcbl.core.values import BadIndex, ValueTooLarge, format_value
 from pcbl.runtime.boundary import to_value
 from pcbl.runtime.channels import NOTHING, Router, TracedRouter
 from pcbl.runtime.trace import trace_value
@@ -344,9 +344,9 @@ class Runtime:
         declared = self._declared(instance, kind, port)
         if declared == "float" and value.__class__ is int:
             return float(value)
-        if not _fits(value, declared):
+        if not fits(value, declared):
             raise TypeError(f"{instance}.{port} is a {declared} {kind}; "
-                            f"a {_type_of(value)} does not fit")
+                            f"a {kind_of(value)} does not fit")
         return value
 
     def _declared(self, instance: str, kind: str, port: str) -> str:
@@ -358,13 +358,3 @@ class Runtime:
 def _same(a, b) -> bool:
     return type(a) is type(b) and (a is b or a == b)
 
-
-def _type_of(value) -> str:
-    return "transform" if isinstance(value, Transform) else type_name(value)
-
-
-def _fits(value, declared: str) -> bool:
-    """Whether a PCBL value has the declared type (its outer part: ``list[int]`` takes
-    any list); anything fits ``any``, None only ``any``."""
-    base = declared.split("[", 1)[0]
-    return base == "any" or _type_of(value) == base
