@@ -17,6 +17,7 @@ _SIMULATORS: dict[str, tuple[str, str]] = {
     "none": ("sim2d.none", "create"),
     "cart": ("sim2d.cart", "create"),
     "genghis": ("sim2d.genghis", "create"),
+    "argos": ("sim2d.argos", "create"),
 }
 
 
