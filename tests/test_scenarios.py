@@ -190,3 +190,13 @@ def test_the_released_posture_is_put_down_as_on_flat_ground():
     assert all(block.contact) and block.z == [0.0] + [-80.0] * 5
     with pytest.raises(ValueError, match="random, neutral, released"):
         genghis.create(posture="dropped")
+
+
+def test_a_scenario_refuses_a_program_for_another_robot(capsys):
+    """A cart program on a Genghis scenario ran, and faulted on `no entry 'position'`."""
+    from pcbl.cli import main
+
+    cart = str(CONTROLLERS / "examples" / "cart_bumper.pcbl")
+    assert main(["run", cart, "--scenario", "abrupt"]) == 2
+    err = capsys.readouterr().err
+    assert "runs on genghis" in err and "a program for cart (`robot cart`)" in err

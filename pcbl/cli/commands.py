@@ -467,6 +467,10 @@ def _run_scenario(args, path: str, options: dict) -> int:
     seeds = scenario.seeds if args.seed is None else (args.seed,)
     _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
     program = api.load(path)
+    if program.robot_name not in (None, scenario.sim):     # its sensors are another robot's
+        raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, but "
+                         f"{printable(path)} is a program for {program.robot_name} "
+                         f"(`robot {program.robot_name}`)")
     _print_warnings(program)
     report = scenarios.run(program, scenario, slices=args.slices, options=options,
                            seeds=seeds, upto=args.upto, strict=args.strict,
