@@ -7,6 +7,7 @@ import json
 import pytest
 
 from pcbl.cli import commands as cli
+from pcbl.cli.usage import USAGE
 from pcbl.experiments import benchmarks as bench
 
 
@@ -93,3 +94,20 @@ def test_the_generated_learner_checks():
     program = pcbl.loads(learner_program(200), path="<learner>")
     (spec,) = program.linked.learners
     assert len(spec.rules) == 200 and spec.frozen
+
+
+def test_bench_argos_reports_the_controller_on_the_argos_simulator(capsys):
+    """``pcbl bench argos``: the Argos controller walks the Argos simulator (no timed
+    assertion: the figure is reported, and the goal line says whether it is met)."""
+    report = bench.argos(slices=40, repeat=2)
+    assert report["bench"] == "argos" and report["controller"] == "argos.pcbl"
+    assert report["slices"] == 40 and report["repeat"] == 2 and report["robot"] == "argos"
+    assert report["instances"] > 6 and report["faults"] == 0
+    assert report["slices_per_s"] > 0 and report["goal_slices_per_s"] == 2000
+    assert 0.0 < report["simulator_share"] < 1.0
+    assert report["us_per_slice"] == pytest.approx(1e6 / report["slices_per_s"], rel=1e-3)
+    assert cli.main(["bench", "argos", "--slices", "20", "--repeat", "1", "--terrain", "slope"]) == 0
+    text = capsys.readouterr().out
+    assert "on the Argos simulator" in text and "slope terrain" in text
+    assert "goal >= 2000: " in text and "simulator's share" in text
+    assert cli.main(["bench", "argos", "--terrain", "nowhere"]) == USAGE   # no such terrain

@@ -101,23 +101,26 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
                           "when its check fails")
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
-                           "Genghis simulator alone, the Genghis controller on it, or "
-                           "how long checking and compiling take")
-    bench.add_argument("what", choices=("scheduler", "sim", "genghis", "compile"),
+                           "Genghis simulator alone, the Genghis controller on it, the "
+                           "Argos controller on its simulator, or how long checking and "
+                           "compiling take")
+    bench.add_argument("what", choices=("scheduler", "sim", "genghis", "argos", "compile"),
                        help="scheduler: 51 instances vs py_trees; sim: the Genghis "
                             "simulator alone; genghis: the full controller on it; "
+                            "argos: the Argos controller on the Argos simulator; "
                             "compile: pcbl check of it and of a generated learner")
     bench.add_argument("--slices", type=_typed(SLICES), default=None, metavar="N",
                        help=f"slices per run, {SLICES.describe()} (default: scheduler "
-                            "2000, sim 20000, genghis 2000)")
+                            "2000, sim 20000, genghis 2000, argos 1000)")
     bench.add_argument("--repeat", type=_typed(REPEAT), default=None, metavar="R",
                        help=f"runs, {REPEAT.describe()}, the best one reported, for "
                             "compile the median (default: scheduler and compile 5, others 3)")
     bench.add_argument("--terrain", default="flat", metavar="NAME",
-                       help="sim, genghis: the terrain (default flat)")
+                       help="sim, genghis, argos: the terrain (default flat)")
     bench.add_argument("--controller", metavar="FILE",
-                       help="genghis, compile: the controller (default "
-                            "controllers/genghis/genghis.pcbl)")
+                       help="genghis, argos, compile: the controller (default "
+                            "controllers/genghis/genghis.pcbl, for argos "
+                            "controllers/argos/argos.pcbl)")
     bench.add_argument("--rules", type=_typed(RULES), default=None, metavar="N",
                        help=f"compile: the rules of the generated learner, "
                             f"{RULES.describe()} (default 5000)")
@@ -565,10 +568,12 @@ def _summary(session, sim: str, args, result: dict) -> dict:
 
 def cmd_bench(args) -> int:
     from pcbl.experiments import benchmarks as bench
+    from sim2d import heightmap
     from sim2d.terrain import TERRAINS
 
-    if args.terrain not in TERRAINS:
-        raise UsageError(f"--terrain must be one of {', '.join(TERRAINS)}, got {shown(args.terrain)}")
+    terrains = heightmap.TERRAINS if args.what == "argos" else TERRAINS
+    if args.terrain not in terrains:
+        raise UsageError(f"--terrain must be one of {', '.join(terrains)}, got {shown(args.terrain)}")
     if args.what == "scheduler":
         report = bench.scheduler(slices=_given(args.slices, 2000), repeat=_given(args.repeat, 5))
         text = bench.format_report
@@ -583,6 +588,11 @@ def cmd_bench(args) -> int:
                                              rules=_given(args.rules, compile_bench.RULES),
                                              controller=controller)
         text = compile_bench.format_report
+    elif args.what == "argos":
+        controller = _readable(args.controller) if args.controller else None
+        report = _bench_genghis(bench.argos, args, slices=_given(args.slices, 1000),
+                                controller=controller)
+        text = bench.format_argos_report
     else:
         controller = _readable(args.controller) if args.controller else None
         report = _bench_genghis(bench.genghis, args, slices=_given(args.slices, 2000),

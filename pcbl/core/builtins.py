@@ -56,19 +56,32 @@ class Transform:
     def row(self, i: int) -> tuple[float, ...]:
         return self.m[4 * i: 4 * i + 4]
 
+    @classmethod
+    def _of(cls, m: tuple) -> "Transform":
+        """A transform of 16 floats known to be floats (a product of two transforms)."""
+        t = object.__new__(cls)
+        object.__setattr__(t, "m", m)
+        return t
+
+    # The sums are written out (the gait's gestures compose transforms every slice),
+    # each starting from 0.0 as ``sum`` does, so every result is the same to the bit.
     def __matmul__(self, other: "Transform") -> "Transform":
         if not isinstance(other, Transform):
             return NotImplemented
         a, b = self.m, other.m
-        return Transform(sum(a[4 * i + k] * b[4 * k + j] for k in range(4))
-                         for i in range(4) for j in range(4))
+        return Transform._of(tuple(
+            0.0 + a[i] * b[j] + a[i + 1] * b[4 + j] + a[i + 2] * b[8 + j] + a[i + 3] * b[12 + j]
+            for i in (0, 4, 8, 12) for j in (0, 1, 2, 3)))
 
     def apply(self, point) -> Vec:
         """The image of a point (a vec3, or a vec2 taken with z = 0) as a vec3."""
         if not isinstance(point, Vec):
             raise TypeError(f"apply needs a vector point, got {_tname(point)}")
-        p = (point[0], point[1], point[2] if len(point) == 3 else 0.0, 1.0)
-        return Vec(*(sum(self.m[4 * i + k] * p[k] for k in range(4)) for i in range(3)))
+        m, x, y = self.m, point[0], point[1]
+        z = point[2] if len(point) == 3 else 0.0
+        return Vec(0.0 + m[0] * x + m[1] * y + m[2] * z + m[3] * 1.0,
+                   0.0 + m[4] * x + m[5] * y + m[6] * z + m[7] * 1.0,
+                   0.0 + m[8] * x + m[9] * y + m[10] * z + m[11] * 1.0)
 
     def inverse(self) -> "Transform":
         """Inverse of a rigid transform: rotation transposed, translation rotated back."""

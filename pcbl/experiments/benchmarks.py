@@ -1,7 +1,8 @@
 """``pcbl bench scheduler``: the cost of one slice, against py_trees; ``pcbl bench
 sim`` and ``pcbl bench genghis``: slices per second of the Genghis simulator alone
 (replaying the full controller's recorded commands) and of the full Genghis
-controller on it (see the end of the module).
+controller on it; ``pcbl bench argos``: slices per second of the Argos controller
+on the Argos simulator (see the end of the module).
 
 A generated PCBL program of 51 behavior instances (three behaviors replicated 17
 times: a ``Counter``, a ``Filter`` and a ``Sink`` per replica, 2 rules each, wired
@@ -418,6 +419,79 @@ def genghis(slices: int = 2000, repeat: int = 3, terrain: str = "flat",
             "goal_slices_per_s": GENGHIS_GOAL, "faults": len(session.faults),
             "distance": round(summary["distance"], 3), "falls": summary["falls"],
             "load_average": _load()}
+
+
+# ----------------------------------------------------------------------------
+# The Argos controller on the Argos simulator
+# ----------------------------------------------------------------------------
+
+ARGOS_CONTROLLER = resources.controller("argos", "argos.pcbl")
+"""The layered Argos controller (``pcbl bench argos``)."""
+ARGOS_GOAL = 2000
+"""Slices per second the Argos controller on its simulator should reach (issue 11)."""
+
+
+class _TimedStep:
+    """Wraps a simulator's ``step`` to add up the seconds spent in it."""
+
+    def __init__(self, step) -> None:
+        self._step = step
+        self.seconds = 0.0
+
+    def __call__(self, commands):
+        start = time.perf_counter()
+        sensors = self._step(commands)
+        self.seconds += time.perf_counter() - start
+        return sensors
+
+
+def argos(slices: int = 1000, repeat: int = 3, terrain: str = "flat",
+          controller: str | Path | None = None, robot: str = "argos") -> dict[str, Any]:
+    """``pcbl bench argos``: slices per second of the Argos controller on the Argos
+    simulator (compiled once, a fresh session per run, seed = run number, best of
+    ``repeat``); the figure includes the simulator's own time, and
+    ``simulator_share`` says how much of the best run it was (the simulator's
+    ``step`` timed inside the run)."""
+    from pcbl import api
+
+    path = Path(controller) if controller is not None else ARGOS_CONTROLLER
+    program = api.load(path)
+    slices, repeat = max(slices, 1), max(repeat, 1)
+    best, share, session = float("inf"), 0.0, None
+    for k in range(repeat):
+        session = program.bind("argos", seed=k, log=None,
+                               sim_options={"terrain": terrain, "robot": robot})
+        sim = session.runtime.robot
+        timed = sim.step = _TimedStep(sim.step)
+        start = time.perf_counter()
+        session.run(slices)
+        elapsed = time.perf_counter() - start
+        if elapsed / slices < best:
+            best, share = elapsed / slices, timed.seconds / elapsed
+    summary = session.summary()
+    return {"bench": "argos", "controller": path.name, "terrain": terrain, "robot": robot,
+            "instances": len(program.instances), "slices": slices, "repeat": repeat,
+            "slices_per_s": round(1 / best, 1), "us_per_slice": round(best * 1e6, 2),
+            "simulator_share": round(share, 3), "goal_slices_per_s": ARGOS_GOAL,
+            "faults": len(session.faults), "distance": round(summary["distance"], 3),
+            "falls": summary["falls"], "load_average": _load()}
+
+
+def format_argos_report(report: dict[str, Any]) -> str:
+    rate, goal = report["slices_per_s"], report["goal_slices_per_s"]
+    lines = [(f"{report['controller']} ({report['instances']} behavior instances) on the "
+              f"Argos simulator (robot {report['robot']}), {report['terrain']} terrain: "
+              f"{report['slices']} slices, best of {report['repeat']}"),
+             (f"  {rate:12.1f} slices/s   {report['us_per_slice']:10.2f} us/slice   "
+              f"(goal >= {goal}: {'met' if rate >= goal else 'NOT met'})"),
+             (f"  the simulator's share of the best run: {100 * report['simulator_share']:.1f} %"
+              " (the rest: the controller's generated code and the runtime)"),
+             (f"  last run: distance {report['distance']:.1f}, falls {report['falls']}, "
+              f"faults {report['faults']}")]
+    if report.get("load_average") is not None:
+        lines.append(f"  machine load average {report['load_average']:.2f} on "
+                     f"{os.cpu_count()} cores (the run itself counts about 1)")
+    return "\n".join(lines)
 
 
 def _load() -> float | None:
