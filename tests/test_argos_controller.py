@@ -69,11 +69,16 @@ def test_every_file_checks_without_errors_or_warnings():
 
 def test_the_layers_and_behaviors(program):
     assert program.robot_name == "argos"
-    assert program.layers == ["legs", "posture", "terrain", "gait"]
+    assert program.layers == ["legs", "posture", "terrain", "gait", "heading"]
     kinds = {re.sub(r"\[.*", "", name) for name in program.instances}
-    assert kinds == {"LegPosition", "Balance", "GestureExecution", "Odometry", "Step",
-                     "LegDescent", "TokenAssignment", "TokenManager"}
-    assert len(program.instances) == 33       # the dissertation's full controller: 21 kinds, 51 instances
+    assert kinds == {"LegPosition", "Balance", "GestureExecution", "Odometry",
+                     "ReferenceModification", "Step", "LegDescent", "Retract",
+                     "FootholdSearch", "SlopeAdaptation", "ObstacleClimbing",
+                     "ObstacleDescending", "TokenAssignment", "TokenManager",
+                     "HeadingControl", "HeadingBalance", "InitialHeading", "BalanceMargins",
+                     "AepPlacement"}
+    # the dissertation's full controller: 21 kinds, 51 instances (path planning is missing)
+    assert len(program.instances) == 61
     for kind in ("LegPosition", "Step", "LegDescent", "TokenManager"):
         assert [f"{kind}[{leg}]" for leg in LEGS] == [i for i in program.instances if i.startswith(kind + "[")]
 
@@ -135,11 +140,7 @@ def tripod_share(contacts, start: int) -> float:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", [
-    "argos",
-    # Measured (seeds 0-2, reference and random postures): leg 2 lifts once between
-    # two lift-offs of leg 1 in 69-92% of the cycles, 83-89% of the lift-offs are
-    # tripod-like; a free gait, but not a settled tripod yet.
-    pytest.param("spider", marks=pytest.mark.xfail(strict=True, reason="the spider's gait is not a settled tripod yet"))])
+    "argos", "spider"])
 def test_on_flat_ground_the_free_gait_settles_into_a_tripod(program, robot):
     """From the reference posture (seed 0; the Argos from random postures: 74-100%
     alternation, 83-100% tripod-like lift-offs, measured)."""

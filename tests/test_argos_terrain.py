@@ -1,0 +1,138 @@
+"""Terrain adaptation of the Argos controller (sections 3.5 and 3.7.1, Figures 3.13,
+3.14, 3.19): per leg Retract (a swinging foot that collides moves back, lifts higher
+and reissues its step) and FootholdSearch (a foot at the bottom of its workspace
+without ground steps again around its AEP); the body positioning mechanisms
+(SlopeAdaptation, ObstacleClimbing, ObstacleDescending) that shift the balances'
+reference through the posture layer's ReferenceModification.
+
+What the dissertation promises and what is measured now (argos, 1000 slices):
+
+* the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
+  position): the body gets onto the top and over it from the reference posture and
+  from random postures (before these mechanisms the front feet stopped at the face,
+  body x = 54 cm; the spider, whose legs reach 12, likewise over a 17 cm step);
+  but not without falls: 6-21 falls per run (random postures, seeds 0-9), so "climbed with no
+  fall" holds in none of the seeds tried (strict xfail below);
+* a slope: walked up to the top; the Argos with 0-5 falls per run (seeds 0-2), the
+  spider with none (strict xfail for "no fall" on the Argos);
+* a hole under the left feet: no foothold within reach of a leg over it and Rule 3.1
+  keeps its neighbours down, so the robot stops before the far side (strict xfail).
+
+'Climbed' (from the options): at some slice the body centre is over the step's top
+(feature_at <= x <= feature_at + feature_length) with the underside above the top
+(height > step_height), and the run ends with the body centre beyond the far edge.
+"""
+from __future__ import annotations
+
+import re
+
+import pytest
+from conftest import CONTROLLERS
+
+from pcbl import api
+
+TOP = CONTROLLERS / "argos" / "argos.pcbl"
+LEGS = range(1, 7)
+AT, LENGTH, STEP = 80.0, 60.0, 20.0          # the simulator's defaults (docs/robots.md)
+
+
+@pytest.fixture
+def program(compiled) -> api.Program:
+    return compiled(TOP)
+
+
+def run(program: api.Program, seed: int, slices: int = 1000, **options):
+    """Summary, smallest margin, falls seen, the highest underside over the step's top
+    while the body centre is over it, and the collisions then the heights of each
+    foot (per slice)."""
+    session = program.bind(seed=seed, log=None, sim_options=options)
+    margin, fallen, on_top = float("inf"), 0, float("-inf")
+    feet = []
+    for _ in range(slices):
+        session.step()
+        s = session.sensors
+        margin = min(margin, s["stability_margin"])
+        fallen += s["fallen"]
+        if AT <= s["position_x"] <= AT + LENGTH:
+            on_top = max(on_top, session.summary()["height"])
+        feet.append([(s[f"leg[{i}].collision"], s[f"leg[{i}].contact"], s[f"leg[{i}].z"]) for i in LEGS])
+    return session.summary(), margin, fallen, on_top, feet
+
+
+def climbed(summary, on_top) -> bool:
+    return on_top > STEP and summary["x"] > AT + LENGTH
+
+
+# -- the behaviors ---------------------------------------------------------------------
+
+def test_the_terrain_adaptation_behaviors(program):
+    kinds = {re.sub(r"\[.*", "", name) for name in program.instances}
+    assert {"Retract", "FootholdSearch", "SlopeAdaptation", "ObstacleClimbing",
+            "ObstacleDescending", "ReferenceModification"} <= kinds
+    for kind in ("Retract", "FootholdSearch"):
+        assert [f"{kind}[{leg}]" for leg in LEGS] == [i for i in program.instances if i.startswith(kind + "[")]
+
+
+# -- the step of Figure 3.19 -------------------------------------------------------------
+
+def test_a_colliding_foot_retracts_and_steps_higher(program):
+    """Leg collision avoidance: after a swinging foot collides with the step face it
+    is, a few slices later and still in the air, higher than where it collided."""
+    _, _, _, _, feet = run(program, 0, slices=300, terrain="step")
+    raised = total = 0
+    for t in range(len(feet) - 3):
+        for i in range(6):
+            hit, contact, z = feet[t][i]
+            if hit and not contact and not feet[t + 1][i][0]:
+                total += 1
+                later = [feet[u][i] for u in range(t + 1, t + 4) if not feet[u][i][1]]
+                raised += any(zz > z + 1.0 for _, _, zz in later)
+    assert total > 0
+    assert raised >= 0.8 * total
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("posture,seed", [("reference", 0), ("random", 0), ("random", 1)])
+def test_the_body_gets_over_a_step_higher_than_a_leg_reaches(program, posture, seed):
+    """Figure 3.19's 20 cm step (workspace_z_max is 15): the body ends up on the top
+    (the underside above it) and beyond the far edge; falls are counted by the next
+    test."""
+    summary, _, _, on_top, _ = run(program, seed, terrain="step", posture=posture)
+    assert climbed(summary, on_top), (summary["x"], on_top)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: the step is crossed with 6-21 falls per run "
+                   "(a stance foot unloads while the body tilts over the edge)")
+def test_the_step_is_climbed_with_no_fall_in_nine_of_ten_seeds(program):
+    good = 0
+    for seed in range(10):
+        summary, margin, fallen, on_top, _ = run(program, seed, terrain="step", posture="random")
+        good += climbed(summary, on_top) and fallen == 0 and margin > 0.0
+    assert good >= 9
+
+
+# -- slope and hole ----------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_it_walks_up_a_slope(program):
+    summary, _, _, _, _ = run(program, 0, terrain="slope")
+    assert summary["x"] > AT + LENGTH + 100.0    # up the rise and on along the top
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: 0-5 falls per run on the slope (random postures, seeds 0-2; "
+                   "from the reference posture 1)")
+def test_on_a_slope_there_is_no_fall(program):
+    summary, margin, fallen, _, _ = run(program, 0, terrain="slope")
+    assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: the foothold search finds no ground within "
+                   "the workspace of a leg over the hole; with it in the air Rule 3.1 holds its "
+                   "neighbours and the robot stops at x = 50-60 cm (no fall)")
+def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
+    summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
+    assert fallen == 0 and margin > 0.0
+    assert summary["x"] > AT + LENGTH + 50.0
