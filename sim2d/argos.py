@@ -69,7 +69,7 @@ import pymunk
 
 from sim2d import heightmap
 from sim2d.hexapod import ROBOTS, Geometry, clamp_to_workspace
-from sim2d.legs import LEGS, approach
+from sim2d.legs import LEGS, approach, parse_target, travel
 from sim2d.options import SEED, Range, parse
 from sim2d.robot import signal_key
 from sim2d.specs import ARGOS as SPEC
@@ -452,7 +452,7 @@ class Argos:
             if command is None or command is last[i] and isinstance(command, tuple):
                 continue
             last[i] = command
-            target = _parse_vec3(command)
+            target = parse_target(command, 3)
             if target is not None:
                 self.tx[i], self.ty[i], self.tz[i] = clamp_to_workspace(g, *target)
 
@@ -606,9 +606,7 @@ class Argos:
         return self._finish(old_pose)
 
     def _finish(self, old_pose) -> dict[str, Any]:
-        X, Y, th = self.pose
-        mid = 0.5 * (th + old_pose[2])
-        self.odometry += (X - old_pose[0]) * math.cos(mid) + (Y - old_pose[1]) * math.sin(mid)
+        self.odometry += travel(old_pose, self.pose)
         self.slices += 1
         self.min_margin = min(self.min_margin, self.margin)
         return self._sensors()
@@ -683,19 +681,6 @@ def _toward(x: float, y: float, tx: float, ty: float, speed: float) -> tuple[flo
     if d <= speed:
         return tx, ty
     return x + dx * speed / d, y + dy * speed / d
-
-
-def _parse_vec3(value: Any) -> tuple[float, float, float] | None:
-    """A ``vec3`` motor command (a :class:`pcbl.core.values.Vec` or any 3-sequence) as
-    finite floats, or None when it is not one."""
-    try:
-        x, y, z = value
-        x, y, z = float(x), float(y), float(z)
-    except (TypeError, ValueError):
-        return None
-    if math.isfinite(x) and math.isfinite(y) and math.isfinite(z):
-        return x, y, z
-    return None
 
 
 def create(**options: Any) -> Argos:

@@ -67,7 +67,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from sim2d import terrain as terrains
-from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target
+from sim2d.legs import LEGS, TRIPODS, approach, clamp, hip_layout, parse_target, travel
 from sim2d.options import SEED, OptionError, Range, parse
 from sim2d.robot import signal_key
 from sim2d.specs import GENGHIS as SPEC
@@ -682,9 +682,7 @@ class Genghis:
         return self._finish(old_pose)
 
     def _finish(self, old_pose) -> dict[str, Any]:
-        X, Y, th = self.pose
-        mid = 0.5 * (th + old_pose[2])
-        self.odometry += (X - old_pose[0]) * math.cos(mid) + (Y - old_pose[1]) * math.sin(mid)
+        self.odometry += travel(old_pose, self.pose)
         self.slices += 1
         self.min_margin = min(self.min_margin, self.margin)
         return self._sensors()

@@ -46,18 +46,26 @@ def approach(value: float, target: float, up: float, down: float) -> float:
     return max(target, value - down)
 
 
+def travel(old_pose, pose) -> float:
+    """How far a body moved from planar pose ``old_pose`` to ``pose`` (x, y, heading)
+    along its heading, signed: the odometry of one slice, measured along the mean
+    of the two headings."""
+    mid = 0.5 * (pose[2] + old_pose[2])
+    return (pose[0] - old_pose[0]) * math.cos(mid) + (pose[1] - old_pose[1]) * math.sin(mid)
+
+
 def clamp(value: float, lo: float, hi: float) -> float:
     return lo if value < lo else hi if value > hi else value
 
 
-def parse_target(value: Any) -> tuple[float, float] | None:
-    """A ``vec2`` motor command (a :class:`pcbl.core.values.Vec` or any 2-sequence) as
-    finite floats (x, z), or None when it is not one."""
+def parse_target(value: Any, size: int = 2) -> tuple[float, ...] | None:
+    """A vector motor command of ``size`` components (a :class:`pcbl.core.values.Vec`
+    or any sequence: Genghis's (x, z), Argos's (x, y, z)) as finite floats, or None
+    when it is not one."""
     try:
-        x, z = value
-        x, z = float(x), float(z)
+        if len(value) != size:
+            return None
+        parts = tuple(float(v) for v in value)
     except (TypeError, ValueError):
         return None
-    if math.isfinite(x) and math.isfinite(z):
-        return x, z
-    return None
+    return parts if all(math.isfinite(v) for v in parts) else None

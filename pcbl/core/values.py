@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from pcbl.core.limits import MAX_INT_BITS
+from pcbl.core.limits import MAX_INT_BITS, MAX_VALUE_DEPTH
 
 
 class ValueTooLarge(OverflowError):
@@ -201,14 +201,28 @@ def _code(n: int) -> str:
     return f"\\x{n:02x}" if n < 0x100 else f"\\u{n:04x}" if n < 0x10000 else f"\\U{n:08x}"
 
 
-def to_json(value):
-    """A JSON-ready form of a value (for traces and ``--json``)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    if isinstance(value, tuple):
-        return [to_json(v) for v in value]
-    if isinstance(value, frozenset):
-        return sorted((to_json(v) for v in value), key=repr)
-    if isinstance(value, dict):
-        return {format_value(k): to_json(v) for k, v in value.items()}
-    return value
+def to_json(value, depth: int = 0):
+    """A JSON-ready form of a value (traces, ``--json``), always writable as strict
+    JSON: NaN and infinities as the strings ``"nan"``, ``"inf"``, ``"-inf"``; an int too
+    wide to write as digits (TEXT_INT_BITS) and values JSON does not know, such as
+    transforms, as their printed text; sets sorted; lists, maps and sets nested deeper
+    than limits.MAX_VALUE_DEPTH cut there with the string ``"<deeper than 100>"``.  The
+    run-time limits and the host boundary (pcbl.runtime.boundary) keep every value a
+    program keeps within both; this keeps a trace writable whatever it is given."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else str(value)
+    if isinstance(value, int):
+        return value if value.bit_length() <= TEXT_INT_BITS else format_value(value)
+    if isinstance(value, (tuple, dict, frozenset)):
+        if depth >= MAX_VALUE_DEPTH:
+            return _TOO_DEEP
+        if isinstance(value, dict):
+            return {format_value(k): to_json(v, depth + 1) for k, v in value.items()}
+        items = [to_json(v, depth + 1) for v in value]
+        return sorted(items, key=repr) if isinstance(value, frozenset) else items
+    return format_value(value)
+
+
+_TOO_DEEP = f"<deeper than {MAX_VALUE_DEPTH}>"

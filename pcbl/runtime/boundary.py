@@ -18,10 +18,9 @@ import sys
 from typing import Any, Callable
 
 from pcbl.core.builtins import Transform
-from pcbl.core.limits import MAX_INT_BITS, MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS, MAX_VALUE_LENGTH
-from pcbl.core.values import ValueTooLarge, Vec, printable
+from pcbl.core.limits import MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS, MAX_VALUE_LENGTH
+from pcbl.core.values import ValueTooLarge, Vec, bounded_int, printable
 
-_INT_LIMIT = 1 << (MAX_INT_BITS - 1)
 _SCALARS = (bool, int, float, str)
 _MESSAGE_CHARS = 300
 """The longest native exception message kept in a fault (the rest is cut)."""
@@ -50,7 +49,7 @@ class _Converter:
         if cls is float or cls is bool or value is None:
             return value
         if cls is int:
-            return _int(value)
+            return bounded_int(value)
         if cls is str:
             return _text(value)
         if cls is Vec or cls is Transform:
@@ -89,12 +88,6 @@ class _Converter:
                 raise TypeError("a map cannot be an element of a set")
             return frozenset(items)
         return items
-
-
-def _int(value: int) -> int:
-    if not -_INT_LIMIT <= value < _INT_LIMIT:
-        raise ValueTooLarge(f"an integer outside the {MAX_INT_BITS}-bit range")
-    return value
 
 
 def _text(value: str) -> str:

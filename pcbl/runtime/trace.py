@@ -8,12 +8,10 @@ fully determined).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import IO
 
-from pcbl.core.limits import MAX_VALUE_DEPTH
-from pcbl.core.values import TEXT_INT_BITS, Vec, format_value
+from pcbl.core.values import to_json
 
 
 def dumps(record: dict) -> str:
@@ -46,31 +44,6 @@ class ListTracer:
         self.records.append(record)
 
 
-def trace_value(value, depth: int = 0):
-    """A JSON-ready value for trace records, always writable as strict JSON: NaN and
-    infinities as the strings ``"nan"``, ``"inf"``, ``"-inf"`` (as
-    :func:`pcbl.core.values.to_json`), an int too wide to write as digits
-    (:data:`pcbl.core.values.TEXT_INT_BITS`) and values it does not know, such as
-    transforms, as their printed text, lists, maps and sets nested deeper than
-    MAX_VALUE_DEPTH cut there with the string ``"<deeper than 100>"`` (the run-time
-    limits keep a program's own values within it; a host's set_register need not)."""
-    cls = value.__class__
-    if cls is float:
-        return value if math.isfinite(value) else str(value)
-    if cls is str or cls is bool or value is None:
-        return value
-    if cls is int:
-        return value if value.bit_length() <= TEXT_INT_BITS else format_value(value)
-    if isinstance(value, (tuple, dict, frozenset)) and cls is not Vec:
-        if depth >= MAX_VALUE_DEPTH:
-            return _TOO_DEEP
-        if isinstance(value, dict):
-            return {format_value(k): trace_value(v, depth + 1) for k, v in value.items()}
-        items = [trace_value(v, depth + 1) for v in value]
-        return sorted(items, key=repr) if isinstance(value, frozenset) else items
-    if isinstance(value, Vec):
-        return [trace_value(v) for v in value]
-    return format_value(value)
-
-
-_TOO_DEEP = f"<deeper than {MAX_VALUE_DEPTH}>"
+trace_value = to_json
+"""A JSON-ready value for trace records, always writable as strict JSON
+(:func:`pcbl.core.values.to_json`, which ``--json`` uses too)."""
