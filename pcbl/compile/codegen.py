@@ -352,7 +352,10 @@ class _InstanceGen(Visitor):
             args.insert(0, "W")
         if e.func in self.g.sensing:        # a def that reads this slice's sensors
             args.insert(0, "sensors")
-        return f"{self.g.function(e.func, e.span)}({', '.join(args)})"
+        name = self.g.function(e.func, e.span)
+        if name == "_b_vec" and len(args) in (2, 3):     # floats kept without a check each
+            name = f"_vec{len(args)}"
+        return f"{name}({', '.join(args)})"
 
     def _Predicate(self, e: ast.Predicate) -> str:
         if e.kind == "received":

@@ -18,7 +18,7 @@ from itertools import chain
 from typing import Callable
 
 from pcbl.compile import afsm
-from pcbl.core.builtins import Transform
+from pcbl.core.builtins import BUILTINS, Transform
 from pcbl.core.limits import (MAX_LOOP_WORK, MAX_VALUE_DEPTH, MAX_VALUE_ELEMENTS,
                               MAX_VALUE_LENGTH)
 from pcbl.core.values import (INT_MAX, INT_MIN, OVERFLOW, BadIndex, ValueTooLarge, Vec,
@@ -187,6 +187,26 @@ def _at(obj, key):
         size = f"0..{len(obj) - 1}" if obj else f"the {type_name(obj)} is empty"
         raise BadIndex(f"index {key} is out of range ({size}; indices are 0-based)")
     return obj[key]
+
+
+_tuple_new = tuple.__new__
+_vec_builtin = BUILTINS["vec"].impl
+
+
+def _vec3(a, b, c):
+    """``vec(a, b, c)``: three floats make the vector as they are (``Vec.__new__``
+    would keep them too); anything else goes through the built-in, which checks and
+    converts each component."""
+    if a.__class__ is float and b.__class__ is float and c.__class__ is float:
+        return _tuple_new(Vec, (a, b, c))
+    return _vec_builtin(a, b, c)
+
+
+def _vec2(a, b):
+    """``vec(a, b)``, as :func:`_vec3`."""
+    if a.__class__ is float and b.__class__ is float:
+        return _tuple_new(Vec, (a, b))
+    return _vec_builtin(a, b)
 
 
 def _range(lo, hi) -> tuple:
@@ -430,5 +450,6 @@ HELPERS: dict[str, Callable] = {
     "_at": _at, "_range": _range, "_typed": _typed, "_sent": _sent,
     "_add": _add, "_sub": _sub, "_mul": _mul, "_div": _div, "_mod": _mod, "_pow": _pow,
     "_lt": _order("<"), "_le": _order("<="), "_gt": _order(">"), "_ge": _order(">="), "_in": _in,
+    "_vec2": _vec2, "_vec3": _vec3,
     "tuple": tuple, "frozenset": frozenset, "float": float,
 }

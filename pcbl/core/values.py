@@ -58,6 +58,9 @@ class BadIndex(IndexError):
     index and the range (a fault, like other index errors)."""
 
 
+_tuple_new = tuple.__new__
+
+
 class Vec(tuple):
     """An immutable 2- or 3-vector with element-wise ``+ -``, scalar ``* /`` and
     fields ``.x .y .z``."""
@@ -65,9 +68,18 @@ class Vec(tuple):
     __slots__ = ()
 
     def __new__(cls, *components: float) -> "Vec":
-        if len(components) not in (2, 3):
+        n = len(components)
+        if n == 3:
+            a, b, c = components
+            if a.__class__ is float and b.__class__ is float and c.__class__ is float:
+                return _tuple_new(cls, components)        # already floats: kept as they are
+        elif n == 2:
+            a, b = components
+            if a.__class__ is float and b.__class__ is float:
+                return _tuple_new(cls, components)
+        else:
             raise ValueError(f"vec takes 2 or 3 components, got {len(components)}")
-        return super().__new__(cls, (float(c) for c in components))
+        return _tuple_new(cls, (float(c) for c in components))
 
     x = property(lambda self: self[0])
     y = property(lambda self: self[1])
@@ -82,15 +94,33 @@ class Vec(tuple):
         if not isinstance(other, Vec) or len(other) != len(self):
             raise TypeError(f"cannot combine vec{len(self)} with {type_name(other)}")
 
+    # The components are floats (``__new__``), so a sum, difference, product or
+    # quotient of two of them is the float ``float()`` would give: the written-out
+    # forms below make the same vectors, bit for bit, without a generator and a
+    # second pass through ``__new__``.
     def __add__(self, other):
+        if other.__class__ is Vec and len(other) == len(self):
+            if len(self) == 3:
+                return _tuple_new(Vec, (self[0] + other[0], self[1] + other[1],
+                                        self[2] + other[2]))
+            return _tuple_new(Vec, (self[0] + other[0], self[1] + other[1]))
         self._same(other)
         return Vec(*(a + b for a, b in zip(self, other)))
 
     def __sub__(self, other):
+        if other.__class__ is Vec and len(other) == len(self):
+            if len(self) == 3:
+                return _tuple_new(Vec, (self[0] - other[0], self[1] - other[1],
+                                        self[2] - other[2]))
+            return _tuple_new(Vec, (self[0] - other[0], self[1] - other[1]))
         self._same(other)
         return Vec(*(a - b for a, b in zip(self, other)))
 
     def __mul__(self, k):
+        if k.__class__ is float or k.__class__ is int:
+            if len(self) == 3:
+                return _tuple_new(Vec, (self[0] * k, self[1] * k, self[2] * k))
+            return _tuple_new(Vec, (self[0] * k, self[1] * k))
         if isinstance(k, Vec) or not isinstance(k, (int, float)):
             raise TypeError(f"cannot multiply vec{len(self)} by {type_name(k)}")
         return Vec(*(a * k for a in self))
@@ -98,11 +128,17 @@ class Vec(tuple):
     __rmul__ = __mul__
 
     def __truediv__(self, k):
+        if k.__class__ is float or k.__class__ is int:
+            if len(self) == 3:
+                return _tuple_new(Vec, (self[0] / k, self[1] / k, self[2] / k))
+            return _tuple_new(Vec, (self[0] / k, self[1] / k))
         if isinstance(k, Vec) or not isinstance(k, (int, float)):
             raise TypeError(f"cannot divide vec{len(self)} by {type_name(k)}")
         return Vec(*(a / k for a in self))
 
     def __neg__(self):
+        if len(self) == 3:
+            return _tuple_new(Vec, (-self[0], -self[1], -self[2]))
         return Vec(*(-a for a in self))
 
     def __repr__(self) -> str:
