@@ -102,7 +102,8 @@ class ArgosOptions:
     robot: str = "argos"
     """The geometry (:mod:`sim2d.hexapod`): argos (Figure 3.1) or spider (Figure 3.21)."""
     terrain: str = "flat"
-    """Ground: flat, slope, step, hole, rocks, abrupt or obstacle (:mod:`sim2d.heightmap`)."""
+    """Ground: flat, slope, step, hole, rocks, abrupt, obstacle or cliff (:mod:`sim2d.heightmap`;
+    the cliff drops ``hole_depth`` at ``feature_at`` for the rest of the world)."""
     seed: int = 0
     """Seed used when :meth:`Argos.reset` gets none (terrain and posture)."""
     posture: str = "reference"
@@ -199,6 +200,8 @@ def make_heightmap(o: ArgosOptions, geometry: Geometry,
                                (0.25 * o.rock_height, o.rock_height))
     if o.terrain == "abrupt":
         return heightmap.abrupt(rng, o.roughness, o.cell, o.hole_fraction, o.hole_depth)
+    if o.terrain == "cliff":
+        return heightmap.cliff(at, o.hole_depth)
     return heightmap.obstacle(at, length, o.obstacle_y0, o.obstacle_y1, o.obstacle_height,
                               wall=o.obstacle_height > geometry.clearance)
 

@@ -24,6 +24,10 @@ section 3.7.2: "we can define different ground shapes"):
 ``obstacle``  a block ``height`` high from ``at`` for ``length``, across y in
               [``y0``, ``y1``]: a wall when it is higher than the body's clearance,
               and then also a pymunk polygon the body cannot pass.
+``cliff``     the ground drops by ``depth`` at ``at``, across all y, and stays down
+              for ``length`` (by default the rest of the world): a large descending
+              step where no foothold can be found in the bottom part (section 3.7.1,
+              path planning), when ``depth`` is out of the legs' reach.
 
 Heights are answered analytically (a comparison or a table look-up, well under a
 microsecond) because each slice asks for many of them.  Every generator that draws
@@ -37,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-TERRAINS = ("flat", "slope", "step", "hole", "rocks", "abrupt", "obstacle")
+TERRAINS = ("flat", "slope", "step", "hole", "rocks", "abrupt", "obstacle", "cliff")
 
 PERIOD_CELLS = 64
 """Cells of abrupt terrain along each axis before it repeats."""
@@ -102,6 +106,15 @@ def obstacle(at: float, length: float, y0: float, y1: float, block_height: float
     footprint = ((at, y0), (end, y0), (end, y1), (at, y1))
     return HeightMap("obstacle", height, max(0.0, block_height),
                      (footprint,) if wall else ())
+
+
+def cliff(at: float, depth: float, length: float = math.inf) -> HeightMap:
+    """A drop of ``depth`` at x = ``at`` over all y, down for ``length`` along x."""
+    end = at + length
+
+    def height(x: float, y: float) -> float:
+        return -depth if at <= x < end else 0.0
+    return HeightMap("cliff", height, 0.0)
 
 
 def rocks(rng: np.random.Generator, count: int, at: float, length: float, width: float,

@@ -315,6 +315,10 @@ def test_each_terrain_gives_the_heights_it_should():
     assert block.height(90.0, 0.0) == 60.0 and block.height(110.0, 0.0) == 0.0
     assert block.blocks == (((80.0, -60.0), (100.0, -60.0), (100.0, 60.0), (80.0, 60.0)),)
     assert heightmap.obstacle(80.0, 20.0, -60.0, 60.0, 10.0, wall=False).blocks == ()
+    cliff = heightmap.cliff(80.0, 50.0)
+    assert [cliff.height(x, 33.0) for x in (79.9, 80.0, 1e6)] == [0.0, -50.0, -50.0]
+    assert heightmap.cliff(80.0, 50.0, length=10.0).height(90.0, 0.0) == 0.0
+    assert cliff.highest == 0.0
 
 
 def test_rocks_are_seeded_cylinders():

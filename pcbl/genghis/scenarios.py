@@ -22,19 +22,27 @@ the ground height under each foot).  The scenarios (section 3.7.2):
 ``inversion``      a sudden inversion of the direction of advance: legs in the air get
                    both tokens and undo their step (Figure 3.26).
 ``abrupt``         20 seeds of abrupt terrain (Figure 3.32) without a fall.
+
+The machinery (commands, criteria, the run loop, the report) is the robot-neutral
+:mod:`pcbl.scenarios`, re-exported here; what is Genghis's is its frame (the ground
+truth its criteria read) and the criteria and scenarios below.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import groupby
 from typing import Any
 
+from pcbl import scenarios as _shared
 from pcbl.core.values import Vec
 from pcbl.genghis.gait import LEGS, Phase
 from pcbl.genghis.phases import LIFT, MOVED, leg_phases
-from sim2d.options import OptionError
+from pcbl.scenarios import (Command, Criterion, Report, Robot, Run, Scenario, format_report,
+                            no_falls, run, walks)
+
+__all__ = ["Command", "Criterion", "Frame", "Report", "Run", "SCENARIOS", "Scenario",
+           "format_report", "get", "run"]
 
 # -- the recorded run ---------------------------------------------------------------
 
@@ -52,47 +60,33 @@ class Frame:
     """Ground height under each foot (legs 1..6)."""
 
 
-@dataclass
-class Run:
-    """A scenario run on one seed: frames from the reset on (one more than the
-    slices), the simulator's summary and the session (for its registers)."""
-
-    seed: int
-    frames: list[Frame]
-    summary: dict[str, Any]
-    session: Any
-    inject_slice: int | None = None
-    """The slice after which the first command was given (None: none was)."""
-
-
 def _frame(session) -> Frame:
     # the Genghis simulator's state; scenarios run on it only (Scenario.sim)
     robot = session.robot
     return Frame(session.sensors, robot.pose[0], robot.plane[0], tuple(robot.ground))
 
 
-def _contact(frame: Frame, leg: int) -> bool:
-    return bool(frame.sensors[f"leg[{leg}].contact"])
+_contact = _shared.contact
+
+
+def _run_json(run: Run) -> dict[str, Any]:
+    """The per-run fields of ``--json``."""
+    return {"seed": run.seed, "falls": run.summary["falls"],
+            "distance": round(run.summary["distance"], 3),
+            "x": round(run.frames[-1].x, 3),
+            "pitch": round(run.frames[-1].sensors["pitch"], 4),
+            "roll": round(run.frames[-1].sensors["roll"], 4),
+            "collisions": run.summary["collisions"]}
+
+
+GENGHIS = Robot("genghis", _frame, _run_json)
+
+
+def _genghis(*args: Any, **options: Any) -> Scenario:
+    return Scenario(*args, robot=GENGHIS, **options)
 
 
 # -- criteria -----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Criterion:
-    """A named test of a run: ``measure(run)`` gives a value (JSON-able) and whether
-    it passes; ``expect`` says in words what passing is."""
-
-    name: str
-    expect: str
-    measure: Callable[[Run], tuple[Any, bool]]
-
-
-def no_falls() -> Criterion:
-    def measure(run: Run) -> tuple[Any, bool]:
-        falls = run.summary["falls"]
-        return falls, falls == 0
-    return Criterion("falls", "0", measure)
 
 
 def reaches(x: float) -> Criterion:
@@ -280,51 +274,7 @@ def walks_back(distance: float) -> Criterion:
     return Criterion("walked back after the inversion", f">= {distance:g}", measure)
 
 
-def walks(distance: float) -> Criterion:
-    def measure(run: Run) -> tuple[Any, bool]:
-        d = run.summary["distance"]
-        return round(d, 1), d >= distance
-    return Criterion("distance", f">= {distance:g}", measure)
-
-
 # -- scenarios ----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Command:
-    """A message given to a behavior's input from outside (a driver's command) after
-    ``slice`` slices, or with ``after_lift`` at the first slice from then on in which
-    a leg has just lifted off; it is delivered in the next slice."""
-
-    slice: int
-    instance: str
-    port: str
-    value: Any
-    after_lift: bool = False
-
-    def due(self, k: int, frames: list[Frame]) -> bool:
-        if k < self.slice:
-            return False
-        return not self.after_lift or len(frames) > 1 and any(
-            _contact(frames[-2], leg) and not _contact(frames[-1], leg) for leg in LEGS)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A situation to get through, and how to tell that the controller did."""
-
-    name: str
-    summary: str
-    options: dict[str, Any]
-    """Simulator options (``--option``)."""
-    slices: int
-    criteria: tuple[Criterion, ...]
-    """All must pass on every seed."""
-    seeds: tuple[int, ...] = (0,)
-    upto: str | None = None
-    """Run only the layers up to this one (None: all)."""
-    commands: tuple[Command, ...] = ()
-    sim: str = "genghis"
 
 
 STEP = 80.0
@@ -337,41 +287,41 @@ on higher ground), leg 1's foot (front left, at world x 150) over the feature: o
 block it stands at the top of its workspace, over a hole it hangs in the air."""
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
-    Scenario("step-climb", f"climb up and down a step {STEP:g} high, about one leg length "
+    _genghis("step-climb", f"climb up and down a step {STEP:g} high, about one leg length "
              "(section 3.7.2)",
              {"terrain": "step", "step_height": STEP, "feature_at": 600.0,
               "step_length": 400.0}, 1000,
              # on the top, then the body's rear edge past the far end of the top
              (no_falls(), rises_above(STEP), reaches(600.0 + 400.0 + 200.0))),
-    Scenario("settle-step", f"released with one foot on a block {STEP:g} high, no walking "
+    _genghis("settle-step", f"released with one foot on a block {STEP:g} high, no walking "
              "(layers up to terrain): every foot down with room to move, body level "
              "(ground accommodation, section 3.7.2)",
              {**_SETTLE, "terrain": "obstacle", "obstacle_height": STEP,
               "obstacle_length": 60.0}, 150,
              (no_falls(), all_feet_down(), foot_on(1, STEP), level(), room(10.0), at_rest()),
              upto="terrain"),
-    Scenario("settle-hole", f"released with one foot over a hole {STEP:g} deep, too wide to "
+    _genghis("settle-hole", f"released with one foot over a hole {STEP:g} deep, too wide to "
              "step out of, no walking (layers up to terrain): the body descends until the "
              "foot is down (extreme situations, foothold search, section 3.5)",
              {**_SETTLE, "terrain": "hole", "hole_depth": STEP, "feature_at": 100.0,
               "hole_length": 150.0}, 300,
              (no_falls(), all_feet_down(), foot_on(1, -STEP), level(), room(10.0), at_rest()),
              upto="terrain"),
-    Scenario("obstacle", "an obstacle 70 high at the left: left legs retract and step "
+    _genghis("obstacle", "an obstacle 70 high at the left: left legs retract and step "
              "higher, then climb onto it (Figure 3.25)",
              {"terrain": "obstacle", "obstacle_height": 70.0, "feature_side": "left",
               "feature_at": 600.0, "obstacle_length": 300.0}, 700,
              # ... and the body's rear edge past the obstacle's far end
              (no_falls(), retracts_on((1, 3, 5), 1), climbs_onto((1, 3, 5), 70.0),
               reaches(600.0 + 300.0 + 200.0))),
-    Scenario("inversion", "walking forward, a sudden command to walk backward as legs "
+    _genghis("inversion", "walking forward, a sudden command to walk backward as legs "
              "have just lifted (from slice 100 on): they get both tokens and undo their "
              "step (Figure 3.26)",
              {"terrain": "flat"}, 250,
              (no_falls(), reassigned(2), undoes_steps(), walks_back(300.0)),
              commands=(Command(100, "HeadingControl", "command", Vec(-1.0, -1.0),
                                after_lift=True),)),
-    Scenario("abrupt", "500 slices on abrupt terrain, seeds 0-19, without a fall "
+    _genghis("abrupt", "500 slices on abrupt terrain, seeds 0-19, without a fall "
              "(Figure 3.32)",
              # walking, not standing still: an eighth of the tripod's 8 per slice on flat
              # (the default abrupt ground has 5 % holes; docs/results.md has the speeds)
@@ -382,105 +332,4 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
 
 def get(name: str) -> Scenario:
     """The scenario called ``name``; OptionError naming the others."""
-    try:
-        return SCENARIOS[name]
-    except KeyError:
-        raise OptionError(f"unknown scenario {name!r}; scenarios: "
-                         + ", ".join(SCENARIOS)) from None
-
-
-# -- running ------------------------------------------------------------------------
-
-
-@dataclass
-class Report:
-    """The outcome of a scenario: its runs and, per criterion (``results``), its
-    value on each seed and whether it passed on all of them."""
-
-    scenario: Scenario
-    runs: list[Run]
-    options: dict[str, Any]
-    slices: int
-    upto: str | None
-    """The last layer run (the scenario's, or the one ``run`` was given)."""
-    results: list[dict[str, Any]] = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.results = []
-        for c in self.scenario.criteria:
-            measured = [c.measure(run) for run in self.runs]
-            self.results.append({"name": c.name, "expect": c.expect,
-                                 "passed": all(ok for _, ok in measured),
-                                 "values": {str(run.seed): value
-                                            for run, (value, _) in zip(self.runs, measured)}})
-
-    @property
-    def passed(self) -> bool:
-        return all(r["passed"] for r in self.results)
-
-    def to_json(self) -> dict[str, Any]:
-        return {"scenario": self.scenario.name, "summary": self.scenario.summary,
-                "sim": self.scenario.sim, "passed": self.passed, "slices": self.slices,
-                "options": self.options, "upto": self.upto,
-                "seeds": [run.seed for run in self.runs], "criteria": self.results,
-                "runs": [{"seed": run.seed, "falls": run.summary["falls"],
-                          "distance": round(run.summary["distance"], 3),
-                          "x": round(run.frames[-1].x, 3),
-                          "pitch": round(run.frames[-1].sensors["pitch"], 4),
-                          "roll": round(run.frames[-1].sensors["roll"], 4),
-                          "collisions": run.summary["collisions"]} for run in self.runs]}
-
-
-def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
-        slices: int | None = None, options: dict[str, Any] | None = None,
-        upto: str | None = None, strict: bool = False,
-        log: Callable[[str], None] | None = None) -> Report:
-    """Run ``scenario`` with ``program`` (a :class:`pcbl.api.Program`) on each of its
-    seeds (or ``seeds``); ``slices``, ``options`` (over the scenario's) and ``upto``
-    override the scenario's.  OptionError for an unknown layer or simulator option
-    (before anything runs), or a command to an input the program lacks (when it is
-    due); any other exception is a bug."""
-    from pcbl.api import Session, make_robot
-
-    options = {**scenario.options, **(options or {})}
-    slices = scenario.slices if slices is None else slices
-    layer = upto if upto is not None else scenario.upto
-    if layer is not None:
-        try:
-            program = program.upto(layer)
-        except ValueError as exc:                 # an unknown layer (Program.upto)
-            raise OptionError(str(exc)) from None
-    runs = []
-    for seed in seeds if seeds is not None else scenario.seeds:
-        robot = make_robot(program, scenario.sim, options)
-        session = Session(program, robot, seed=seed, strict=strict, log=log)
-        frames = [_frame(session)]
-        pending, given = list(scenario.commands), []
-        for k in range(slices):
-            for c in [c for c in pending if c.due(k, frames)]:
-                try:
-                    session.inject(c.instance, c.port, c.value)
-                except KeyError:                 # no such input (Session.inject)
-                    raise OptionError(f"scenario {scenario.name} commands {c.instance}.{c.port}, "
-                                     f"which {program.path} does not have") from None
-                pending.remove(c)
-                given.append(k)
-            session.step()
-            frames.append(_frame(session))
-        runs.append(Run(seed, frames, session.summary(), session, given[0] if given else None))
-    return Report(scenario, runs, options, slices, layer)
-
-
-def format_report(report: Report) -> str:
-    """The report as text: the scenario, each criterion with its values, the verdict."""
-    s = report.scenario
-    lines = [f"scenario {s.name}: {s.summary}",
-             f"  {len(report.runs)} run{'s' * (len(report.runs) != 1)} x {report.slices} "
-             f"slices" + (f", layers up to {report.upto}" if report.upto else "")]
-    for r in report.results:
-        values = list(r["values"].values())
-        shown = values[0] if len(values) == 1 else r["values"]
-        lines.append(f"  [{'pass' if r['passed'] else 'FAIL'}] {r['name']}: {shown} "
-                     f"(expected {r['expect']})")
-    lines.append(f"{s.name}: {'passed' if report.passed else 'FAILED'}")
-    return "\n".join(lines)
+    return _shared.get(SCENARIOS, name)

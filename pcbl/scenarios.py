@@ -1,0 +1,252 @@
+"""Named scenarios, whatever the robot: a run with a check (``pcbl run FILE --scenario
+NAME``, ``pcbl scenarios``).
+
+A :class:`Scenario` is the simulator's options, the layers to run (``upto``, as the
+dissertation tests each level with the ones above it switched off), the slices and
+seeds, the commands given from outside at given slices (``commands``: a driver's
+heading command; or drawn per seed by ``commands_for``), and the criteria that say
+whether the run went well.  A criterion reads the recorded run: one frame per slice,
+made by the scenario's :class:`Robot` (its sensors, as the controller saw them, and
+whatever ground truth that robot's criteria need).
+
+The robots' scenarios are in :mod:`pcbl.genghis.scenarios` and
+:mod:`pcbl.argos.scenarios`; this module is what they share: commands, criteria, the
+run loop and the report.  Adding a scenario is one :class:`Scenario` in a robot's
+table, its criteria made from the functions there.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from sim2d.options import OptionError
+
+LEGS = (1, 2, 3, 4, 5, 6)
+"""Both robots are hexapods, legs numbered as in Figure 3.4."""
+
+
+# -- the recorded run ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Robot:
+    """What a scenario needs to know of the robot it runs on."""
+
+    sim: str
+    """The simulator (``--sim``)."""
+    frame: Callable[[Any], Any]
+    """``frame(session)``: the record of one slice (an object with ``sensors``)."""
+    run_json: Callable[["Run"], dict[str, Any]]
+    """``run_json(run)``: the per-run fields of ``--json``."""
+
+
+@dataclass
+class Run:
+    """A scenario run on one seed: frames from the reset on (one more than the
+    slices), the simulator's summary and the session (for its registers)."""
+
+    seed: int
+    frames: list[Any]
+    summary: dict[str, Any]
+    session: Any
+    inject_slice: int | None = None
+    """The slice after which the first command was given (None: none was)."""
+    given: list[tuple[int, "Command"]] = field(default_factory=list)
+    """Every command given, with the slice after which it was given."""
+
+
+def contact(frame: Any, leg: int) -> bool:
+    return bool(frame.sensors[f"leg[{leg}].contact"])
+
+
+# -- criteria -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A named test of a run: ``measure(run)`` gives a value (JSON-able) and whether
+    it passes; ``expect`` says in words what passing is.  It passes when it passes on
+    every seed, or with ``share`` on at least that fraction of the seeds (the issue's
+    "the step climbed in at least 90% of seeds")."""
+
+    name: str
+    expect: str
+    measure: Callable[[Run], tuple[Any, bool]]
+    share: float = 1.0
+
+
+def no_falls() -> Criterion:
+    def measure(run: Run) -> tuple[Any, bool]:
+        falls = run.summary["falls"]
+        return falls, falls == 0
+    return Criterion("falls", "0", measure)
+
+
+def walks(distance: float) -> Criterion:
+    def measure(run: Run) -> tuple[Any, bool]:
+        d = run.summary["distance"]
+        return round(d, 1), d >= distance
+    return Criterion("distance", f">= {distance:g}", measure)
+
+
+# -- scenarios ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Command:
+    """A message given to a behavior's input from outside (a driver's command) after
+    ``slice`` slices, or with ``after_lift`` at the first slice from then on in which
+    a leg has just lifted off; it is delivered in the next slice."""
+
+    slice: int
+    instance: str
+    port: str
+    value: Any
+    after_lift: bool = False
+
+    def due(self, k: int, frames: list[Any]) -> bool:
+        if k < self.slice:
+            return False
+        return not self.after_lift or len(frames) > 1 and any(
+            contact(frames[-2], leg) and not contact(frames[-1], leg) for leg in LEGS)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A situation to get through, and how to tell that the controller did."""
+
+    name: str
+    summary: str
+    options: dict[str, Any]
+    """Simulator options (``--option``)."""
+    slices: int
+    criteria: tuple[Criterion, ...]
+    """All must pass (each on every seed, or on its ``share`` of them)."""
+    robot: Robot
+    seeds: tuple[int, ...] = (0,)
+    upto: str | None = None
+    """Run only the layers up to this one (None: all)."""
+    commands: tuple[Command, ...] = ()
+    commands_for: Callable[[int, int], tuple[Command, ...]] | None = None
+    """``commands_for(seed, slices)``: commands drawn for each seed (random headings),
+    given besides ``commands``."""
+    figure: str = ""
+    """The dissertation's figure or section it reproduces (for ``pcbl scenarios``)."""
+
+    @property
+    def sim(self) -> str:
+        return self.robot.sim
+
+    def commands_of(self, seed: int, slices: int) -> list[Command]:
+        drawn = self.commands_for(seed, slices) if self.commands_for else ()
+        return sorted((*self.commands, *drawn), key=lambda c: c.slice)
+
+
+def get(table: dict[str, Scenario], name: str) -> Scenario:
+    """The scenario called ``name`` in ``table``; OptionError naming the others."""
+    try:
+        return table[name]
+    except KeyError:
+        raise OptionError(f"unknown scenario {name!r}; scenarios: "
+                          + ", ".join(table)) from None
+
+
+# -- running ------------------------------------------------------------------------
+
+
+@dataclass
+class Report:
+    """The outcome of a scenario: its runs and, per criterion (``results``), its
+    value on each seed and whether it passed."""
+
+    scenario: Scenario
+    runs: list[Run]
+    options: dict[str, Any]
+    slices: int
+    upto: str | None
+    """The last layer run (the scenario's, or the one ``run`` was given)."""
+    results: list[dict[str, Any]] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.results = []
+        for c in self.scenario.criteria:
+            measured = [c.measure(run) for run in self.runs]
+            good = sum(ok for _, ok in measured)
+            result = {"name": c.name, "expect": c.expect,
+                      "passed": good >= c.share * len(measured),
+                      "values": {str(run.seed): value
+                                 for run, (value, _) in zip(self.runs, measured)}}
+            if c.share < 1.0:          # only these say how many seeds passed
+                result["seeds_passed"] = good
+            self.results.append(result)
+
+    @property
+    def passed(self) -> bool:
+        return all(r["passed"] for r in self.results)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"scenario": self.scenario.name, "summary": self.scenario.summary,
+                "sim": self.scenario.sim, "passed": self.passed, "slices": self.slices,
+                "options": self.options, "upto": self.upto,
+                "seeds": [run.seed for run in self.runs], "criteria": self.results,
+                "runs": [self.scenario.robot.run_json(run) for run in self.runs]}
+
+
+def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
+        slices: int | None = None, options: dict[str, Any] | None = None,
+        upto: str | None = None, strict: bool = False,
+        log: Callable[[str], None] | None = None) -> Report:
+    """Run ``scenario`` with ``program`` (a :class:`pcbl.api.Program`) on each of its
+    seeds (or ``seeds``); ``slices``, ``options`` (over the scenario's) and ``upto``
+    override the scenario's.  OptionError for an unknown layer or simulator option
+    (before anything runs), or a command to an input the program lacks (when it is
+    due); any other exception is a bug."""
+    from pcbl.api import Session, make_robot
+
+    options = {**scenario.options, **(options or {})}
+    slices = scenario.slices if slices is None else slices
+    layer = upto if upto is not None else scenario.upto
+    if layer is not None:
+        try:
+            program = program.upto(layer)
+        except ValueError as exc:                 # an unknown layer (Program.upto)
+            raise OptionError(str(exc)) from None
+    frame = scenario.robot.frame
+    runs = []
+    for seed in seeds if seeds is not None else scenario.seeds:
+        robot = make_robot(program, scenario.sim, options)
+        session = Session(program, robot, seed=seed, strict=strict, log=log)
+        frames = [frame(session)]
+        pending, given = scenario.commands_of(seed, slices), []
+        for k in range(slices):
+            for c in [c for c in pending if c.due(k, frames)]:
+                try:
+                    session.inject(c.instance, c.port, c.value)
+                except KeyError:                 # no such input (Session.inject)
+                    raise OptionError(f"scenario {scenario.name} commands {c.instance}.{c.port}, "
+                                      f"which {program.path} does not have") from None
+                pending.remove(c)
+                given.append((k, c))
+            session.step()
+            frames.append(frame(session))
+        runs.append(Run(seed, frames, session.summary(), session,
+                        given[0][0] if given else None, given))
+    return Report(scenario, runs, options, slices, layer)
+
+
+def format_report(report: Report) -> str:
+    """The report as text: the scenario, each criterion with its values, the verdict."""
+    s = report.scenario
+    lines = [f"scenario {s.name}: {s.summary}",
+             f"  {len(report.runs)} run{'s' * (len(report.runs) != 1)} x {report.slices} "
+             f"slices" + (f", layers up to {report.upto}" if report.upto else "")]
+    for r in report.results:
+        values = list(r["values"].values())
+        shown = values[0] if len(values) == 1 else r["values"]
+        seeds = (f", {r['seeds_passed']} of {len(values)} seeds passed"
+                 if "seeds_passed" in r else "")
+        lines.append(f"  [{'pass' if r['passed'] else 'FAIL'}] {r['name']}: {shown} "
+                     f"(expected {r['expect']}{seeds})")
+    lines.append(f"{s.name}: {'passed' if report.passed else 'FAILED'}")
+    return "\n".join(lines)
