@@ -83,6 +83,56 @@ def no_falls() -> Criterion:
     return Criterion("falls", "0", measure)
 
 
+def all_feet_down() -> Criterion:
+    """At the end every foot is on the ground and carries weight."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        last = run.frames[-1].sensors
+        down = sum(bool(last[f"leg[{leg}].contact"]) and last[f"leg[{leg}].load"] > 0
+                   for leg in LEGS)
+        return down, down == 6
+    return Criterion("feet down at the end", "6", measure)
+
+
+def foot_on(leg: int, ground: float) -> Criterion:
+    """At the end ``leg`` stands on ground at height ``ground`` (a block's top, a
+    hole's bottom), not somewhere else; the frames hold ``ground``, the height under
+    each foot (legs 1..6)."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        last = run.frames[-1]
+        under = last.ground[leg - 1]
+        return under, contact(last, leg) and under == ground
+    return Criterion(f"ground under leg {leg}", f"{ground:g}", measure)
+
+
+def level(footholds_tilt: Callable[[Run], tuple[float, float]],
+          margin: float = 0.02) -> Criterion:
+    """At the end the body is level: pitch and roll no larger than those of the plane
+    through its footholds (``footholds_tilt(run)``, radians) plus ``margin``.  The
+    balances keep the body parallel to its feet (equations 3.1-3.5), so with one foot
+    on a block or in a hole a body exactly horizontal is not what the posture control
+    aims at; a body tipped further than its footholds is a body not settled."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        fit_p, fit_r = footholds_tilt(run)
+        sensors = run.frames[-1].sensors
+        pitch, roll = sensors["pitch"], sensors["roll"]
+        value = {"pitch": round(pitch, 3), "roll": round(roll, 3),
+                 "footholds_pitch": round(fit_p, 3), "footholds_roll": round(fit_r, 3)}
+        return value, abs(pitch) <= abs(fit_p) + margin and abs(roll) <= abs(fit_r) + margin
+    return Criterion("body tilt at the end", f"|pitch|, |roll| <= footholds' + {margin:g}",
+                     measure)
+
+
+def at_rest(still: float, axes: str, slices: int = 20) -> Criterion:
+    """No foot moved ``still`` or more along any of ``axes`` (its sensors
+    ``leg[i].x``, ``.y``, ``.z``) in the last ``slices`` slices: the settling is over."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        tail = [f.sensors for f in run.frames[-slices - 1:]]
+        moved = max(abs(s[f"leg[{leg}].{axis}"] - tail[0][f"leg[{leg}].{axis}"])
+                    for s in tail for leg in LEGS for axis in axes)
+        return round(moved, 3), moved < still
+    return Criterion(f"foot motion over the last {slices} slices", f"< {still:g}", measure)
+
+
 def walks(distance: float) -> Criterion:
     def measure(run: Run) -> tuple[Any, bool]:
         d = run.summary["distance"]

@@ -155,8 +155,10 @@ def test_scenarios_are_listed(capsys):
     from pcbl.genghis import scenarios
 
     assert cli.main(["scenarios"]) == 0
-    names = [line.split(":")[0] for line in capsys.readouterr().out.splitlines()]
-    assert names == list(scenarios.SCENARIOS)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "genghis:"              # each robot's under its name
+    mine = lines[1:lines.index("argos:")]
+    assert [line.split(":")[0].strip() for line in mine] == list(scenarios.SCENARIOS)
 
 
 def test_run_scenario_json_reports_the_check(capsys):

@@ -1,6 +1,6 @@
 """The Genghis II controller in PCBL (controllers/genghis/): checks, walking, the
 rules of the token gait, the tripod gait, running layer by layer, determinism, and a
-few scenarios (a hole, an obstacle, a direction inversion, a turn).
+few scenarios (a hole, an obstacle, a direction inversion, turns and arcs).
 
 The numbers asserted are loose bounds on what the controller does now (see the
 module docstrings of the .pcbl files); they catch a controller that stops walking,
@@ -336,6 +336,41 @@ def test_opposite_strokes_turn_in_place(program):
     s.run(200)
     assert s.summary()["heading"] < -1.0                      # clockwise: to the right
     assert abs(s.summary()["distance"]) < 60 and s.summary()["falls"] == 0
+
+
+@pytest.mark.parametrize("left, right", [(0.5, 1.0), (1.0, 0.0), (-1.0, -0.5)])
+def test_an_arc_walks_the_radius_its_strokes_ask_for(program, left, right):
+    """HeadingBalance yaws in the ratio of the strokes to the executed advance (the
+    trajectory balance, section 3.6.2), so the walked radius is the strokes'
+    (pcbl.genghis.scenarios.turning_radius), forward and backward; a constant yaw
+    per slice walked 0.51 wider for (0.5, 1)."""
+    from pcbl import trajectory
+    from pcbl.genghis import scenarios
+
+    s = program("genghis.pcbl").bind(seed=0, log=None, terrain="flat")
+    s.inject("HeadingControl", "command", Vec(left, right))
+    s.run(20)                                               # the transient
+    poses = []
+    for _ in range(300):
+        s.step()
+        poses.append(s.robot.pose)
+    commanded = scenarios.turning_radius(left, right, scenarios.half_track(s.robot.options))
+    walked = trajectory.circle_radius([p[0] for p in poses], [p[1] for p in poses])
+    assert walked == pytest.approx(abs(commanded), rel=scenarios.RADIUS_TOLERANCE)
+    # the left side strokes less (forward) or more (backward): a turn to the left
+    turned = poses[-1][2] - poses[0][2]
+    assert turned > 0.5 if left < right else turned < -0.5
+    assert s.summary()["falls"] == 0
+
+
+def test_strokes_of_opposite_signs_turn_without_an_advance_to_follow(program):
+    """(1, -0.5) asks for too little advance to move the x balance: HeadingBalance
+    yaws by a constant gesture there, as for turning in place, and the body turns."""
+    s = program("genghis.pcbl").bind(seed=0, log=None, terrain="flat")
+    s.inject("HeadingControl", "command", Vec(1.0, -0.5))
+    s.run(300)
+    assert s.summary()["heading"] < -1.0                      # clockwise: to the right
+    assert s.summary()["falls"] == 0
 
 
 def test_an_obstacle_at_the_left_makes_left_legs_retract(run):

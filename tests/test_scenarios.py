@@ -145,8 +145,8 @@ def test_the_obstacle_makes_only_the_left_legs_retract(program):
 def test_foothold_tilt_of_one_raised_foot():
     """Leg 1 (front left) 80 up, the others on the floor: the least-squares plane
     rises toward the front and the left."""
-    frame = scenarios.Frame({f"leg[{leg}].x": 0.0 for leg in range(1, 7)}, 0.0, 80.0,
-                            (80.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    frame = scenarios.Frame({f"leg[{leg}].x": 0.0 for leg in range(1, 7)}, 0.0, 0.0, 0.0,
+                            80.0, (80.0, 0.0, 0.0, 0.0, 0.0, 0.0))
     u = [150.0, 150.0, 0.0, 0.0, -150.0, -150.0]
     v = [130.0, -130.0] * 3
     pitch, roll = scenarios.foothold_tilt(frame, u, v)

@@ -98,7 +98,11 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
                      help="the simulator's terrain (the same as --option terrain=NAME)")
     run.add_argument("--scenario", metavar="NAME",
                      help="run a scenario and check it (`pcbl scenarios`); exit code 1 "
-                          "when its check fails")
+                          "when its check fails; the program's robot or --sim picks "
+                          "whose scenario it is")
+    run.add_argument("--animate", metavar="OUT.gif",
+                     help="with --scenario on argos: the top view of the first run as an "
+                          "animated GIF (needs matplotlib)")
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
                            "Genghis simulator alone, the Genghis controller on it, the "
@@ -385,6 +389,8 @@ def cmd_run(args) -> int:
         options["terrain"] = args.terrain
     if args.scenario is not None:
         return _run_scenario(args, path, options)
+    if args.animate is not None:
+        raise UsageError("--animate draws an Argos scenario: use it with --scenario")
     program = api.load(path)
     _print_warnings(program)
     args.slices = _given(args.slices, 100)
@@ -446,34 +452,74 @@ def _recorded(slices: int, runs: int, what: str) -> None:
                          f"more than the {MAX_RECORDED_SLICES} it allows")
 
 
+def _scenario_tables() -> dict[str, dict]:
+    """Each robot's scenarios, by the simulator they run on."""
+    from pcbl.argos import scenarios as argos
+    from pcbl.genghis import scenarios as genghis
+
+    return {"genghis": genghis.SCENARIOS, "argos": argos.SCENARIOS}
+
+
+def _find_scenario(name: str, sim: str | None, robot: str | None, path: str):
+    """The scenario ``name`` of the robot ``--sim`` names, else of the program's
+    ``robot``, else the only robot that has one of that name (two robots may each
+    have a step-climb); a usage error naming the choices when there is none."""
+    from pcbl import scenarios
+
+    tables = _scenario_tables()
+    mine = next((tables[r] for r in (sim, robot) if r in tables), None)
+    if mine is None:
+        owners = [owner for owner, table in tables.items() if name in table]
+        if owners and robot is not None:       # a program for a robot with no scenarios
+            raise UsageError(f"scenario {name} runs on {' and '.join(owners)}, but "
+                             f"{printable(path)} is a program for {robot} (`robot {robot}`)")
+        if len(owners) > 1:
+            raise UsageError(f"scenario {name} exists for {' and '.join(owners)}: choose "
+                             "one with --sim")
+        mine = tables[owners[0]] if owners else {n: s for t in tables.values() for n, s in t.items()}
+    try:
+        return scenarios.get(mine, name)
+    except OptionError as exc:
+        raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+
+
 def _run_scenario(args, path: str, options: dict) -> int:
     """``pcbl run FILE --scenario NAME``: the scenario's runs and their check
-    (:mod:`pcbl.genghis.scenarios`); ``--slices``, ``--seed``, ``--option`` and ``--upto``
-    override the scenario's, ``--plot`` draws the gait diagram of the first run."""
-    from pcbl import api
-    from pcbl.genghis import scenarios
+    (:mod:`pcbl.scenarios`; the tables of :mod:`pcbl.genghis.scenarios` and
+    :mod:`pcbl.argos.scenarios`); ``--slices``, ``--seed``, ``--option`` and ``--upto``
+    override the scenario's; of the first run, ``--plot`` draws the gait diagram
+    (Genghis) or the trajectory plot and snapshots (Argos), ``--animate`` the Argos
+    top view as a GIF."""
+    from pcbl import api, scenarios
 
     unsupported = [flag for flag, given in (("--trace", args.trace),
                                             ("--plot-position", args.plot_position))
                    if given]
     if unsupported:
         raise UsageError(f"{unsupported[0]} cannot be used with --scenario")
-    try:
-        scenario = scenarios.get(args.scenario)
-    except OptionError as exc:
-        raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+    program = api.load(path)
+    scenario = _find_scenario(args.scenario, args.sim, program.robot_name, path)
     if args.sim is not None and args.sim != scenario.sim:
         raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, not {args.sim}")
-    if args.plot:
-        plots.require_matplotlib()
-        writable(args.plot)
-    seeds = scenario.seeds if args.seed is None else (args.seed,)
-    _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
-    program = api.load(path)
     if program.robot_name not in (None, scenario.sim):     # its sensors are another robot's
         raise UsageError(f"scenario {scenario.name} runs on {scenario.sim}, but "
                          f"{printable(path)} is a program for {program.robot_name} "
                          f"(`robot {program.robot_name}`)")
+    argos = scenario.sim == "argos"
+    if args.animate is not None and not argos:
+        raise UsageError(f"--animate draws an Argos scenario; {scenario.name} runs on "
+                         f"{scenario.sim}")
+    if args.animate is not None and not args.animate.lower().endswith(".gif"):
+        raise UsageError(f"--animate writes a GIF: {printable(args.animate)} does not end in .gif")
+    pictures = [p for p in (args.plot, args.animate) if p]
+    if args.plot and argos:
+        pictures.append(plots.snapshots_path(args.plot))
+    if pictures:
+        plots.require_matplotlib("--plot" if args.plot else "--animate")
+        for picture in pictures:
+            writable(picture)
+    seeds = scenario.seeds if args.seed is None else (args.seed,)
+    _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
     _print_warnings(program)
     report = scenarios.run(program, scenario, slices=args.slices, options=options,
                            seeds=seeds, upto=args.upto, strict=args.strict,
@@ -481,20 +527,30 @@ def _run_scenario(args, path: str, options: dict) -> int:
     for run in report.runs:
         for fault in run.session.faults:
             print(run.session.render_fault(fault), file=sys.stderr)
-    if args.plot:
-        first = report.runs[0]
-        plots.plot_gait([f.sensors for f in first.frames], args.plot,
-                        f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}")
+    first = report.runs[0]
+    title = f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}"
+    written = []
+    if args.plot and argos:
+        written += plots.plot_argos(first, args.plot, title)
+    elif args.plot:
+        plots.plot_gait([f.sensors for f in first.frames], args.plot, title)
+    if args.animate:
+        plots.animate_argos(first, args.animate, title)
+        written.append(args.animate)
     print(json.dumps(report.to_json(), sort_keys=True) if args.json
           else scenarios.format_report(report))
+    for picture in written:
+        print(f"wrote {printable(picture)}", file=sys.stderr if args.json else sys.stdout)
     return OK if report.passed else ERRORS
 
 
 def cmd_scenarios(args) -> int:
-    from pcbl.genghis import scenarios
-
-    for name, scenario in scenarios.SCENARIOS.items():
-        print(f"{name}: {scenario.summary}")
+    """``pcbl scenarios``: each robot's scenarios, under its simulator's name."""
+    for sim, table in _scenario_tables().items():
+        print(f"{sim}:")
+        for name, scenario in table.items():
+            figure = f" ({scenario.figure})" if scenario.figure else ""
+            print(f"  {name}: {scenario.summary}{figure}")
     return OK
 
 

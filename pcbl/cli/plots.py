@@ -1,19 +1,21 @@
 """The PNGs of ``pcbl run --plot``, ``--plot-position`` and ``pcbl experiment
---plot``.  matplotlib (the ``plot`` extra) is imported only when one is drawn; a
+--plot``, and the GIF of ``pcbl run --scenario NAME --animate`` (Argos).  matplotlib (the ``plot`` extra) is imported only when one is drawn; a
 missing slice, sensor or writable file is a :class:`~pcbl.cli.usage.UsageError`."""
 from __future__ import annotations
+
+import os
 
 from pcbl.cli.output import cannot_write
 from pcbl.cli.usage import UsageError
 from pcbl.core.figures import new_figure, save_png
 
 
-def require_matplotlib() -> None:
-    """Fail before a run whose plot could not be drawn."""
+def require_matplotlib(flag: str = "--plot") -> None:
+    """Fail before a run whose plot (or animation, ``flag``) could not be drawn."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise UsageError("--plot needs matplotlib: pip install 'pcbl[plot]'") from None
+        raise UsageError(f"{flag} needs matplotlib: pip install 'pcbl[plot]'") from None
 
 
 def plot_run(history: list[dict], path: str, title: str, state: str | None = None) -> None:
@@ -90,3 +92,27 @@ def save(draw, data, path: str, **options) -> None:
         draw(data, path, **options)
     except OSError as exc:
         raise cannot_write(path, exc) from None
+
+
+def snapshots_path(path: str) -> str:
+    """Where ``--plot OUT.png`` of an Argos scenario puts its snapshots: OUT-snapshots.png."""
+    root, ext = os.path.splitext(path)
+    return f"{root}-snapshots{ext or '.png'}"
+
+
+def plot_argos(run, path: str, title: str) -> list[str]:
+    """``--plot`` of an Argos scenario run (:mod:`pcbl.argos.pictures`): the trajectory
+    plot at ``path``, the snapshots at :func:`snapshots_path`; returns both paths."""
+    from pcbl.argos import pictures
+
+    snapshots = snapshots_path(path)
+    save(pictures.plot_trajectory, run, path, title=title)
+    save(pictures.plot_snapshots, run, snapshots, title=title)
+    return [path, snapshots]
+
+
+def animate_argos(run, path: str, title: str) -> None:
+    """``--animate``: the top view of an Argos scenario run as a GIF."""
+    from pcbl.argos import pictures
+
+    save(pictures.animate, run, path, title=title)

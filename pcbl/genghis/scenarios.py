@@ -22,6 +22,13 @@ the ground height under each foot).  The scenarios (section 3.7.2):
 ``inversion``      a sudden inversion of the direction of advance: legs in the air get
                    both tokens and undo their step (Figure 3.26).
 ``abrupt``         20 seeds of abrupt terrain (Figure 3.32) without a fall.
+``heading-sequence``  straight, turn in place, straight, arc, straight (Figure 3.20),
+                   the walked turning radius against the commanded one.
+``random-headings``   stroke commands drawn at random every 5 to 20 s (Figure 3.21).
+
+A heading command on Genghis is a stroke per side (controllers/genghis/heading.pcbl);
+its commanded turning radius is what those strokes make the simulated body walk
+(:func:`turning_radius`), and :mod:`pcbl.trajectory` measures the walked one.
 
 The machinery (commands, criteria, the run loop, the report) is the robot-neutral
 :mod:`pcbl.scenarios`, re-exported here; what is Genghis's is its frame (the ground
@@ -34,15 +41,18 @@ from dataclasses import dataclass
 from itertools import groupby
 from typing import Any
 
+import numpy as np
+
 from pcbl import scenarios as _shared
-from pcbl.core.values import Vec
+from pcbl import trajectory
+from pcbl.core.values import Vec, to_json
 from pcbl.genghis.gait import LEGS, Phase
 from pcbl.genghis.phases import LIFT, MOVED, leg_phases
-from pcbl.scenarios import (Command, Criterion, Report, Robot, Run, Scenario, format_report,
-                            no_falls, run, walks)
+from pcbl.scenarios import (Command, Criterion, Report, Robot, Run, Scenario, all_feet_down,
+                            foot_on, format_report, no_falls, run, walks)
 
 __all__ = ["Command", "Criterion", "Frame", "Report", "Run", "SCENARIOS", "Scenario",
-           "format_report", "get", "run"]
+           "format_report", "get", "run", "turning_radius"]
 
 # -- the recorded run ---------------------------------------------------------------
 
@@ -54,6 +64,10 @@ class Frame:
     sensors: dict[str, Any]
     x: float
     """World x of the body centre."""
+    y: float
+    """World y of the body centre."""
+    heading: float
+    """The body's heading (radians, counter-clockwise +, not wrapped)."""
     height: float
     """World height of the body's underside at its centre."""
     ground: tuple[float, ...]
@@ -63,7 +77,8 @@ class Frame:
 def _frame(session) -> Frame:
     # the Genghis simulator's state; scenarios run on it only (Scenario.sim)
     robot = session.robot
-    return Frame(session.sensors, robot.pose[0], robot.plane[0], tuple(robot.ground))
+    x, y, heading = robot.pose
+    return Frame(session.sensors, x, y, heading, robot.plane[0], tuple(robot.ground))
 
 
 _contact = _shared.contact
@@ -104,24 +119,6 @@ def rises_above(height: float) -> Criterion:
     return Criterion("highest underside", f"> {height:g}", measure)
 
 
-def all_feet_down() -> Criterion:
-    """At the end every foot is on the ground and carries weight."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        last = run.frames[-1].sensors
-        down = [leg for leg in LEGS if last[f"leg[{leg}].contact"] and last[f"leg[{leg}].load"] > 0]
-        return len(down), len(down) == 6
-    return Criterion("feet down at the end", "6", measure)
-
-
-def foot_on(leg: int, ground: float) -> Criterion:
-    """At the end ``leg`` stands on ground at height ``ground`` (the step's top, the
-    hole's bottom), not somewhere else."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        last = run.frames[-1]
-        return last.ground[leg - 1], _contact(last, leg) and last.ground[leg - 1] == ground
-    return Criterion(f"ground under leg {leg}", f"{ground:g}", measure)
-
-
 def foothold_tilt(frame: Frame, hip_u: list[float], hip_v: list[float]) -> tuple[float, float]:
     """Pitch and roll (radians) of the plane fitted (least squares) to the ground
     heights under the feet: how tilted a body parallel to its footholds is (the
@@ -134,22 +131,11 @@ def foothold_tilt(frame: Frame, hip_u: list[float], hip_v: list[float]) -> tuple
 
 
 def level(margin: float = 0.02) -> Criterion:
-    """At the end the body is level: pitch and roll no larger than those of the plane
-    through its footholds (plus ``margin`` radians).  The balances keep the body
-    parallel to its feet (equations 3.1-3.5), so with one foot on a block or in a
-    hole a body exactly horizontal is not what the posture control aims at; a body
-    tipped further than the footholds is a body not settled."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        last = run.frames[-1]
+    """The body no more tilted than its footholds (:func:`pcbl.scenarios.level`)."""
+    def footholds(run: Run) -> tuple[float, float]:
         robot = run.session.robot
-        fit_p, fit_r = foothold_tilt(last, robot.hip_u, robot.hip_v)
-        pitch, roll = last.sensors["pitch"], last.sensors["roll"]
-        value = {"pitch": round(pitch, 3), "roll": round(roll, 3),
-                 "footholds_pitch": round(fit_p, 3), "footholds_roll": round(fit_r, 3)}
-        ok = abs(pitch) <= abs(fit_p) + margin and abs(roll) <= abs(fit_r) + margin
-        return value, ok
-    return Criterion("body tilt at the end", f"|pitch|, |roll| <= footholds' + {margin:g}",
-                     measure)
+        return foothold_tilt(run.frames[-1], robot.hip_u, robot.hip_v)
+    return _shared.level(footholds, margin)
 
 
 def room(margin: float) -> Criterion:
@@ -167,13 +153,9 @@ def room(margin: float) -> Criterion:
 
 
 def at_rest(slices: int = 20) -> Criterion:
-    """No foot moved in the last ``slices`` slices: the settling is over."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        tail = run.frames[-slices - 1:]
-        moved = max(abs(f.sensors[f"leg[{leg}].{axis}"] - tail[0].sensors[f"leg[{leg}].{axis}"])
-                    for f in tail for leg in LEGS for axis in ("x", "z"))
-        return round(moved, 2), moved < MOVED
-    return Criterion(f"foot motion over the last {slices} slices", f"< {MOVED:g}", measure)
+    """No foot moved ``MOVED`` along x or z (a 2-DOF leg has no y) in the last
+    ``slices`` slices (:func:`pcbl.scenarios.at_rest`)."""
+    return _shared.at_rest(MOVED, "xz", slices)
 
 
 def retract_events(run: Run) -> dict[int, int]:
@@ -274,6 +256,124 @@ def walks_back(distance: float) -> Criterion:
     return Criterion("walked back after the inversion", f">= {distance:g}", measure)
 
 
+# -- heading: the walked turning radius against the commanded one --------------------
+
+
+def half_track(options) -> float:
+    """``b`` of :func:`turning_radius` for the simulator's ``options``
+    (:class:`sim2d.genghis.GenghisOptions`): ``f + 3 h^2 / (4 f)``, with ``f`` the
+    feet's lateral offset and ``h`` the hip spacing (260 for the defaults).
+
+    A tripod stands on feet at (h, +-f), (0, -+f), (-h, +-f) of the body frame.  When
+    its legs stroke back along the body axis, ``s_l`` on the left and ``s_r`` on the
+    right, the simulator moves the body by the planar motion that best keeps those
+    feet where they stand (its Kabsch fit): for small strokes the body turns by
+    ``(s_r - s_l) 2 f / (3 h^2 + 4 f^2)`` and its centre advances, over the two
+    tripods, by ``(s_l + s_r) / 2``; their ratio is the radius.  A differential
+    drive on wheels ``f`` off the axis would turn faster (``b = f``; twice as fast
+    for the defaults): 2-DOF legs cannot move sideways, so the front and rear feet
+    of a turning body slip sideways, and the fit shares the rotation between the
+    lateral and the longitudinal lever arms (section 3.7.2, Figure 3.23)."""
+    f, h = options.foot_offset, options.hip_spacing
+    return f + 3.0 * h * h / (4.0 * f)
+
+
+def turning_radius(left: float, right: float, b: float) -> float:
+    """The turning radius a stroke command (left, right) of HeadingControl asks for:
+    ``R = b (left + right) / (right - left)``, ``b`` from :func:`half_track`.  As r in
+    equation 3.6 with alpha = 0 (Genghis's legs cannot crab): the turning centre
+    is at ``R`` on the body's Y axis, positive to the left; 0 turns in place and
+    equal strokes (forward, backward or none) are straight ahead
+    (``trajectory.STRAIGHT``)."""
+    if left == right:
+        return trajectory.STRAIGHT
+    r = b * (left + right) / (right - left)
+    return math.copysign(min(abs(r), trajectory.STRAIGHT), r)
+
+
+def _strokes(run: Run) -> list[tuple[int, float, float]]:
+    """The heading commands given in ``run``: (slice, left, right)."""
+    return [(k, c.value.x, c.value.y) for k, c in run.given
+            if (c.instance, c.port) == ("HeadingControl", "command")]
+
+
+def heading_segments(run: Run) -> list[trajectory.Segment]:
+    """The run's segments of :func:`pcbl.trajectory.segments`, each command's radius
+    from its strokes on the run's robot."""
+    b = half_track(run.session.robot.options)
+    poses = [(f.x, f.y, f.heading) for f in run.frames]
+    return trajectory.segments(poses, [(k, turning_radius(left, right, b), 0.0)
+                                       for k, left, right in _strokes(run)])
+
+
+RADIUS_TOLERANCE = 0.10
+"""Largest relative error of a walked turning radius (the Argos target on flat
+ground, issue 11).  :func:`turning_radius` already holds what 2-DOF legs change:
+with the strokes executed exactly, the simulated body walks the arc it gives to
+0.1 % (tests/test_genghis_heading_scenarios.py).  On flat ground no foothold moves
+away from its intended AEP (the reason section 3.6.2 gives why an arc cannot be
+granted), so what is left is how exactly the controller makes the strokes it is
+commanded; the dissertation's "only approximate the desired trajectories" is the
+loss of the AEP's Y component, which b > f measures (:func:`half_track`)."""
+
+
+def follows_radius(tolerance: float = RADIUS_TOLERANCE) -> Criterion:
+    """Every arc long enough to be judged (``trajectory.MIN_ARC``) walked a radius
+    within ``tolerance`` of the commanded one; a run with no such arc has nothing
+    to judge."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        error = trajectory.heading_error(heading_segments(run))["radius"]
+        return error, error is None or error <= tolerance
+    return Criterion("largest relative radius error of the judged arcs",
+                     f"<= {tolerance:g}", measure)
+
+
+def _heading_run_json(run: Run) -> dict[str, Any]:
+    """The per-run fields of ``--json`` of the heading scenarios: the others' and
+    the final pose, the commands and the heading error."""
+    last = run.frames[-1]
+    error = trajectory.heading_error(heading_segments(run))
+    # strict JSON (an arc walked straight has an infinite radius); to_json takes
+    # sequences as tuples
+    error["segments"] = tuple(error["segments"])
+    return {**_run_json(run), "y": round(last.y, 3), "heading": round(last.heading, 4),
+            "commands": [list(c) for c in _strokes(run)], "heading_error": to_json(error)}
+
+
+GENGHIS_HEADING = Robot("genghis", _frame, _heading_run_json)
+"""Genghis for the heading scenarios: its ``--json`` has the heading error too."""
+
+
+INTERVAL = (50, 200)
+"""Slices between random heading commands (5 to 20 s)."""
+INNER = (0.0, 0.8)
+"""Inner side's stroke of a random arc (the outer one strokes fully): from a pivot
+about the inner feet (R = b) to a gentle arc (R = 9 b)."""
+
+
+def random_headings(seed: int, slices: int) -> tuple[Command, ...]:
+    """Heading commands drawn from ``seed`` every INTERVAL slices until ``slices``
+    (Figure 3.21): straight ahead, turning in place or an arc, with equal chances,
+    to the left or to the right."""
+    rng = np.random.default_rng(seed)
+    out, k = [], 0
+    while k < slices:
+        kind = rng.integers(3)            # straight, turning in place, an arc
+        inner = round(float(rng.uniform(*INNER)), 3) if kind == 2 else (1.0, -1.0)[kind]
+        # the outer side strokes fully; to the left the right side is the outer one
+        left, right = (inner, 1.0) if rng.random() < 0.5 else (1.0, inner)
+        out.append(Command(k, "HeadingControl", "command", Vec(left, right)))
+        k += int(rng.integers(INTERVAL[0], INTERVAL[1] + 1))
+    return tuple(out)
+
+
+HEADING_SEQUENCE = ((0, 1.0, 1.0), (150, -1.0, 1.0), (250, 1.0, 1.0), (400, 0.5, 1.0),
+                    (750, 1.0, 1.0))
+"""(slice, left, right) of Figure 3.20: straight (snapshot A), turning in place to the
+left (B, C), straight (D), an arc to the left with half the stroke on the inner side
+(E-G; R = 3 b), straight (H); 150 slices after the last."""
+
+
 # -- scenarios ----------------------------------------------------------------------
 
 
@@ -327,6 +427,18 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
              # (the default abrupt ground has 5 % holes; docs/results.md has the speeds)
              {"terrain": "abrupt"}, 500, (no_falls(), walks(500.0)),
              seeds=tuple(range(20))),
+    Scenario("heading-sequence", "straight, turn in place, straight, arc, straight on flat "
+             "ground, seeds 0-19: the walked turning radius within "
+             f"{RADIUS_TOLERANCE:.0%} of the commanded one (Figure 3.20)",
+             {"terrain": "flat"}, HEADING_SEQUENCE[-1][0] + 150,
+             (no_falls(), follows_radius()), GENGHIS_HEADING, seeds=tuple(range(20)),
+             commands=tuple(Command(k, "HeadingControl", "command", Vec(left, right))
+                            for k, left, right in HEADING_SEQUENCE)),
+    Scenario("random-headings", "random stroke commands every 5 to 20 s on flat ground, "
+             f"seeds 0-19: no fall, judged arcs within {RADIUS_TOLERANCE:.0%} of the "
+             "commanded radius (Figure 3.21)",
+             {"terrain": "flat"}, 2000, (no_falls(), follows_radius()), GENGHIS_HEADING,
+             seeds=tuple(range(20)), commands_for=random_headings),
 )}
 
 
