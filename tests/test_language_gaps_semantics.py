@@ -12,6 +12,7 @@ sensors; what they observe is read back from ``log`` lines, faults and traces.
 """
 from __future__ import annotations
 
+import re
 import textwrap
 
 import pytest
@@ -129,7 +130,9 @@ def test_the_generated_def_takes_the_slice_sensors():
         """)))
     assert "def _f_foot(sensors, p_i):" in compiled.python_source
     assert "def _f_twice(p_x):" in compiled.python_source
-    assert "_f_foot(sensors, 1)" in compiled.python_source
+    # the call with an int goes to the def specialized for an int (codegen.specialized)
+    assert re.search(r"def (_f_\d+_foot)\(sensors, p_i\):", compiled.python_source)
+    assert re.search(r"_f_\d+_foot\(sensors, 1\)", compiled.python_source)
 
 
 @pytest.mark.parametrize("use, context", [

@@ -209,14 +209,21 @@ class _Types(Visitor):
         return then if then == otherwise else "any"      # int and float: either
 
     def _Call(self, e) -> str:
+        g = self.gen.g
+        if e.func in g.program.functions:
+            return g.def_type(e.func, self.specialized_types(e.args))
         builtin = BUILTINS.get(e.func)
-        if builtin is None or e.func in self.gen.g.program.functions \
-                or e.func in self.gen.g.natives:
+        if builtin is None or e.func in g.natives:
             return "any"
         try:
             return builtin.result_type([self.of(a) for a in e.args])
         except ArgTypeError:
             return "any"
+
+    def specialized_types(self, args) -> tuple[str, ...]:
+        """The types a def's specialization for these arguments takes its parameters
+        to have (:data:`SPECIALIZED`; ``any`` for the others)."""
+        return tuple(t if t in SPECIALIZED else "any" for t in map(self.of, args))
 
     def _Predicate(self, e) -> str:
         return "bool"
@@ -295,6 +302,8 @@ class _InstanceGen(Visitor):
         if e.index is None or isinstance(e.index, (Const, ast.Literal)):
             key = signal_key(e.name, None if e.index is None else e.index.value, e.field)
             return f"sensors[{key!r}]"
+        if self.types.of(e.index) == "int":      # the key from a table (an int: not a bool)
+            return f"sensors[{self.g.key_table(e.name, e.field)}[{self.expr(e.index)}]]"
         return f"sensors[_skey({e.name!r}, {self.expr(e.index)}, {e.field!r})]"
 
     def truth(self, e, where: str) -> str:
@@ -329,6 +338,10 @@ class _InstanceGen(Visitor):
             return f"({left} {op} {right})"
         if op == "**":
             return f"_pow({left}, {right})"
+        if binary_type(op, lt, rt)[1] is not None:
+            # Typed operands PCBL refuses (the checker does in instance code; a def's
+            # specialization may meet them): the helper faults as for `any` operands.
+            return f"{_CHECKED[op]}({left}, {right})"
         if "any" in (lt, rt):
             helper = f"{_CHECKED[op]}({left}, {right})"
             if op != "in" and _SIMPLE.fullmatch(left) and _SIMPLE.fullmatch(right):
@@ -352,9 +365,14 @@ class _InstanceGen(Visitor):
             args.insert(0, "W")
         if e.func in self.g.sensing:        # a def that reads this slice's sensors
             args.insert(0, "sensors")
-        name = self.g.function(e.func, e.span)
-        if name == "_b_vec" and len(args) in (2, 3):     # floats kept without a check each
-            name = f"_vec{len(args)}"
+        if e.func in self.g.program.functions:       # specialized for its argument types
+            name = self.g.specialized(e.func, self.types.specialized_types(e.args))
+        else:
+            name = self.g.function(e.func, e.span)
+        if name == "_b_vec" and len(args) in (2, 3):
+            if all(self.types.of(a) == "float" for a in e.args):    # floats: kept as they are
+                return f"_tnew(_Vec, ({', '.join(args)}))"
+            name = f"_vec{len(args)}"                 # floats kept without a check each
         return f"{name}({', '.join(args)})"
 
     def _Predicate(self, e: ast.Predicate) -> str:
@@ -378,7 +396,8 @@ class _InstanceGen(Visitor):
         return f"_at({obj}, {key})"
 
     def _Field(self, e: ast.Field) -> str:
-        if e.name in FIELDS and self.types.of(e.obj) in VECTORS:
+        t = self.types.of(e.obj)
+        if e.name in FIELDS and t in VECTORS and FIELDS[e.name] < int(t[-1]):
             return f"{self.expr(e.obj)}[{FIELDS[e.name]}]"
         return f"_field({self.expr(e.obj)}, {e.name!r})"
 
@@ -714,6 +733,14 @@ class _Generator:
         self.initial = {inst.name: inst.initial for inst in linked.instances}
         self.element_types: dict[int, tuple[Any, str]] = {}
         """id of a constant collection -> (it, the type of its elements) (_element_type)."""
+        self.specializations: dict[tuple[str, tuple[str, ...]], str] = {}
+        """(def, the types of its parameters) -> the Python name of its specialization."""
+        self.def_types: dict[tuple[str, tuple[str, ...]], str] = {}
+        """(def, the types of its parameters) -> the type of its result (_Types)."""
+        self.pending: list[tuple[str, str, str, Span]] = []
+        """Specializations to emit after the instances: (header, name, code, span)."""
+        self.key_tables: dict[tuple[str, str | None], str] = {}
+        """(sensor, field) -> the name of its table of keys by int index."""
 
     def motor_type(self, key: str) -> str:
         """The type of the motor with :func:`sim2d.robot.signal_key` ``key``."""
@@ -748,14 +775,82 @@ class _Generator:
                    or isinstance(node, ast.Call) and node.func in self.budgeted
                    for root in nodes for node in _expression_nodes(root))
 
+    def _def_gen(self, name: str, types: tuple[str, ...]) -> "_InstanceGen":
+        """A generator of the body of def ``name`` whose parameters have these types."""
+        params, _body = self.program.functions[name]
+        gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
+        gen.locals = {p: f"p_{p}" for p in params}
+        for p, t in zip(params, types):
+            if t != "any":
+                gen.types.bind(f"p_{p}", t)
+        return gen
+
+    def _def_header(self, name: str, python_name: str) -> str:
+        params, _body = self.program.functions[name]
+        names = ["sensors"] * (name in self.sensing) + ["W"] * (name in self.budgeted) \
+            + ["p_" + p for p in params]
+        return f"def {python_name}({', '.join(names)}):"
+
+    def def_type(self, name: str, types: tuple[str, ...]) -> str:
+        """The type of what def ``name`` returns for parameters of these types: its
+        body's (_Types), where it is one of :data:`SPECIALIZED`, else ``any``.  Defs are
+        not recursive (the checker), so this ends."""
+        key = (name, types)
+        if key not in self.def_types:
+            body = self.program.functions[name][1]
+            t = self._def_gen(name, types).types.of(body)
+            self.def_types[key] = t if t in SPECIALIZED else "any"
+        return self.def_types[key]
+
+    def specialized(self, name: str, types: tuple[str, ...]) -> str:
+        """The Python name of def ``name`` for arguments of these types: a version of
+        it generated with its parameters of those types (the typed code that instance
+        code gets: plain operators, fields by position, sensor keys from tables), or
+        the generic ``_f_<name>`` where no argument has a type of :data:`SPECIALIZED`
+        (or the def has :data:`MAX_SPECIALIZATIONS` already).  Its name is
+        ``_f_<n>_<name>``, which no def's ``_f_<name>`` is (a name does not begin with a
+        digit), and it begins with ``_f_``, so a fault in it is located at the call."""
+        key = (name, types)
+        if all(t == "any" for t in types):
+            return f"_f_{name}"
+        if key not in self.specializations:
+            if sum(k[0] == name for k in self.specializations) >= MAX_SPECIALIZATIONS:
+                return f"_f_{name}"
+            python_name = self.specializations[key] = f"_f_{len(self.specializations)}_{name}"
+            body = self.program.functions[name][1]
+            code = self._def_gen(name, types).expr(body)
+            self.pending.append((self._def_header(name, python_name), code, body.span))
+        return self.specializations[key]
+
+    def key_table(self, name: str, fld: str | None) -> str:
+        """The name of a table of the keys of sensor ``name.fld`` by int index (an int
+        index: ``True`` would find 1's key); an index not in it gets its key made
+        (:class:`_KeyTable`)."""
+        if (name, fld) not in self.key_tables:
+            robot = self.program.linked.robot
+            signal = robot.find("sensor", name, fld) if robot is not None else None
+            indices = [i for i in (signal.indices or ()) if i.__class__ is int] \
+                if signal is not None else []
+            table = _KeyTable(name, fld, indices)
+            self.key_tables[(name, fld)] = self.em.entry(table)
+        return self.key_tables[(name, fld)]
+
     def defs(self) -> None:
         for name, (params, body) in self.program.functions.items():
-            gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
-            gen.locals = {p: f"p_{p}" for p in params}
-            names = ["sensors"] * (name in self.sensing) + ["W"] * (name in self.budgeted) \
-                + ["p_" + p for p in params]
-            self.em.line(0, f"def _f_{name}({', '.join(names)}):")
+            gen = self._def_gen(name, ("any",) * len(params))
+            self.em.line(0, self._def_header(name, f"_f_{name}"))
             self.em.line(1, f"return {gen.expr(body)}", body.span)
+            self.em.line(0, "")
+
+    def specializations_code(self) -> None:
+        """The specialized defs (:meth:`specialized`), made while generating the code
+        that calls them (a specialization's own calls may add more)."""
+        if self.pending:
+            self.em.line(0, "# ---- defs specialized for the types of their arguments ----")
+        while self.pending:
+            header, code, span = self.pending.pop(0)
+            self.em.line(0, header)
+            self.em.line(1, f"return {code}", span)
             self.em.line(0, "")
 
     def generate(self) -> CompiledProgram:
@@ -792,6 +887,7 @@ class _Generator:
             em.line(0, f"# ---- {safe(inst.name)} ----", inst.span)
             gen.init(i)
             gen.make(i)
+        self.specializations_code()
         source = "\n".join(em.lines) + "\n"
         filename = f"<pcbl {safe(program.path)}>"
         namespace = dict(em.globals)
@@ -803,6 +899,28 @@ class _Generator:
 
 
 _EMPTY = AfsmInstance("<def>", "<def>", None, (), (), (), (), (), (), ())
+
+SPECIALIZED = frozenset({"bool", "int", "float", "vec2", "vec3"})
+"""The argument types a def is specialized for, and the result types a call of a def
+is known to have (_Types): the value types whose typed code is the operations'
+fast path, bit for bit, or the same helper where PCBL refuses the operation."""
+MAX_SPECIALIZATIONS = 16
+"""Specializations of one def at most (the code stays within a few times the program's)."""
+
+
+class _KeyTable(dict):
+    """``sensor.NAME[i].FIELD``'s keys by int index: the :func:`sim2d.robot.signal_key`
+    of each index, made once; an index not in the table gets its key made."""
+
+    def __init__(self, name: str, fld: str | None, indices) -> None:
+        super().__init__((i, signal_key(name, i, fld)) for i in indices)
+        self.name, self.field = name, fld
+
+    def __missing__(self, index) -> str:
+        return signal_key(self.name, index, self.field)
+
+    def __repr__(self) -> str:
+        return f"_KeyTable({self.name!r}, {self.field!r})"
 
 
 _SIMPLE = re.compile(r"[A-Za-z_]\w*(\[(\d+|'[^'\\]*')\])*")

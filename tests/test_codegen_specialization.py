@@ -1,0 +1,134 @@
+"""Defs specialized for the types of their arguments (pcbl.compile.codegen.specialized):
+a call whose arguments have known types (bool, int, float, vec2, vec3) runs a version of
+the def generated with typed parameters, as instance code is; it gives the values and
+the faults of the generic def, located at the calling statement."""
+from __future__ import annotations
+
+import re
+import textwrap
+
+from pcbl.compile import afsm, codegen
+from pcbl.lang import checker
+from pcbl.runtime.scheduler import Runtime
+from sim2d.robot import RobotSpec, Signal, signal_key
+
+
+class Legs:
+    """Three legs whose ``x`` reads 10 * leg + slice."""
+
+    spec = RobotSpec("legs", sensors=(Signal("leg", "float", field="x", indices=(1, 2, 3)),),
+                     motors=(Signal("beep", "bool"),))
+
+    def reset(self, seed: int) -> dict:
+        self.t = 0
+        return self.readings()
+
+    def readings(self) -> dict:
+        return {signal_key("leg", i, "x"): 10.0 * i + self.t for i in (1, 2, 3)}
+
+    def step(self, commands: dict) -> dict:
+        self.t += 1
+        return self.readings()
+
+
+def run(text: str, slices: int = 1):
+    """(runtime, log lines, generated source) after ``slices`` slices on the Legs robot."""
+    lines: list[str] = []
+    linked = checker.check_text(textwrap.dedent(text), "t.pcbl", robots={"legs": Legs.spec})
+    compiled = codegen.generate(afsm.lower(linked))
+    rt = Runtime(compiled, Legs(), log=lines.append)
+    rt.run(slices)
+    return rt, lines, compiled.python_source
+
+
+DEFS = """
+    robot legs
+    def foot(i) = sensor.leg[i].x
+    def spread(p, q) = vec(p.x - q.x, p.y * q.y, p.z / q.z)
+    def near(p, r) = p.x * p.x + p.y * p.y <= r * r
+    def part(p, i) = p[i]
+    def grow(n) = n * n * n
+    def root(x) = sqrt(x)
+"""
+
+
+def _calls(args: str) -> str:
+    return (f"log foot({args[0]}), spread({args[1]}, {args[2]}), near({args[1]}, {args[3]}), "
+            f"part({args[1]}, {args[4]}), grow({args[5]}), root({args[6]})")
+
+
+def test_typed_and_any_arguments_give_the_same_values():
+    typed = ("i", "p", "q", "r", "k", "n", "x")
+    untyped = ("ai", "ap", "aq", "ar", "ak", "an", "ax")
+    _, lines, source = run(DEFS + f"""
+    behavior Typed {{
+      register i: int = 2
+      register p: vec3 = vec(1.5, -2.0, 3.0)
+      register q: vec3 = vec(0.5, 4.0, -6.0)
+      register r: float = 2.5
+      register k: int = 1
+      register n: int = 7
+      register x: float = 2.0
+      on start {{ {_calls(typed)} }}
+    }}
+    behavior Untyped {{
+      input ai: any = 2
+      input ap: any = vec(1.5, -2.0, 3.0)
+      input aq: any = vec(0.5, 4.0, -6.0)
+      input ar: any = 2.5
+      input ak: any = 1
+      input an: any = 7
+      input ax: any = 2.0
+      on start {{ {_calls(untyped)} }}
+    }}
+    """)
+    assert [line.split(": ", 1)[1] for line in lines] == ["20.0 vec(1.0, -8.0, -0.5) true -2.0 343 "
+                                                          "1.41421"] * 2
+    # the typed calls run specialized defs, with plain operators and fields by position
+    spread = re.search(r"def _f_\d+_spread\(p_p, p_q\):\n    return (.*)", source).group(1)
+    assert "_sub(" not in spread and "_field(" not in spread and "(p_p[0] - p_q[0])" in spread
+    assert re.search(r"sensors\[_k\d+\[p_i\]\]", source)        # sensor keys from a table
+
+
+def test_typed_and_any_arguments_fault_alike_at_the_call():
+    bodies = {"typed": ("register i: int = 5\n register p: vec3 = vec(1.0, 2.0, 3.0)\n"
+                        " register k: int = 3\n register n: int = 3000000\n register x: float = -1.0",
+                        ("i", "p", "p", "x", "k", "n", "x")),
+              "untyped": ("input i: any = 5\n input p: any = vec(1.0, 2.0, 3.0)\n"
+                          " input k: any = 3\n input n: any = 3000000\n input x: any = -1.0",
+                          ("i", "p", "p", "x", "k", "n", "x"))}
+    for name, (members, args) in bodies.items():
+        calls = [f"log foot({args[0]})", f"log part({args[1]}, {args[4]})",
+                 f"log grow({args[5]})", f"log root({args[6]})"]
+        behaviors = "".join(f"behavior B{j} {{\n {members}\n on start {{ {call} }}\n}}\n"
+                            for j, call in enumerate(calls))
+        rt, _, _ = run(DEFS + behaviors)
+        assert [(f.instance, f.message) for f in rt.faults] == [
+            ("B0", "no entry 'leg[5].x'"),
+            ("B1", "index 3 is out of range (0..2; indices are 0-based)"),
+            ("B2", "integer overflow: the result is outside the 64-bit range (-2**63 .. 2**63 - 1)"),
+            ("B3", "sqrt of a negative number (-1.0)")], name
+        assert all(f.span.line > DEFS.count("\n") for f in rt.faults)   # at the call
+
+
+def test_a_bool_index_is_not_taken_for_an_int():
+    rt, _, _ = run("""
+        robot legs
+        def foot(i) = sensor.leg[i].x
+        behavior B {
+          input i: any = true
+          on start { log foot(i) }
+        }
+        """)
+    assert [f.message for f in rt.faults] == ["no entry 'leg[True].x'"]
+
+
+def test_a_def_has_at_most_max_specializations():
+    types = ("true", "1", "2.0", "vec(1.0, 2.0)", "vec(1.0, 2.0, 3.0)")
+    calls = [f"log pair({a}, {b})" for a in types for b in types]
+    assert len(calls) > codegen.MAX_SPECIALIZATIONS
+    _, lines, source = run("def pair(a, b) = [a, b]\nbehavior B { on start { "
+                           + "\n".join(calls) + " } }")
+    assert len(re.findall(r"def _f_\d+_pair\(", source)) == codegen.MAX_SPECIALIZATIONS
+    assert [line.split(": ", 1)[1] for line in lines] == [f"[{a}, {b}]" for a in types
+                                                          for b in types]
