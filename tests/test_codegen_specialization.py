@@ -132,3 +132,40 @@ def test_a_def_has_at_most_max_specializations():
     assert len(re.findall(r"def _f_\d+_pair\(", source)) == codegen.MAX_SPECIALIZATIONS
     assert [line.split(": ", 1)[1] for line in lines] == [f"[{a}, {b}]" for a in types
                                                           for b in types]
+
+
+def test_list_elements_of_one_type_give_the_values_and_faults_of_any_elements():
+    uses = ("log ps[1].x + ps[2].z, min([p.y for p in ps]), sum([p.x for p in ps]), "
+            "spread(ps[0], ps[1])\n log ps[k]")
+    _, lines, source = run(DEFS + f"""
+    behavior Typed {{
+      register k: int = 3
+      on start {{ let ps = [vec(1.5 * i, 2.0 - i, 3.0) for i in [1, 2, 3]]
+        {uses} }}
+    }}
+    behavior Untyped {{
+      input k: any = 3
+      input ps: any = [vec(1.5, 1.0, 3.0), vec(3.0, 0.0, 3.0), vec(4.5, -1.0, 3.0)]
+      on start {{ {uses} }}
+    }}
+    """)
+    assert lines[0].split(": ", 1)[1] == lines[2].split(": ", 1)[1] == \
+        "6.0 -1.0 9.0 vec(-1.5, 0.0, 1.0)"
+    assert lines[1].endswith("index 3 is out of range (0..2; indices are 0-based); behavior stopped")
+    assert lines[3].endswith("index 3 is out of range (0..2; indices are 0-based); behavior stopped")
+    typed = source[source.index("# ---- Typed"):source.index("# ---- Untyped")]
+    assert "_field(" not in typed and "_sized(" not in typed     # the elements are vec3
+
+
+def test_a_field_of_an_any_value_is_read_inline_and_faults_alike():
+    rt, lines, source = run("""
+        robot legs
+        behavior B {
+          input p: any = vec(1.0, 2.0)
+          on start { log p.x, p.y
+            log p.z }
+        }
+        """)
+    assert lines[0] == "t=0 B: 1.0 2.0"
+    assert [f.message for f in rt.faults] == ["a vec2 has no field `z`"]
+    assert "(S[0][0] if S[0].__class__ is _Vec else _field(S[0], 'x'))" in source

@@ -166,6 +166,11 @@ class _Types(Visitor):
         self.gen = gen
         self.bound: dict[str, str] = {}
         """Python name of a let, for or comprehension variable -> its type."""
+        self.bound_elements: dict[str, str] = {}
+        """Python name of a variable holding a list -> the type of all its elements."""
+        self.elements: dict[int, tuple[Any, str]] = {}
+        """id of a comprehension -> (it, the type of all its elements), found when its
+        code is generated (its variable bound)."""
         self._memo: dict[int, tuple[Any, str]] = {}
 
     def of(self, e) -> str:
@@ -174,8 +179,36 @@ class _Types(Visitor):
             known = self._memo[id(e)] = (e, self.visit(e))    # e kept: its id stays unique
         return known[1]
 
-    def bind(self, name: str, t: str) -> None:
+    def bind(self, name: str, t: str, element: str = "any") -> None:
         self.bound[name] = t
+        if t == "list" and element != "any":
+            self.bound_elements[name] = element
+        else:
+            self.bound_elements.pop(name, None)
+
+    def element(self, e) -> str:
+        """The type every element of ``e``, a list, has at run time (one of
+        :data:`SPECIALIZED`), or ``any``: a list made by a comprehension whose elements
+        have one type, a list literal of items of one type (an int and a float have
+        none), a range, a constant, a variable or def result holding such a list."""
+        if self.of(e) != "list":
+            return "any"
+        if isinstance(e, ast.Comprehension):
+            return self.elements.get(id(e), (None, "any"))[1]
+        if isinstance(e, ast.ListLit):
+            return _one_type([self.of(item) for item in e.items])
+        if isinstance(e, ast.RangeLit):
+            return "int"
+        if isinstance(e, Local):
+            return self.bound_elements.get(self.gen.locals.get(e.id, ""), "any")
+        if isinstance(e, (Const, ast.Literal)):
+            return self.gen.g.const_element(e.value)
+        if isinstance(e, ast.Call) and e.func in self.gen.g.program.functions:
+            return self.gen.g.def_result(e.func, self.specialized_types(e.args))[1]
+        if isinstance(e, ast.Conditional):
+            then = self.element(e.then)
+            return then if then == self.element(e.otherwise) else "any"
+        return "any"
 
     def _Const(self, e) -> str:
         return value_type(e.value)
@@ -211,10 +244,13 @@ class _Types(Visitor):
     def _Call(self, e) -> str:
         g = self.gen.g
         if e.func in g.program.functions:
-            return g.def_type(e.func, self.specialized_types(e.args))
+            return g.def_result(e.func, self.specialized_types(e.args))[0]
         builtin = BUILTINS.get(e.func)
         if builtin is None or e.func in g.natives:
             return "any"
+        if e.func in ("min", "max") and len(e.args) == 1 and \
+                self.element(e.args[0]) in ("int", "float"):
+            return self.element(e.args[0])     # an element of the list (_minmax)
         try:
             return builtin.result_type([self.of(a) for a in e.args])
         except ArgTypeError:
@@ -222,14 +258,23 @@ class _Types(Visitor):
 
     def specialized_types(self, args) -> tuple[str, ...]:
         """The types a def's specialization for these arguments takes its parameters
-        to have (:data:`SPECIALIZED`; ``any`` for the others)."""
-        return tuple(t if t in SPECIALIZED else "any" for t in map(self.of, args))
+        to have: one of :data:`SPECIALIZED`, ``list:T`` for a list whose elements all
+        have type T (:meth:`element`), ``any`` for the others."""
+        types = []
+        for a in args:
+            t = self.of(a)
+            if t == "list" and self.element(a) != "any":
+                t = f"list:{self.element(a)}"
+            types.append(t if t in SPECIALIZED or t.startswith("list:") else "any")
+        return tuple(types)
 
     def _Predicate(self, e) -> str:
         return "bool"
 
     def _Index(self, e) -> str:
         obj = self.of(e.obj)
+        if obj == "list":
+            return self.element(e.obj)
         return "float" if obj in VECTORS else "str" if obj == "str" else "any"
 
     def _Field(self, e) -> str:
@@ -245,6 +290,13 @@ class _Types(Visitor):
 
     def _MapLit(self, e) -> str:
         return "map"
+
+
+def _one_type(types: list[str]) -> str:
+    """The type of values of these types when they all have one of :data:`SPECIALIZED`
+    (an int and a float have none: each keeps its own), else ``any``."""
+    return types[0] if types and types[0] in SPECIALIZED and \
+        all(t == types[0] for t in types) else "any"
 
 
 def _element_type(collection, items, known: dict) -> str:
@@ -393,13 +445,22 @@ class _InstanceGen(Visitor):
         if self.types.of(e.obj) == "map" or isinstance(e.index, (Const, ast.Literal)) \
                 and e.index.value.__class__ is int and e.index.value >= 0:
             return f"{obj}[{key}]"
+        if self.types.of(e.obj) in ("list", "vec2", "vec3") and self.types.of(e.index) == "int" \
+                and _SIMPLE.fullmatch(obj) and _CHEAP_INT.fullmatch(key):
+            # a tuple and an int read again (no effect, no fault): `_at` only out of range
+            return f"({obj}[{key}] if 0 <= {key} < _len({obj}) else _at({obj}, {key}))"
         return f"_at({obj}, {key})"
 
     def _Field(self, e: ast.Field) -> str:
         t = self.types.of(e.obj)
         if e.name in FIELDS and t in VECTORS and FIELDS[e.name] < int(t[-1]):
             return f"{self.expr(e.obj)}[{FIELDS[e.name]}]"
-        return f"_field({self.expr(e.obj)}, {e.name!r})"
+        obj = self.expr(e.obj)
+        if e.name in FIELDS and t == "any" and _SIMPLE.fullmatch(obj):   # read twice
+            k = FIELDS[e.name]
+            test = f"{obj}.__class__ is _Vec" + (f" and _len({obj}) == 3" if k == 2 else "")
+            return f"({obj}[{k}] if {test} else _field({obj}, {e.name!r}))"
+        return f"_field({obj}, {e.name!r})"
 
     def _ListLit(self, e: ast.ListLit) -> str:
         return "(" + "".join(self.expr(a) + ", " for a in e.items) + ")"
@@ -430,18 +491,29 @@ class _InstanceGen(Visitor):
         var = f"c{self.g.comprehensions}_{e.var.replace('#', '_')}"
         self.g.comprehensions += 1
         outer = self.locals.get(e.var)
+        var_type = self._variable_type(e.collection, items)
         self.locals[e.var] = var
-        self.types.bind(var, _element_type(e.collection, items, self.g.element_types))
+        self.types.bind(var, var_type)
         try:
             element = self.expr(e.element)
             cond = "" if e.cond is None else \
                 f" if {self.truth(e.cond, 'the condition of a comprehension')}"
+            self.types.elements[id(e)] = (e, _one_type([self.types.of(e.element)]))
         finally:
             if outer is None:
                 del self.locals[e.var]
             else:
                 self.locals[e.var] = outer
         return f"tuple([{element} for {var} in {source}{cond}])"
+
+    def _variable_type(self, collection, items) -> str:
+        """The type of the variable of a `for` or comprehension over ``collection``
+        (``items``: its value when it is constant): that of the elements of a constant
+        or a range (_element_type), else of a list whose elements have one type
+        (_Types.element; a map's keys, a set's elements: ``any``)."""
+        if items is not None or isinstance(collection, ast.RangeLit):
+            return _element_type(collection, items, self.g.element_types)
+        return self.types.element(collection)
 
     # -- statements --------------------------------------------------------
     def code(self, stmts, ind: int, m: Machine) -> None:
@@ -506,8 +578,9 @@ class _InstanceGen(Visitor):
 
     def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
         name = self.target(s.name)
-        self.types.bind(name, self.types.of(s.value))
-        self.em.line(ind, f"{name} = {self.stored(s.value, 'any', '')}", s.span)
+        code = self.stored(s.value, 'any', '')        # its comprehensions' elements typed
+        self.types.bind(name, self.types.of(s.value), self.types.element(s.value))
+        self.em.line(ind, f"{name} = {code}", s.span)
 
     def _If(self, s: ast.If | Branch, ind: int, m: Machine) -> None:
         arms = s.branches if isinstance(s, ast.If) else s.arms
@@ -528,8 +601,7 @@ class _InstanceGen(Visitor):
         items = afsm.const_collection(s.collection)
         coll = self.em.value(items) if items is not None else self.expr(s.collection)
         work = _pass_work(s.body, self.g.def_costs)
-        self.types.bind(self.target(s.var),
-                        _element_type(s.collection, items, self.g.element_types))
+        self.types.bind(self.target(s.var), self._variable_type(s.collection, items))
         self.em.line(ind, f"for {self.target(s.var)} in _each(W, {coll}, {work}, '`for`'):",
                      s.span)
         self.block(s.body, ind + 1, m)
@@ -564,7 +636,8 @@ class _InstanceGen(Visitor):
         (``+`` and ``-`` do not check, the store does, inline), a string or collection
         within MAX_VALUE_LENGTH and the other value limits (``sized``)."""
         code, t = self.expr(value), self.types.of(value)
-        if type_ != "any" and t == "any":
+        if type_ != "any" and t != type_ and not (type_ == "float" and t == "int"):
+            # an `any` value (or one the checker refused), checked at run time
             return f"_typed({code}, {type_!r}, {self.em.entry(what)})"
         if type_ == "float" and t == "int":
             if isinstance(value, (Const, ast.Literal)) and INT_MIN <= value.value <= INT_MAX:
@@ -578,6 +651,9 @@ class _InstanceGen(Visitor):
         if t in FIXED_SIZE_TYPES or isinstance(value, (ast.ListLit, ast.SetLit)) and all(
                 self.types.of(item) in FIXED_SIZE_TYPES for item in value.items):
             return code           # a literal of numbers, bools, vectors: nothing to grow
+        if isinstance(value, ast.Comprehension) and self.types.element(value) != "any":
+            # no longer than its collection (``_each`` sized it), no nested collection
+            return code
         return f"_sized({code})"
 
     def block(self, stmts, ind: int, m: Machine) -> None:
@@ -735,8 +811,11 @@ class _Generator:
         """id of a constant collection -> (it, the type of its elements) (_element_type)."""
         self.specializations: dict[tuple[str, tuple[str, ...]], str] = {}
         """(def, the types of its parameters) -> the Python name of its specialization."""
-        self.def_types: dict[tuple[str, tuple[str, ...]], str] = {}
-        """(def, the types of its parameters) -> the type of its result (_Types)."""
+        self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str]] = {}
+        """(def, the types of its parameters) -> the type of its result and of its
+        elements (def_result)."""
+        self.const_elements: dict[int, tuple[Any, str]] = {}
+        """id of a constant list -> (it, the type of all its elements) (const_element)."""
         self.pending: list[tuple[str, str, str, Span]] = []
         """Specializations to emit after the instances: (header, name, code, span)."""
         self.key_tables: dict[tuple[str, str | None], str] = {}
@@ -782,7 +861,8 @@ class _Generator:
         gen.locals = {p: f"p_{p}" for p in params}
         for p, t in zip(params, types):
             if t != "any":
-                gen.types.bind(f"p_{p}", t)
+                t, _, element = t.partition(":")
+                gen.types.bind(f"p_{p}", t, element or "any")
         return gen
 
     def _def_header(self, name: str, python_name: str) -> str:
@@ -791,16 +871,31 @@ class _Generator:
             + ["p_" + p for p in params]
         return f"def {python_name}({', '.join(names)}):"
 
-    def def_type(self, name: str, types: tuple[str, ...]) -> str:
-        """The type of what def ``name`` returns for parameters of these types: its
-        body's (_Types), where it is one of :data:`SPECIALIZED`, else ``any``.  Defs are
-        not recursive (the checker), so this ends."""
+    def def_result(self, name: str, types: tuple[str, ...]) -> tuple[str, str]:
+        """The type of what def ``name`` returns for parameters of these types, and the
+        type of its elements where it is a list: its body's (_Types), where it is one
+        of :data:`SPECIALIZED` or a list, else ``any``.  Defs are not recursive (the
+        checker), so this ends."""
         key = (name, types)
         if key not in self.def_types:
             body = self.program.functions[name][1]
-            t = self._def_gen(name, types).types.of(body)
-            self.def_types[key] = t if t in SPECIALIZED else "any"
+            gen = self._def_gen(name, types)
+            t = gen.types.of(body)
+            if t == "list":
+                gen.expr(body)            # the code, for the types of its comprehensions
+                self.def_types[key] = (t, gen.types.element(body))
+            else:
+                self.def_types[key] = (t if t in SPECIALIZED else "any", "any")
         return self.def_types[key]
+
+    def const_element(self, value) -> str:
+        """The type all elements of a constant list have (one of :data:`SPECIALIZED`),
+        else ``any``."""
+        if value.__class__ is not tuple:
+            return "any"
+        if id(value) not in self.const_elements:
+            self.const_elements[id(value)] = (value, _one_type([value_type(v) for v in value]))
+        return self.const_elements[id(value)][1]
 
     def specialized(self, name: str, types: tuple[str, ...]) -> str:
         """The Python name of def ``name`` for arguments of these types: a version of
@@ -926,6 +1021,11 @@ class _KeyTable(dict):
 _SIMPLE = re.compile(r"[A-Za-z_]\w*(\[(\d+|'[^'\\]*')\])*")
 """Generated code that reads a name or a slot (``p_x``, ``S[3]``, ``sensors['leg[1].x']``):
 no effect and cheap, so it may be read twice."""
+
+
+_CHEAP_INT = re.compile(r"\d+|[A-Za-z_]\w*|\([A-Za-z_]\w* [-+] \d+\)")
+"""Generated code of an int that may be read three times: a literal, a variable, a
+variable plus or minus a literal (``(c3_i - 1)``: ints do not fault on ``+``)."""
 
 
 _CHECKED = {"+": "_add", "-": "_sub", "*": "_mul", "/": "_div", "%": "_mod", "**": "_pow",

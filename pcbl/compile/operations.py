@@ -450,6 +450,6 @@ HELPERS: dict[str, Callable] = {
     "_at": _at, "_range": _range, "_typed": _typed, "_sent": _sent,
     "_add": _add, "_sub": _sub, "_mul": _mul, "_div": _div, "_mod": _mod, "_pow": _pow,
     "_lt": _order("<"), "_le": _order("<="), "_gt": _order(">"), "_ge": _order(">="), "_in": _in,
-    "_vec2": _vec2, "_vec3": _vec3, "_tnew": _tuple_new, "_Vec": Vec,
+    "_vec2": _vec2, "_vec3": _vec3, "_tnew": _tuple_new, "_Vec": Vec, "_len": len,
     "tuple": tuple, "frozenset": frozenset, "float": float,
 }
