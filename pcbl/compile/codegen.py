@@ -1023,7 +1023,7 @@ _SIMPLE = re.compile(r"[A-Za-z_]\w*(\[(\d+|'[^'\\]*')\])*")
 no effect and cheap, so it may be read twice."""
 
 
-_CHEAP_INT = re.compile(r"\d+|[A-Za-z_]\w*|\([A-Za-z_]\w* [-+] \d+\)")
+_CHEAP_INT = re.compile(r"\d+|[A-Za-z_]\w*|\((\d+|[A-Za-z_]\w*) [-+] \d+\)")
 """Generated code of an int that may be read three times: a literal, a variable, a
 variable plus or minus a literal (``(c3_i - 1)``: ints do not fault on ``+``)."""
 

@@ -37,6 +37,12 @@ def _fin(value, types: tuple[str, ...]):
     cls = value.__class__
     if cls is float and -math.inf < value < math.inf and types == ("float",):
         return value                                            # the common case
+    if cls is Vec and types and "float" not in types and "bool" not in types:
+        for c in value:                                         # a vector motor's
+            if not -math.inf < c < math.inf:
+                break
+        else:
+            return value
     for t in types:
         if t == "float" and cls is not float and cls is not int \
                 or t == "bool" and cls is not bool:
@@ -133,7 +139,12 @@ def _mod(a, b):
 
 def _pow(a, b):
     ca, cb = a.__class__, b.__class__
-    if not ((ca is float or ca is int) and (cb is float or cb is int)):
+    if ca is float and cb is int:          # power(a, b), inline for the common case
+        try:
+            return a ** b
+        except OverflowError:
+            pass                           # power says so
+    elif not ((ca is float or ca is int) and (cb is float or cb is int)):
         _pcbl_rule("**", a, b)
     return power(a, b)
 
@@ -317,7 +328,14 @@ def _each(W, value, work: int, what: str = "comprehension") -> tuple:
     limits.MAX_VALUE_LENGTH elements or when the loops and comprehensions of the
     instance would do more than limits.MAX_LOOP_WORK work in the slice."""
     cls = value.__class__
-    if cls is not tuple and cls is not dict and cls is not frozenset:
+    if cls is tuple:                       # _charge, inline for the common case
+        n = len(value)
+        if n <= MAX_VALUE_LENGTH:
+            W[0] -= n * work
+            if W[0] >= 0:
+                return value
+            W[0] += n * work               # _charge takes it again and says why not
+    elif cls is not dict and cls is not frozenset:
         raise TypeError(f"a {what} iterates over a list, a set or a map, not {_a_value(value)}")
     _charge(W, len(value), work, what)
     return value if cls is tuple else afsm.iteration_items(value)

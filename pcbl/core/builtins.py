@@ -19,10 +19,14 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from functools import reduce
+from operator import add
 from typing import Callable
 
 from pcbl.core.values import (OVERFLOW, ValueTooLarge, Vec, bounded_int, format_value,
                               printable)
+
+_tuple_new = tuple.__new__
 
 NUMBERS = ("int", "float")
 
@@ -51,7 +55,8 @@ class Transform:
 
     @classmethod
     def identity(cls) -> "Transform":
-        return cls((1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1))
+        return cls._of((1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                        0.0, 0.0, 0.0, 1.0))
 
     def row(self, i: int) -> tuple[float, ...]:
         return self.m[4 * i: 4 * i + 4]
@@ -68,10 +73,25 @@ class Transform:
     def __matmul__(self, other: "Transform") -> "Transform":
         if not isinstance(other, Transform):
             return NotImplemented
-        a, b = self.m, other.m
-        return Transform._of(tuple(
-            0.0 + a[i] * b[j] + a[i + 1] * b[4 + j] + a[i + 2] * b[8 + j] + a[i + 3] * b[12 + j]
-            for i in (0, 4, 8, 12) for j in (0, 1, 2, 3)))
+        (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15) = self.m
+        (b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12, b13, b14, b15) = other.m
+        return Transform._of((
+            0.0 + a0 * b0 + a1 * b4 + a2 * b8 + a3 * b12,
+            0.0 + a0 * b1 + a1 * b5 + a2 * b9 + a3 * b13,
+            0.0 + a0 * b2 + a1 * b6 + a2 * b10 + a3 * b14,
+            0.0 + a0 * b3 + a1 * b7 + a2 * b11 + a3 * b15,
+            0.0 + a4 * b0 + a5 * b4 + a6 * b8 + a7 * b12,
+            0.0 + a4 * b1 + a5 * b5 + a6 * b9 + a7 * b13,
+            0.0 + a4 * b2 + a5 * b6 + a6 * b10 + a7 * b14,
+            0.0 + a4 * b3 + a5 * b7 + a6 * b11 + a7 * b15,
+            0.0 + a8 * b0 + a9 * b4 + a10 * b8 + a11 * b12,
+            0.0 + a8 * b1 + a9 * b5 + a10 * b9 + a11 * b13,
+            0.0 + a8 * b2 + a9 * b6 + a10 * b10 + a11 * b14,
+            0.0 + a8 * b3 + a9 * b7 + a10 * b11 + a11 * b15,
+            0.0 + a12 * b0 + a13 * b4 + a14 * b8 + a15 * b12,
+            0.0 + a12 * b1 + a13 * b5 + a14 * b9 + a15 * b13,
+            0.0 + a12 * b2 + a13 * b6 + a14 * b10 + a15 * b14,
+            0.0 + a12 * b3 + a13 * b7 + a14 * b11 + a15 * b15))
 
     def apply(self, point) -> Vec:
         """The image of a point (a vec3, or a vec2 taken with z = 0) as a vec3."""
@@ -79,9 +99,10 @@ class Transform:
             raise TypeError(f"apply needs a vector point, got {_tname(point)}")
         m, x, y = self.m, point[0], point[1]
         z = point[2] if len(point) == 3 else 0.0
-        return Vec(0.0 + m[0] * x + m[1] * y + m[2] * z + m[3] * 1.0,
-                   0.0 + m[4] * x + m[5] * y + m[6] * z + m[7] * 1.0,
-                   0.0 + m[8] * x + m[9] * y + m[10] * z + m[11] * 1.0)
+        # floats (a Vec's components and a transform's entries): kept as they are
+        return _tuple_new(Vec, (0.0 + m[0] * x + m[1] * y + m[2] * z + m[3] * 1.0,
+                                0.0 + m[4] * x + m[5] * y + m[6] * z + m[7] * 1.0,
+                                0.0 + m[8] * x + m[9] * y + m[10] * z + m[11] * 1.0))
 
     def inverse(self) -> "Transform":
         """Inverse of a rigid transform: rotation transposed, translation rotated back."""
@@ -104,18 +125,24 @@ class Transform:
         return "transform(" + ", ".join(rows) + ")"
 
 
+# The entries are written as the floats ``Transform`` would make of them (``float(1)``
+# is ``1.0``; a cosine is a float), so the transforms are built without a pass each.
 def _translation(dx: float, dy: float, dz: float) -> Transform:
-    return Transform((1, 0, 0, dx, 0, 1, 0, dy, 0, 0, 1, dz, 0, 0, 0, 1))
+    return Transform._of((1.0, 0.0, 0.0, float(dx), 0.0, 1.0, 0.0, float(dy),
+                          0.0, 0.0, 1.0, float(dz), 0.0, 0.0, 0.0, 1.0))
 
 
 def _rotation(axis: str, angle: float) -> Transform:
     """Right-handed rotation by ``angle`` radians about a coordinate axis."""
     c, s = math.cos(angle), math.sin(angle)
     if axis == "x":
-        return Transform((1, 0, 0, 0, 0, c, -s, 0, 0, s, c, 0, 0, 0, 0, 1))
+        return Transform._of((1.0, 0.0, 0.0, 0.0, 0.0, c, -s, 0.0, 0.0, s, c, 0.0,
+                              0.0, 0.0, 0.0, 1.0))
     if axis == "y":
-        return Transform((c, 0, s, 0, 0, 1, 0, 0, -s, 0, c, 0, 0, 0, 0, 1))
-    return Transform((c, -s, 0, 0, s, c, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1))
+        return Transform._of((c, 0.0, s, 0.0, 0.0, 1.0, 0.0, 0.0, -s, 0.0, c, 0.0,
+                              0.0, 0.0, 0.0, 1.0))
+    return Transform._of((c, -s, 0.0, 0.0, s, c, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                          0.0, 0.0, 0.0, 1.0))
 
 
 # ----------------------------------------------------------------------------
@@ -128,6 +155,8 @@ def _tname(value) -> str:
 
 
 def _number(value, what: str = "argument") -> float:
+    if value.__class__ is float or value.__class__ is int:       # the common case
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"{what} must be a number, got {_tname(value)}")
     return value
@@ -146,6 +175,10 @@ def _sign(x):
 
 
 def _clamp(x, lo, hi):
+    if x.__class__ is float and lo.__class__ is float and hi.__class__ is float:
+        if lo > hi:
+            raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
+        return min(max(x, lo), hi)            # a float: nothing to widen
     _number(x), _number(lo), _number(hi)
     if lo > hi:
         raise ValueError(f"clamp: lower bound {lo} is above upper bound {hi}")
@@ -172,23 +205,22 @@ def _minmax(pick):
 
 
 def _sum(items):
-    items = _collection(items)
+    if items.__class__ is not tuple:
+        items = _collection(items)
     if not items:
         return 0
-    total = items[0]
-    for item in items[1:]:
-        total = total + item
-    return total
+    return reduce(add, items)       # items[0] + items[1] + ..., from the left
 
 
 def _mean(items):
-    items = _collection(items)
+    if items.__class__ is not tuple:
+        items = _collection(items)
     if not items:
         raise ValueError("mean of an empty list")
     for item in items:          # a float, as its type rule says (not a mean vector)
-        _number(item, "element")
-    total = _sum(items)
-    return total / len(items)
+        if item.__class__ is not float and item.__class__ is not int:
+            _number(item, "element")
+    return reduce(add, items) / len(items)
 
 
 def _collection(items) -> tuple:
@@ -215,7 +247,8 @@ def _log(x, base=None):
 
 
 def _sqrt(x):
-    x = _number(x)
+    if x.__class__ is not float:
+        x = _number(x)
     if x < 0:
         raise ValueError(f"sqrt of a negative number ({format_value(x)})")
     return math.sqrt(x)
@@ -271,6 +304,10 @@ def _str(x):
 
 
 def _dot(a, b):
+    if a.__class__ is Vec and b.__class__ is Vec and len(a) == len(b):   # the products, summed
+        if len(a) == 3:                                                 # as below
+            return sum((a[0] * b[0], a[1] * b[1], a[2] * b[2]))
+        return sum((a[0] * b[0], a[1] * b[1]))
     a, b = _vector(a), _vector(b)
     a._same(b)
     return sum(x * y for x, y in zip(a, b))
@@ -286,6 +323,9 @@ def _cross(a, b):
 
 
 def _norm(v):
+    if v.__class__ is Vec:
+        return math.sqrt(sum((v[0] * v[0], v[1] * v[1]) if len(v) == 2 else
+                             (v[0] * v[0], v[1] * v[1], v[2] * v[2])))
     return math.sqrt(sum(c * c for c in _vector(v)))
 
 
@@ -303,13 +343,15 @@ def _dist(a, b):
 def _compose(*ts):
     result = Transform.identity()
     for t in ts:
-        if not isinstance(t, Transform):
+        if t.__class__ is not Transform and not isinstance(t, Transform):
             raise TypeError(f"compose takes transforms, got {_tname(t)}")
         result = result @ t
     return result
 
 
 def _apply(t, p):
+    if t.__class__ is Transform:
+        return t.apply(p)
     if not isinstance(t, Transform):
         raise TypeError(f"apply needs a transform first, got {_tname(t)}")
     return t.apply(p)
@@ -328,7 +370,9 @@ def _len(c):
 
 
 def _math1(fn):
-    return lambda x: fn(_number(x))
+    def impl(x):
+        return fn(x) if x.__class__ is float else fn(_number(x))
+    return impl
 
 
 # ----------------------------------------------------------------------------
