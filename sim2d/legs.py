@@ -62,6 +62,12 @@ def parse_target(value: Any, size: int = 2) -> tuple[float, ...] | None:
     """A vector motor command of ``size`` components (a :class:`pcbl.core.values.Vec`
     or any sequence: Genghis's (x, z), Argos's (x, y, z)) as finite floats, or None
     when it is not one."""
+    if isinstance(value, tuple) and len(value) == size:
+        for v in value:             # floats already (a Vec's are): ``float`` keeps them
+            if v.__class__ is not float or not -math.inf < v < math.inf:
+                break
+        else:
+            return tuple(value)
     try:
         if len(value) != size:
             return None

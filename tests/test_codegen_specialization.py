@@ -84,10 +84,11 @@ def test_typed_and_any_arguments_give_the_same_values():
     """)
     assert [line.split(": ", 1)[1] for line in lines] == ["20.0 vec(1.0, -8.0, -0.5) true -2.0 343 "
                                                           "1.41421"] * 2
-    # the typed calls run specialized defs, with plain operators and fields by position
-    spread = re.search(r"def _f_\d+_spread\(p_p, p_q\):\n    return (.*)", source).group(1)
-    assert "_sub(" not in spread and "_field(" not in spread and "(p_p[0] - p_q[0])" in spread
-    assert re.search(r"sensors\[_k\d+\[p_i\]\]", source)        # sensor keys from a table
+    # the typed calls run specialized defs (here written inline), with plain operators,
+    # fields by position and sensor keys from a table
+    typed = source[source.index("# ---- Typed"):source.index("# ---- Untyped")]
+    assert "_sub(" not in typed and "_field(" not in typed and "(S[1][0] - S[2][0])" in typed
+    assert re.search(r"sensors\[_k\d+\[S\[0\]\]\]", typed)
 
 
 def test_typed_and_any_arguments_fault_alike_at_the_call():
@@ -169,3 +170,27 @@ def test_a_field_of_an_any_value_is_read_inline_and_faults_alike():
     assert lines[0] == "t=0 B: 1.0 2.0"
     assert [f.message for f in rt.faults] == ["a vec2 has no field `z`"]
     assert "(S[0][0] if S[0].__class__ is _Vec else _field(S[0], 'x'))" in source
+
+
+def test_a_short_def_written_inline_gives_the_values_and_faults_of_its_call():
+    rt, lines, source = run("""
+        robot legs
+        def foot(i) = sensor.leg[i].x
+        def root(x) = sqrt(x)
+        def either(c, a, b) = a if c else root(b)
+        behavior B {
+          register k: int = 4
+          on start { let x = 4.0
+            log foot(2), root(x), either(true, x, -1.0), either(false, x, x)
+            log foot(k) }
+        }
+        behavior C {
+          on start { let x = -1.0
+            log either(false, x, x) }
+        }
+        """)
+    assert lines[0] == "t=0 B: 20.0 2.0 4.0 2.0"
+    assert [(f.instance, f.message, f.span.line) for f in rt.faults] == [
+        ("B", "no entry 'leg[4].x'", 10), ("C", "sqrt of a negative number (-1.0)", 14)]
+    run_code = source[source.index("def run"):]
+    assert "_f_" not in run_code.split("log(t, 'C'")[0].split("log(t, 'B'")[1]   # inline

@@ -130,9 +130,9 @@ def test_the_generated_def_takes_the_slice_sensors():
         """)))
     assert "def _f_foot(sensors, p_i):" in compiled.python_source
     assert "def _f_twice(p_x):" in compiled.python_source
-    # the call with an int goes to the def specialized for an int (codegen.specialized)
-    assert re.search(r"def (_f_\d+_foot)\(sensors, p_i\):", compiled.python_source)
-    assert re.search(r"_f_\d+_foot\(sensors, 1\)", compiled.python_source)
+    # the call reads the slice's sensors: this short def is written inline, typed for
+    # its int (codegen.inlined), its key from a table
+    assert re.search(r"\(sensors\[_k\d+\[1\]\]\)", compiled.python_source)
 
 
 @pytest.mark.parametrize("use, context", [

@@ -234,8 +234,13 @@ class _Types(Visitor):
         return "any" if problem else t
 
     def _Binary(self, e) -> str:
-        t, problem = binary_type(e.op, self.of(e.left), self.of(e.right))
-        return "any" if problem else t
+        lt, rt = self.of(e.left), self.of(e.right)
+        t, problem = binary_type(e.op, lt, rt)
+        if problem:
+            return "any"
+        if t == "any":
+            return _refined(e.op, lt, rt)
+        return t
 
     def _Conditional(self, e) -> str:
         then, otherwise = self.of(e.then), self.of(e.otherwise)
@@ -251,10 +256,25 @@ class _Types(Visitor):
         if e.func in ("min", "max") and len(e.args) == 1 and \
                 self.element(e.args[0]) in ("int", "float"):
             return self.element(e.args[0])     # an element of the list (_minmax)
+        if e.func == "sum" and len(e.args) == 1 and self.element(e.args[0]) in SUMMED \
+                and self._not_empty(e.args[0]):
+            return self.element(e.args[0])     # elements added up (not the 0 of [])
         try:
             return builtin.result_type([self.of(a) for a in e.args])
         except ArgTypeError:
             return "any"
+
+    def _not_empty(self, e) -> bool:
+        """Whether list ``e`` has an element whenever it is made: a literal with items,
+        a constant that is not empty, a comprehension without a condition over one."""
+        if isinstance(e, ast.ListLit):
+            return bool(e.items)
+        if isinstance(e, (Const, ast.Literal)):
+            return e.value.__class__ is tuple and len(e.value) > 0
+        if isinstance(e, ast.Comprehension) and e.cond is None:
+            items = afsm.const_collection(e.collection)
+            return items is not None and len(items) > 0
+        return False
 
     def specialized_types(self, args) -> tuple[str, ...]:
         """The types a def's specialization for these arguments takes its parameters
@@ -290,6 +310,25 @@ class _Types(Visitor):
 
     def _MapLit(self, e) -> str:
         return "map"
+
+
+SUMMED = frozenset({"int", "float", "vec2", "vec3"})
+"""Element types whose ``sum`` over a list that is not empty has that type (bools add
+up to an int)."""
+
+
+def _refined(op: str, lt: str, rt: str) -> str:
+    """The type of ``lt op rt`` where one operand is ``any`` (binary_type: ``any``), as
+    far as the operation's helper returns (it faults on the operands PCBL refuses,
+    typecheck.binary_type): a vector plus or minus anything is a vector of that size,
+    a vector times or over a number too; a float plus, minus or modulo anything, or
+    divided by it, is a float (a vector is refused there)."""
+    known = rt if lt == "any" else lt
+    if known in VECTORS and (op in ("+", "-", "*") or op == "/" and lt == known):
+        return known
+    if known == "float" and (op in ("+", "-", "%") or op == "/" and lt == "float"):
+        return "float"
+    return "any"
 
 
 def _one_type(types: list[str]) -> str:
@@ -413,6 +452,10 @@ class _InstanceGen(Visitor):
 
     def _Call(self, e: ast.Call) -> str:
         args = [self.expr(a) for a in e.args]
+        if e.func in self.g.program.functions and all(_INLINE_ARGUMENT.fullmatch(a) for a in args):
+            inlined = self.g.inlined(e.func, self.types.specialized_types(e.args), args)
+            if inlined is not None:
+                return inlined
         if e.func in self.g.budgeted:       # a def with comprehensions: the slice's budget
             args.insert(0, "W")
         if e.func in self.g.sensing:        # a def that reads this slice's sensors
@@ -818,6 +861,9 @@ class _Generator:
         """id of a constant list -> (it, the type of all its elements) (const_element)."""
         self.pending: list[tuple[str, str, str, Span]] = []
         """Specializations to emit after the instances: (header, name, code, span)."""
+        self.inlinable: dict[str, tuple[bool, bool]] = {}
+        """def -> whether its calls may be written inline (no comprehension), with
+        numbers as arguments (no index or field) (inlined)."""
         self.key_tables: dict[tuple[str, str | None], str] = {}
         """(sensor, field) -> the name of its table of keys by int index."""
 
@@ -917,6 +963,32 @@ class _Generator:
             self.pending.append((self._def_header(name, python_name), code, body.span))
         return self.specializations[key]
 
+    def inlined(self, name: str, types: tuple[str, ...], args: list[str]) -> str | None:
+        """The body of def ``name`` written in place of its call, with arguments
+        ``args`` of these types (:meth:`specialized`'s typed code), for a short def
+        without comprehensions called with variables, slots or literals
+        (_INLINE_ARGUMENT): reading one again, or not at all, has no effect and cannot
+        fault, so the call's value and faults are the same, located at the call's
+        statement as a def's are.  None for other defs."""
+        params, body = self.program.functions[name]
+        if name not in self.inlinable:
+            nodes = list(_expression_nodes(body))
+            self.inlinable[name] = (
+                not any(isinstance(node, ast.Comprehension) for node in nodes),
+                not any(isinstance(node, (ast.Index, ast.Field)) for node in nodes))
+        plain, unindexed = self.inlinable[name]
+        if not plain or not unindexed and any(a[0] in "(0123456789" or a in _CONSTANT_NAMES
+                                              for a in args):
+            return None       # (a number indexed would be Python's SyntaxWarning)
+        gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
+        gen.locals = dict(zip(params, args))
+        for code, t in zip(args, types):
+            if t != "any":
+                t, _, element = t.partition(":")
+                gen.types.bind(code, t, element or "any")
+        code = gen.expr(body)
+        return f"({code})" if len(code) <= MAX_INLINED else None
+
     def key_table(self, name: str, fld: str | None) -> str:
         """The name of a table of the keys of sensor ``name.fld`` by int index (an int
         index: ``True`` would find 1's key); an index not in it gets its key made
@@ -999,6 +1071,13 @@ SPECIALIZED = frozenset({"bool", "int", "float", "vec2", "vec3"})
 """The argument types a def is specialized for, and the result types a call of a def
 is known to have (_Types): the value types whose typed code is the operations'
 fast path, bit for bit, or the same helper where PCBL refuses the operation."""
+_CONSTANT_NAMES = ("True", "False", "None")
+MAX_INLINED = 240
+"""Characters of a def's code at most, for its calls to be written inline."""
+_INLINE_ARGUMENT = re.compile(r"[A-Za-z_]\w*|S[H]?\[\d+\]|\(?-\d+(\.\d+)?(e-?\d+)?\)|\d+(\.\d+)?(e-?\d+)?"
+                              r"|'[^'\\]*'")
+"""Arguments a def written inline may read any number of times: a variable, an
+instance's slot or shared register, a number (``(-1.0)``) or a string."""
 MAX_SPECIALIZATIONS = 16
 """Specializations of one def at most (the code stays within a few times the program's)."""
 
