@@ -194,3 +194,18 @@ def test_a_short_def_written_inline_gives_the_values_and_faults_of_its_call():
         ("B", "no entry 'leg[4].x'", 10), ("C", "sqrt of a negative number (-1.0)", 14)]
     run_code = source[source.index("def run"):]
     assert "_f_" not in run_code.split("log(t, 'C'")[0].split("log(t, 'B'")[1]   # inline
+
+
+def test_an_index_known_in_range_is_read_directly_and_one_that_may_not_be_is_checked():
+    rt, lines, source = run("""
+        robot legs
+        behavior B {
+          on start { let xs = [1.5 * i for i in [1, 2, 3]]
+            log [xs[i - 1] for i in [1, 2, 3]]
+            log [xs[i - 1] for i in [1, 2, 3, 4]] }
+        }
+        """)
+    assert lines[0] == "t=0 B: [1.5, 3.0, 4.5]"
+    assert [f.message for f in rt.faults] == ["index 3 is out of range (0..2; indices are 0-based)"]
+    assert re.search(r"tuple\(\[l0_xs\[\(c\d+_i_2 - 1\)\] for", source)          # in range
+    assert re.search(r"_at\(l0_xs, \(c\d+_i_3 - 1\)\)", source)               # maybe not

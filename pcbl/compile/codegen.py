@@ -46,7 +46,7 @@ from pcbl.compile.afsm import (AfsmInstance, AfsmProgram, Branch, Const, Goto, L
                                Machine)
 from pcbl.compile.operations import FIELDS, FIXED_SIZE_TYPES, HELPERS, NUMERIC, VECTORS
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform
-from pcbl.core.limits import MAX_LOOP_WORK
+from pcbl.core.limits import MAX_LOOP_WORK, MAX_VALUE_LENGTH
 from pcbl.core.source import PCBLError, Span, error
 from pcbl.core.values import INT_MAX, INT_MIN, Vec
 from pcbl.lang import ast
@@ -168,9 +168,17 @@ class _Types(Visitor):
         """Python name of a let, for or comprehension variable -> its type."""
         self.bound_elements: dict[str, str] = {}
         """Python name of a variable holding a list -> the type of all its elements."""
+        self.bound_lengths: dict[str, int] = {}
+        """Python name of a variable holding a list -> its length, where it is known."""
+        self.bound_ranges: dict[str, tuple[int, int]] = {}
+        """Python name of an int variable -> the least and greatest value it takes."""
         self.elements: dict[int, tuple[Any, str]] = {}
         """id of a comprehension -> (it, the type of all its elements), found when its
         code is generated (its variable bound)."""
+        self.fault_free: set[str] = set()
+        """Generated reads of a list's element at an index known in range (a variable
+        at a variable or a variable plus a number), in the code these types are of:
+        like _INLINE_ARGUMENT, they have no effect and cannot fault."""
         self._memo: dict[int, tuple[Any, str]] = {}
 
     def of(self, e) -> str:
@@ -179,12 +187,66 @@ class _Types(Visitor):
             known = self._memo[id(e)] = (e, self.visit(e))    # e kept: its id stays unique
         return known[1]
 
-    def bind(self, name: str, t: str, element: str = "any") -> None:
+    def bind(self, name: str, t: str, element: str = "any", length: int | None = None,
+             values: tuple[int, int] | None = None) -> None:
+        """``name`` holds values of type ``t``: a list of ``element`` s, of ``length``
+        elements, an int from ``values[0]`` to ``values[1]``, where they are known."""
         self.bound[name] = t
-        if t == "list" and element != "any":
-            self.bound_elements[name] = element
-        else:
-            self.bound_elements.pop(name, None)
+        for table, fact, holds in ((self.bound_elements, element, element != "any"),
+                                   (self.bound_lengths, length, length is not None),
+                                   (self.bound_ranges, values, values is not None)):
+            if holds and t == ("int" if table is self.bound_ranges else "list"):
+                table[name] = fact
+            else:
+                table.pop(name, None)
+
+    def bind_key(self, name: str, key: str) -> None:
+        """Bind ``name`` as a parameter of a specialization key (:meth:`specialized_types`)."""
+        t, _, rest = key.partition(":")
+        element, _, length = rest.partition(":")
+        self.bind(name, t, element or "any", int(length) if length else None)
+
+    def length(self, e) -> int | None:
+        """The number of elements of ``e``, a list or vector, whenever it is made, where
+        it is known: a vector's, a literal's, a constant's, that of a comprehension
+        without a condition over a constant, of a variable or def result holding one."""
+        t = self.of(e)
+        if t in VECTORS:
+            return int(t[-1])
+        if t != "list":
+            return None
+        if isinstance(e, ast.ListLit):
+            return len(e.items)
+        if isinstance(e, (Const, ast.Literal)):
+            return len(e.value) if e.value.__class__ is tuple else None
+        if isinstance(e, ast.Comprehension):
+            items = afsm.const_collection(e.collection)
+            return len(items) if e.cond is None and items is not None else None
+        if isinstance(e, Local):
+            return self.bound_lengths.get(self.gen.locals.get(e.id, ""))
+        if isinstance(e, ast.Call) and e.func in self.gen.g.program.functions:
+            return self.gen.g.def_result(e.func, self.specialized_types(e.args))[2]
+        if isinstance(e, ast.Conditional):
+            then = self.length(e.then)
+            return then if then == self.length(e.otherwise) else None
+        return None
+
+    def values(self, e) -> tuple[int, int] | None:
+        """The least and greatest value of ``e``, an int, where they are known: a
+        constant's, a variable's over constant ints (:func:`_int_values`), a sum or
+        difference of those."""
+        if self.of(e) != "int":
+            return None
+        if isinstance(e, (Const, ast.Literal)):
+            return (e.value, e.value) if e.value.__class__ is int else None
+        if isinstance(e, Local):
+            return self.bound_ranges.get(self.gen.locals.get(e.id, ""))
+        if isinstance(e, ast.Binary) and e.op in ("+", "-"):
+            a, b = self.values(e.left), self.values(e.right)
+            if a is None or b is None:
+                return None
+            return (a[0] + b[0], a[1] + b[1]) if e.op == "+" else (a[0] - b[1], a[1] - b[0])
+        return None
 
     def element(self, e) -> str:
         """The type every element of ``e``, a list, has at run time (one of
@@ -279,12 +341,17 @@ class _Types(Visitor):
     def specialized_types(self, args) -> tuple[str, ...]:
         """The types a def's specialization for these arguments takes its parameters
         to have: one of :data:`SPECIALIZED`, ``list:T`` for a list whose elements all
-        have type T (:meth:`element`), ``any`` for the others."""
+        have type T (:meth:`element`), ``list:T:N`` for one of N elements
+        (:meth:`length`; T may be ``any``), ``any`` for the others."""
         types = []
         for a in args:
             t = self.of(a)
-            if t == "list" and self.element(a) != "any":
-                t = f"list:{self.element(a)}"
+            if t == "list":
+                element, length = self.element(a), self.length(a)
+                if length is not None:
+                    t = f"list:{element}:{length}"
+                elif element != "any":
+                    t = f"list:{element}"
             types.append(t if t in SPECIALIZED or t.startswith("list:") else "any")
         return tuple(types)
 
@@ -329,6 +396,14 @@ def _refined(op: str, lt: str, rt: str) -> str:
     if known == "float" and (op in ("+", "-", "%") or op == "/" and lt == "float"):
         return "float"
     return "any"
+
+
+def _int_values(items) -> tuple[int, int] | None:
+    """The least and greatest element of a constant collection (a map's keys) when it
+    has some and all are ints, else None: the values its `for` variable takes."""
+    if items is None or not items or any(v.__class__ is not int for v in items):
+        return None
+    return min(items), max(items)
 
 
 def _one_type(types: list[str]) -> str:
@@ -452,7 +527,8 @@ class _InstanceGen(Visitor):
 
     def _Call(self, e: ast.Call) -> str:
         args = [self.expr(a) for a in e.args]
-        if e.func in self.g.program.functions and all(_INLINE_ARGUMENT.fullmatch(a) for a in args):
+        if e.func in self.g.program.functions and all(
+                _INLINE_ARGUMENT.fullmatch(a) or a in self.types.fault_free for a in args):
             inlined = self.g.inlined(e.func, self.types.specialized_types(e.args), args)
             if inlined is not None:
                 return inlined
@@ -485,6 +561,13 @@ class _InstanceGen(Visitor):
         constant position from 0 (``l[-1]`` would count from the end, ``l[true]`` be
         ``l[1]``; Python faults what cannot be indexed)."""
         obj, key = self.expr(e.obj), self.expr(e.index)
+        length, values = self.types.length(e.obj), self.types.values(e.index)
+        if self.types.of(e.obj) in ("list", "vec2", "vec3") and length is not None \
+                and values is not None and 0 <= values[0] and values[1] < length:
+            code = f"{obj}[{key}]"      # a tuple, an int in range, whenever this runs
+            if _INLINE_ARGUMENT.fullmatch(obj) and _CHEAP_INT.fullmatch(key):
+                self.types.fault_free.add(code)
+            return code
         if self.types.of(e.obj) == "map" or isinstance(e.index, (Const, ast.Literal)) \
                 and e.index.value.__class__ is int and e.index.value >= 0:
             return f"{obj}[{key}]"
@@ -536,7 +619,7 @@ class _InstanceGen(Visitor):
         outer = self.locals.get(e.var)
         var_type = self._variable_type(e.collection, items)
         self.locals[e.var] = var
-        self.types.bind(var, var_type)
+        self.types.bind(var, var_type, values=_int_values(items))
         try:
             element = self.expr(e.element)
             cond = "" if e.cond is None else \
@@ -622,7 +705,8 @@ class _InstanceGen(Visitor):
     def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
         name = self.target(s.name)
         code = self.stored(s.value, 'any', '')        # its comprehensions' elements typed
-        self.types.bind(name, self.types.of(s.value), self.types.element(s.value))
+        self.types.bind(name, self.types.of(s.value), self.types.element(s.value),
+                        self.types.length(s.value), self.types.values(s.value))
         self.em.line(ind, f"{name} = {code}", s.span)
 
     def _If(self, s: ast.If | Branch, ind: int, m: Machine) -> None:
@@ -644,7 +728,8 @@ class _InstanceGen(Visitor):
         items = afsm.const_collection(s.collection)
         coll = self.em.value(items) if items is not None else self.expr(s.collection)
         work = _pass_work(s.body, self.g.def_costs)
-        self.types.bind(self.target(s.var), self._variable_type(s.collection, items))
+        self.types.bind(self.target(s.var), self._variable_type(s.collection, items),
+                        values=_int_values(items))
         self.em.line(ind, f"for {self.target(s.var)} in _each(W, {coll}, {work}, '`for`'):",
                      s.span)
         self.block(s.body, ind + 1, m)
@@ -697,6 +782,9 @@ class _InstanceGen(Visitor):
         if isinstance(value, ast.Comprehension) and self.types.element(value) != "any":
             # no longer than its collection (``_each`` sized it), no nested collection
             return code
+        if t == "list" and self.types.element(value) != "any" and \
+                (self.types.length(value) or MAX_VALUE_LENGTH + 1) <= MAX_VALUE_LENGTH:
+            return code           # a short list without a nested collection
         return f"_sized({code})"
 
     def block(self, stmts, ind: int, m: Machine) -> None:
@@ -854,7 +942,7 @@ class _Generator:
         """id of a constant collection -> (it, the type of its elements) (_element_type)."""
         self.specializations: dict[tuple[str, tuple[str, ...]], str] = {}
         """(def, the types of its parameters) -> the Python name of its specialization."""
-        self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str]] = {}
+        self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str, int | None]] = {}
         """(def, the types of its parameters) -> the type of its result and of its
         elements (def_result)."""
         self.const_elements: dict[int, tuple[Any, str]] = {}
@@ -907,8 +995,7 @@ class _Generator:
         gen.locals = {p: f"p_{p}" for p in params}
         for p, t in zip(params, types):
             if t != "any":
-                t, _, element = t.partition(":")
-                gen.types.bind(f"p_{p}", t, element or "any")
+                gen.types.bind_key(f"p_{p}", t)
         return gen
 
     def _def_header(self, name: str, python_name: str) -> str:
@@ -917,11 +1004,11 @@ class _Generator:
             + ["p_" + p for p in params]
         return f"def {python_name}({', '.join(names)}):"
 
-    def def_result(self, name: str, types: tuple[str, ...]) -> tuple[str, str]:
-        """The type of what def ``name`` returns for parameters of these types, and the
-        type of its elements where it is a list: its body's (_Types), where it is one
-        of :data:`SPECIALIZED` or a list, else ``any``.  Defs are not recursive (the
-        checker), so this ends."""
+    def def_result(self, name: str, types: tuple[str, ...]) -> tuple[str, str, int | None]:
+        """The type of what def ``name`` returns for parameters of these types, and
+        where it is a list the type of its elements and its length: its body's
+        (_Types), where it is one of :data:`SPECIALIZED` or a list, else ``any``.  Defs
+        are not recursive (the checker), so this ends."""
         key = (name, types)
         if key not in self.def_types:
             body = self.program.functions[name][1]
@@ -929,9 +1016,9 @@ class _Generator:
             t = gen.types.of(body)
             if t == "list":
                 gen.expr(body)            # the code, for the types of its comprehensions
-                self.def_types[key] = (t, gen.types.element(body))
+                self.def_types[key] = (t, gen.types.element(body), gen.types.length(body))
             else:
-                self.def_types[key] = (t if t in SPECIALIZED else "any", "any")
+                self.def_types[key] = (t if t in SPECIALIZED else "any", "any", None)
         return self.def_types[key]
 
     def const_element(self, value) -> str:
@@ -967,8 +1054,8 @@ class _Generator:
         """The body of def ``name`` written in place of its call, with arguments
         ``args`` of these types (:meth:`specialized`'s typed code), for a short def
         without comprehensions called with variables, slots or literals
-        (_INLINE_ARGUMENT): reading one again, or not at all, has no effect and cannot
-        fault, so the call's value and faults are the same, located at the call's
+        (_INLINE_ARGUMENT), or elements read in range (_Types.fault_free): reading one
+        again, or not at all, has no effect and cannot fault, so the call's value and faults are the same, located at the call's
         statement as a def's are.  None for other defs."""
         params, body = self.program.functions[name]
         if name not in self.inlinable:
@@ -984,8 +1071,7 @@ class _Generator:
         gen.locals = dict(zip(params, args))
         for code, t in zip(args, types):
             if t != "any":
-                t, _, element = t.partition(":")
-                gen.types.bind(code, t, element or "any")
+                gen.types.bind_key(code, t)
         code = gen.expr(body)
         return f"({code})" if len(code) <= MAX_INLINED else None
 

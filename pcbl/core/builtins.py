@@ -132,6 +132,16 @@ def _translation(dx: float, dy: float, dz: float) -> Transform:
                           0.0, 0.0, 1.0, float(dz), 0.0, 0.0, 0.0, 1.0))
 
 
+def _translation_along(axis: str, d: float) -> Transform:
+    """The translation by ``d`` along a coordinate axis."""
+    return _translation(d if axis == "x" else 0.0, d if axis == "y" else 0.0,
+                        d if axis == "z" else 0.0)
+
+
+def _abs(x):
+    return abs(x) if x.__class__ is float else abs(_number(x))
+
+
 def _rotation(axis: str, angle: float) -> Transform:
     """Right-handed rotation by ``angle`` radians about a coordinate axis."""
     c, s = math.cos(angle), math.sin(angle)
@@ -452,14 +462,14 @@ _VEC = ("vec2", "vec3")
 _COLL = ("list", "set")
 _TRANSFORMS = [
     _b(n, 1, 1, (lambda a, ax=n[1].lower(): _rotation(ax, _number(a))) if n[0] == "R" else
-       (lambda d, ax=n[1].lower(): _translation(*(_number(d) if ax == c else 0.0 for c in "xyz"))),
+       (lambda d, ax=n[1].lower(): _translation_along(ax, _number(d))),
        _fixed("transform", NUMBERS, fname=n),
        f"{'rotation by an angle in radians about' if n[0] == 'R' else 'translation along'} the {n[1].lower()} axis")
     for n in ("Tx", "Ty", "Tz", "Rx", "Ry", "Rz")
 ]
 
 BUILTINS: dict[str, Builtin] = dict([
-    _b("abs", 1, 1, lambda x: abs(_number(x)), _numeric("abs"), "absolute value"),
+    _b("abs", 1, 1, _abs, _numeric("abs"), "absolute value"),
     _b("min", 1, None, _minmax(min), _minmax_rule("min"), "smallest of numbers or of a list"),
     _b("max", 1, None, _minmax(max), _minmax_rule("max"), "largest of numbers or of a list"),
     _b("sqrt", 1, 1, _sqrt, _numeric("sqrt", "float"), "square root"),
