@@ -8,6 +8,7 @@ import re
 import textwrap
 
 from pcbl.compile import afsm, codegen
+from pcbl.core.values import OVERFLOW
 from pcbl.lang import checker
 from pcbl.runtime.scheduler import Runtime
 from sim2d.robot import RobotSpec, Signal, signal_key
@@ -82,8 +83,8 @@ def test_typed_and_any_arguments_give_the_same_values():
       on start {{ {_calls(untyped)} }}
     }}
     """)
-    assert [line.split(": ", 1)[1] for line in lines] == ["20.0 vec(1.0, -8.0, -0.5) true -2.0 343 "
-                                                          "1.41421"] * 2
+    expected = "20.0 vec(1.0, -8.0, -0.5) true -2.0 343 1.41421"
+    assert [line.split(": ", 1)[1] for line in lines] == [expected] * 2
     # the typed calls run specialized defs (here written inline), with plain operators,
     # fields by position and sensor keys from a table
     typed = source[source.index("# ---- Typed"):source.index("# ---- Untyped")]
@@ -92,13 +93,12 @@ def test_typed_and_any_arguments_give_the_same_values():
 
 
 def test_typed_and_any_arguments_fault_alike_at_the_call():
-    bodies = {"typed": ("register i: int = 5\n register p: vec3 = vec(1.0, 2.0, 3.0)\n"
-                        " register k: int = 3\n register n: int = 3000000\n register x: float = -1.0",
-                        ("i", "p", "p", "x", "k", "n", "x")),
-              "untyped": ("input i: any = 5\n input p: any = vec(1.0, 2.0, 3.0)\n"
-                          " input k: any = 3\n input n: any = 3000000\n input x: any = -1.0",
-                          ("i", "p", "p", "x", "k", "n", "x"))}
-    for name, (members, args) in bodies.items():
+    typed = ("register i: int = 5\n register p: vec3 = vec(1.0, 2.0, 3.0)\n"
+             " register k: int = 3\n register n: int = 3000000\n register x: float = -1.0")
+    untyped = ("input i: any = 5\n input p: any = vec(1.0, 2.0, 3.0)\n"
+               " input k: any = 3\n input n: any = 3000000\n input x: any = -1.0")
+    args = ("i", "p", "p", "x", "k", "n", "x")
+    for name, members in {"typed": typed, "untyped": untyped}.items():
         calls = [f"log foot({args[0]})", f"log part({args[1]}, {args[4]})",
                  f"log grow({args[5]})", f"log root({args[6]})"]
         behaviors = "".join(f"behavior B{j} {{\n {members}\n on start {{ {call} }}\n}}\n"
@@ -107,7 +107,7 @@ def test_typed_and_any_arguments_fault_alike_at_the_call():
         assert [(f.instance, f.message) for f in rt.faults] == [
             ("B0", "no entry 'leg[5].x'"),
             ("B1", "index 3 is out of range (0..2; indices are 0-based)"),
-            ("B2", "integer overflow: the result is outside the 64-bit range (-2**63 .. 2**63 - 1)"),
+            ("B2", OVERFLOW),
             ("B3", "sqrt of a negative number (-1.0)")], name
         assert all(f.span.line > DEFS.count("\n") for f in rt.faults)   # at the call
 
@@ -152,8 +152,8 @@ def test_list_elements_of_one_type_give_the_values_and_faults_of_any_elements():
     """)
     assert lines[0].split(": ", 1)[1] == lines[2].split(": ", 1)[1] == \
         "6.0 -1.0 9.0 vec(-1.5, 0.0, 1.0)"
-    assert lines[1].endswith("index 3 is out of range (0..2; indices are 0-based); behavior stopped")
-    assert lines[3].endswith("index 3 is out of range (0..2; indices are 0-based); behavior stopped")
+    fault = "index 3 is out of range (0..2; indices are 0-based); behavior stopped"
+    assert lines[1].endswith(fault) and lines[3].endswith(fault)
     typed = source[source.index("# ---- Typed"):source.index("# ---- Untyped")]
     assert "_field(" not in typed and "_sized(" not in typed     # the elements are vec3
 

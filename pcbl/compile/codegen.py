@@ -988,7 +988,7 @@ class _Generator:
                    or isinstance(node, ast.Call) and node.func in self.budgeted
                    for root in nodes for node in _expression_nodes(root))
 
-    def _def_gen(self, name: str, types: tuple[str, ...]) -> "_InstanceGen":
+    def _def_gen(self, name: str, types: tuple[str, ...]) -> _InstanceGen:
         """A generator of the body of def ``name`` whose parameters have these types."""
         params, _body = self.program.functions[name]
         gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
@@ -1055,8 +1055,9 @@ class _Generator:
         ``args`` of these types (:meth:`specialized`'s typed code), for a short def
         without comprehensions called with variables, slots or literals
         (_INLINE_ARGUMENT), or elements read in range (_Types.fault_free): reading one
-        again, or not at all, has no effect and cannot fault, so the call's value and faults are the same, located at the call's
-        statement as a def's are.  None for other defs."""
+        again, or not at all, has no effect and cannot fault, so the call's value and
+        faults are the same, located at the call's statement as a def's are.  None for
+        other defs."""
         params, body = self.program.functions[name]
         if name not in self.inlinable:
             nodes = list(_expression_nodes(body))
@@ -1160,8 +1161,8 @@ fast path, bit for bit, or the same helper where PCBL refuses the operation."""
 _CONSTANT_NAMES = ("True", "False", "None")
 MAX_INLINED = 240
 """Characters of a def's code at most, for its calls to be written inline."""
-_INLINE_ARGUMENT = re.compile(r"[A-Za-z_]\w*|S[H]?\[\d+\]|\(?-\d+(\.\d+)?(e-?\d+)?\)|\d+(\.\d+)?(e-?\d+)?"
-                              r"|'[^'\\]*'")
+_INLINE_ARGUMENT = re.compile(r"[A-Za-z_]\w*|S[H]?\[\d+\]|\(-\d+(\.\d+)?(e-?\d+)?\)"
+                              r"|\d+(\.\d+)?(e-?\d+)?|'[^'\\]*'")
 """Arguments a def written inline may read any number of times: a variable, an
 instance's slot or shared register, a number (``(-1.0)``) or a string."""
 MAX_SPECIALIZATIONS = 16
