@@ -12,6 +12,7 @@ sensors; what they observe is read back from ``log`` lines, faults and traces.
 """
 from __future__ import annotations
 
+import re
 import textwrap
 
 import pytest
@@ -129,7 +130,9 @@ def test_the_generated_def_takes_the_slice_sensors():
         """)))
     assert "def _f_foot(sensors, p_i):" in compiled.python_source
     assert "def _f_twice(p_x):" in compiled.python_source
-    assert "_f_foot(sensors, 1)" in compiled.python_source
+    # the call reads the slice's sensors: this short def is written inline, typed for
+    # its int (codegen.inlined), its key from a table
+    assert re.search(r"\(sensors\[_k\d+\[1\]\]\)", compiled.python_source)
 
 
 @pytest.mark.parametrize("use, context", [

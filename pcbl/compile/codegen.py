@@ -46,7 +46,7 @@ from pcbl.compile.afsm import (AfsmInstance, AfsmProgram, Branch, Const, Goto, L
                                Machine)
 from pcbl.compile.operations import FIELDS, FIXED_SIZE_TYPES, HELPERS, NUMERIC, VECTORS
 from pcbl.core.builtins import BUILTINS, ArgTypeError, Transform
-from pcbl.core.limits import MAX_LOOP_WORK
+from pcbl.core.limits import MAX_LOOP_WORK, MAX_VALUE_LENGTH
 from pcbl.core.source import PCBLError, Span, error
 from pcbl.core.values import INT_MAX, INT_MIN, Vec
 from pcbl.lang import ast
@@ -166,6 +166,19 @@ class _Types(Visitor):
         self.gen = gen
         self.bound: dict[str, str] = {}
         """Python name of a let, for or comprehension variable -> its type."""
+        self.bound_elements: dict[str, str] = {}
+        """Python name of a variable holding a list -> the type of all its elements."""
+        self.bound_lengths: dict[str, int] = {}
+        """Python name of a variable holding a list -> its length, where it is known."""
+        self.bound_ranges: dict[str, tuple[int, int]] = {}
+        """Python name of an int variable -> the least and greatest value it takes."""
+        self.elements: dict[int, tuple[Any, str]] = {}
+        """id of a comprehension -> (it, the type of all its elements), found when its
+        code is generated (its variable bound)."""
+        self.fault_free: set[str] = set()
+        """Generated reads of a list's element at an index known in range (a variable
+        at a variable or a variable plus a number), in the code these types are of:
+        like _INLINE_ARGUMENT, they have no effect and cannot fault."""
         self._memo: dict[int, tuple[Any, str]] = {}
 
     def of(self, e) -> str:
@@ -174,8 +187,90 @@ class _Types(Visitor):
             known = self._memo[id(e)] = (e, self.visit(e))    # e kept: its id stays unique
         return known[1]
 
-    def bind(self, name: str, t: str) -> None:
+    def bind(self, name: str, t: str, element: str = "any", length: int | None = None,
+             values: tuple[int, int] | None = None) -> None:
+        """``name`` holds values of type ``t``: a list of ``element`` s, of ``length``
+        elements, an int from ``values[0]`` to ``values[1]``, where they are known."""
         self.bound[name] = t
+        for table, fact, holds in ((self.bound_elements, element, element != "any"),
+                                   (self.bound_lengths, length, length is not None),
+                                   (self.bound_ranges, values, values is not None)):
+            if holds and t == ("int" if table is self.bound_ranges else "list"):
+                table[name] = fact
+            else:
+                table.pop(name, None)
+
+    def bind_key(self, name: str, key: str) -> None:
+        """Bind ``name`` as a parameter of a specialization key (:meth:`specialized_types`)."""
+        t, _, rest = key.partition(":")
+        element, _, length = rest.partition(":")
+        self.bind(name, t, element or "any", int(length) if length else None)
+
+    def length(self, e) -> int | None:
+        """The number of elements of ``e``, a list or vector, whenever it is made, where
+        it is known: a vector's, a literal's, a constant's, that of a comprehension
+        without a condition over a constant, of a variable or def result holding one."""
+        t = self.of(e)
+        if t in VECTORS:
+            return int(t[-1])
+        if t != "list":
+            return None
+        if isinstance(e, ast.ListLit):
+            return len(e.items)
+        if isinstance(e, (Const, ast.Literal)):
+            return len(e.value) if e.value.__class__ is tuple else None
+        if isinstance(e, ast.Comprehension):
+            items = afsm.const_collection(e.collection)
+            return len(items) if e.cond is None and items is not None else None
+        if isinstance(e, Local):
+            return self.bound_lengths.get(self.gen.locals.get(e.id, ""))
+        if isinstance(e, ast.Call) and e.func in self.gen.g.program.functions:
+            return self.gen.g.def_result(e.func, self.specialized_types(e.args))[2]
+        if isinstance(e, ast.Conditional):
+            then = self.length(e.then)
+            return then if then == self.length(e.otherwise) else None
+        return None
+
+    def values(self, e) -> tuple[int, int] | None:
+        """The least and greatest value of ``e``, an int, where they are known: a
+        constant's, a variable's over constant ints (:func:`_int_values`), a sum or
+        difference of those."""
+        if self.of(e) != "int":
+            return None
+        if isinstance(e, (Const, ast.Literal)):
+            return (e.value, e.value) if e.value.__class__ is int else None
+        if isinstance(e, Local):
+            return self.bound_ranges.get(self.gen.locals.get(e.id, ""))
+        if isinstance(e, ast.Binary) and e.op in ("+", "-"):
+            a, b = self.values(e.left), self.values(e.right)
+            if a is None or b is None:
+                return None
+            return (a[0] + b[0], a[1] + b[1]) if e.op == "+" else (a[0] - b[1], a[1] - b[0])
+        return None
+
+    def element(self, e) -> str:
+        """The type every element of ``e``, a list, has at run time (one of
+        :data:`SPECIALIZED`), or ``any``: a list made by a comprehension whose elements
+        have one type, a list literal of items of one type (an int and a float have
+        none), a range, a constant, a variable or def result holding such a list."""
+        if self.of(e) != "list":
+            return "any"
+        if isinstance(e, ast.Comprehension):
+            return self.elements.get(id(e), (None, "any"))[1]
+        if isinstance(e, ast.ListLit):
+            return _one_type([self.of(item) for item in e.items])
+        if isinstance(e, ast.RangeLit):
+            return "int"
+        if isinstance(e, Local):
+            return self.bound_elements.get(self.gen.locals.get(e.id, ""), "any")
+        if isinstance(e, (Const, ast.Literal)):
+            return self.gen.g.const_element(e.value)
+        if isinstance(e, ast.Call) and e.func in self.gen.g.program.functions:
+            return self.gen.g.def_result(e.func, self.specialized_types(e.args))[1]
+        if isinstance(e, ast.Conditional):
+            then = self.element(e.then)
+            return then if then == self.element(e.otherwise) else "any"
+        return "any"
 
     def _Const(self, e) -> str:
         return value_type(e.value)
@@ -201,28 +296,72 @@ class _Types(Visitor):
         return "any" if problem else t
 
     def _Binary(self, e) -> str:
-        t, problem = binary_type(e.op, self.of(e.left), self.of(e.right))
-        return "any" if problem else t
+        lt, rt = self.of(e.left), self.of(e.right)
+        t, problem = binary_type(e.op, lt, rt)
+        if problem:
+            return "any"
+        if t == "any":
+            return _refined(e.op, lt, rt)
+        return t
 
     def _Conditional(self, e) -> str:
         then, otherwise = self.of(e.then), self.of(e.otherwise)
         return then if then == otherwise else "any"      # int and float: either
 
     def _Call(self, e) -> str:
+        g = self.gen.g
+        if e.func in g.program.functions:
+            return g.def_result(e.func, self.specialized_types(e.args))[0]
         builtin = BUILTINS.get(e.func)
-        if builtin is None or e.func in self.gen.g.program.functions \
-                or e.func in self.gen.g.natives:
+        if builtin is None or e.func in g.natives:
             return "any"
+        if e.func in ("min", "max") and len(e.args) == 1 and \
+                self.element(e.args[0]) in ("int", "float"):
+            return self.element(e.args[0])     # an element of the list (_minmax)
+        if e.func == "sum" and len(e.args) == 1 and self.element(e.args[0]) in SUMMED \
+                and self._not_empty(e.args[0]):
+            return self.element(e.args[0])     # elements added up (not the 0 of [])
         try:
             return builtin.result_type([self.of(a) for a in e.args])
         except ArgTypeError:
             return "any"
+
+    def _not_empty(self, e) -> bool:
+        """Whether list ``e`` has an element whenever it is made: a literal with items,
+        a constant that is not empty, a comprehension without a condition over one."""
+        if isinstance(e, ast.ListLit):
+            return bool(e.items)
+        if isinstance(e, (Const, ast.Literal)):
+            return e.value.__class__ is tuple and len(e.value) > 0
+        if isinstance(e, ast.Comprehension) and e.cond is None:
+            items = afsm.const_collection(e.collection)
+            return items is not None and len(items) > 0
+        return False
+
+    def specialized_types(self, args) -> tuple[str, ...]:
+        """The types a def's specialization for these arguments takes its parameters
+        to have: one of :data:`SPECIALIZED`, ``list:T`` for a list whose elements all
+        have type T (:meth:`element`), ``list:T:N`` for one of N elements
+        (:meth:`length`; T may be ``any``), ``any`` for the others."""
+        types = []
+        for a in args:
+            t = self.of(a)
+            if t == "list":
+                element, length = self.element(a), self.length(a)
+                if length is not None:
+                    t = f"list:{element}:{length}"
+                elif element != "any":
+                    t = f"list:{element}"
+            types.append(t if t in SPECIALIZED or t.startswith("list:") else "any")
+        return tuple(types)
 
     def _Predicate(self, e) -> str:
         return "bool"
 
     def _Index(self, e) -> str:
         obj = self.of(e.obj)
+        if obj == "list":
+            return self.element(e.obj)
         return "float" if obj in VECTORS else "str" if obj == "str" else "any"
 
     def _Field(self, e) -> str:
@@ -238,6 +377,40 @@ class _Types(Visitor):
 
     def _MapLit(self, e) -> str:
         return "map"
+
+
+SUMMED = frozenset({"int", "float", "vec2", "vec3"})
+"""Element types whose ``sum`` over a list that is not empty has that type (bools add
+up to an int)."""
+
+
+def _refined(op: str, lt: str, rt: str) -> str:
+    """The type of ``lt op rt`` where one operand is ``any`` (binary_type: ``any``), as
+    far as the operation's helper returns (it faults on the operands PCBL refuses,
+    typecheck.binary_type): a vector plus or minus anything is a vector of that size,
+    a vector times or over a number too; a float plus, minus or modulo anything, or
+    divided by it, is a float (a vector is refused there)."""
+    known = rt if lt == "any" else lt
+    if known in VECTORS and (op in ("+", "-", "*") or op == "/" and lt == known):
+        return known
+    if known == "float" and (op in ("+", "-", "%") or op == "/" and lt == "float"):
+        return "float"
+    return "any"
+
+
+def _int_values(items) -> tuple[int, int] | None:
+    """The least and greatest element of a constant collection (a map's keys) when it
+    has some and all are ints, else None: the values its `for` variable takes."""
+    if items is None or not items or any(v.__class__ is not int for v in items):
+        return None
+    return min(items), max(items)
+
+
+def _one_type(types: list[str]) -> str:
+    """The type of values of these types when they all have one of :data:`SPECIALIZED`
+    (an int and a float have none: each keeps its own), else ``any``."""
+    return types[0] if types and types[0] in SPECIALIZED and \
+        all(t == types[0] for t in types) else "any"
 
 
 def _element_type(collection, items, known: dict) -> str:
@@ -295,6 +468,8 @@ class _InstanceGen(Visitor):
         if e.index is None or isinstance(e.index, (Const, ast.Literal)):
             key = signal_key(e.name, None if e.index is None else e.index.value, e.field)
             return f"sensors[{key!r}]"
+        if self.types.of(e.index) == "int":      # the key from a table (an int: not a bool)
+            return f"sensors[{self.g.key_table(e.name, e.field)}[{self.expr(e.index)}]]"
         return f"sensors[_skey({e.name!r}, {self.expr(e.index)}, {e.field!r})]"
 
     def truth(self, e, where: str) -> str:
@@ -329,6 +504,10 @@ class _InstanceGen(Visitor):
             return f"({left} {op} {right})"
         if op == "**":
             return f"_pow({left}, {right})"
+        if binary_type(op, lt, rt)[1] is not None:
+            # Typed operands PCBL refuses (the checker does in instance code; a def's
+            # specialization may meet them): the helper faults as for `any` operands.
+            return f"{_CHECKED[op]}({left}, {right})"
         if "any" in (lt, rt):
             helper = f"{_CHECKED[op]}({left}, {right})"
             if op != "in" and _SIMPLE.fullmatch(left) and _SIMPLE.fullmatch(right):
@@ -348,13 +527,23 @@ class _InstanceGen(Visitor):
 
     def _Call(self, e: ast.Call) -> str:
         args = [self.expr(a) for a in e.args]
+        if e.func in self.g.program.functions and all(
+                _INLINE_ARGUMENT.fullmatch(a) or a in self.types.fault_free for a in args):
+            inlined = self.g.inlined(e.func, self.types.specialized_types(e.args), args)
+            if inlined is not None:
+                return inlined
         if e.func in self.g.budgeted:       # a def with comprehensions: the slice's budget
             args.insert(0, "W")
         if e.func in self.g.sensing:        # a def that reads this slice's sensors
             args.insert(0, "sensors")
-        name = self.g.function(e.func, e.span)
-        if name == "_b_vec" and len(args) in (2, 3):     # floats kept without a check each
-            name = f"_vec{len(args)}"
+        if e.func in self.g.program.functions:       # specialized for its argument types
+            name = self.g.specialized(e.func, self.types.specialized_types(e.args))
+        else:
+            name = self.g.function(e.func, e.span)
+        if name == "_b_vec" and len(args) in (2, 3):
+            if all(self.types.of(a) == "float" for a in e.args):    # floats: kept as they are
+                return f"_tnew(_Vec, ({', '.join(args)}))"
+            name = f"_vec{len(args)}"                 # floats kept without a check each
         return f"{name}({', '.join(args)})"
 
     def _Predicate(self, e: ast.Predicate) -> str:
@@ -372,15 +561,32 @@ class _InstanceGen(Visitor):
         constant position from 0 (``l[-1]`` would count from the end, ``l[true]`` be
         ``l[1]``; Python faults what cannot be indexed)."""
         obj, key = self.expr(e.obj), self.expr(e.index)
+        length, values = self.types.length(e.obj), self.types.values(e.index)
+        if self.types.of(e.obj) in ("list", "vec2", "vec3") and length is not None \
+                and values is not None and 0 <= values[0] and values[1] < length:
+            code = f"{obj}[{key}]"      # a tuple, an int in range, whenever this runs
+            if _INLINE_ARGUMENT.fullmatch(obj) and _CHEAP_INT.fullmatch(key):
+                self.types.fault_free.add(code)
+            return code
         if self.types.of(e.obj) == "map" or isinstance(e.index, (Const, ast.Literal)) \
                 and e.index.value.__class__ is int and e.index.value >= 0:
             return f"{obj}[{key}]"
+        if self.types.of(e.obj) in ("list", "vec2", "vec3") and self.types.of(e.index) == "int" \
+                and _SIMPLE.fullmatch(obj) and _CHEAP_INT.fullmatch(key):
+            # a tuple and an int read again (no effect, no fault): `_at` only out of range
+            return f"({obj}[{key}] if 0 <= {key} < _len({obj}) else _at({obj}, {key}))"
         return f"_at({obj}, {key})"
 
     def _Field(self, e: ast.Field) -> str:
-        if e.name in FIELDS and self.types.of(e.obj) in VECTORS:
+        t = self.types.of(e.obj)
+        if e.name in FIELDS and t in VECTORS and FIELDS[e.name] < int(t[-1]):
             return f"{self.expr(e.obj)}[{FIELDS[e.name]}]"
-        return f"_field({self.expr(e.obj)}, {e.name!r})"
+        obj = self.expr(e.obj)
+        if e.name in FIELDS and t == "any" and _SIMPLE.fullmatch(obj):   # read twice
+            k = FIELDS[e.name]
+            test = f"{obj}.__class__ is _Vec" + (f" and _len({obj}) == 3" if k == 2 else "")
+            return f"({obj}[{k}] if {test} else _field({obj}, {e.name!r}))"
+        return f"_field({obj}, {e.name!r})"
 
     def _ListLit(self, e: ast.ListLit) -> str:
         return "(" + "".join(self.expr(a) + ", " for a in e.items) + ")"
@@ -411,18 +617,29 @@ class _InstanceGen(Visitor):
         var = f"c{self.g.comprehensions}_{e.var.replace('#', '_')}"
         self.g.comprehensions += 1
         outer = self.locals.get(e.var)
+        var_type = self._variable_type(e.collection, items)
         self.locals[e.var] = var
-        self.types.bind(var, _element_type(e.collection, items, self.g.element_types))
+        self.types.bind(var, var_type, values=_int_values(items))
         try:
             element = self.expr(e.element)
             cond = "" if e.cond is None else \
                 f" if {self.truth(e.cond, 'the condition of a comprehension')}"
+            self.types.elements[id(e)] = (e, _one_type([self.types.of(e.element)]))
         finally:
             if outer is None:
                 del self.locals[e.var]
             else:
                 self.locals[e.var] = outer
         return f"tuple([{element} for {var} in {source}{cond}])"
+
+    def _variable_type(self, collection, items) -> str:
+        """The type of the variable of a `for` or comprehension over ``collection``
+        (``items``: its value when it is constant): that of the elements of a constant
+        or a range (_element_type), else of a list whose elements have one type
+        (_Types.element; a map's keys, a set's elements: ``any``)."""
+        if items is not None or isinstance(collection, ast.RangeLit):
+            return _element_type(collection, items, self.g.element_types)
+        return self.types.element(collection)
 
     # -- statements --------------------------------------------------------
     def code(self, stmts, ind: int, m: Machine) -> None:
@@ -487,8 +704,10 @@ class _InstanceGen(Visitor):
 
     def _Let(self, s: ast.Let, ind: int, m: Machine) -> None:
         name = self.target(s.name)
-        self.types.bind(name, self.types.of(s.value))
-        self.em.line(ind, f"{name} = {self.stored(s.value, 'any', '')}", s.span)
+        code = self.stored(s.value, 'any', '')        # its comprehensions' elements typed
+        self.types.bind(name, self.types.of(s.value), self.types.element(s.value),
+                        self.types.length(s.value), self.types.values(s.value))
+        self.em.line(ind, f"{name} = {code}", s.span)
 
     def _If(self, s: ast.If | Branch, ind: int, m: Machine) -> None:
         arms = s.branches if isinstance(s, ast.If) else s.arms
@@ -509,8 +728,8 @@ class _InstanceGen(Visitor):
         items = afsm.const_collection(s.collection)
         coll = self.em.value(items) if items is not None else self.expr(s.collection)
         work = _pass_work(s.body, self.g.def_costs)
-        self.types.bind(self.target(s.var),
-                        _element_type(s.collection, items, self.g.element_types))
+        self.types.bind(self.target(s.var), self._variable_type(s.collection, items),
+                        values=_int_values(items))
         self.em.line(ind, f"for {self.target(s.var)} in _each(W, {coll}, {work}, '`for`'):",
                      s.span)
         self.block(s.body, ind + 1, m)
@@ -545,7 +764,8 @@ class _InstanceGen(Visitor):
         (``+`` and ``-`` do not check, the store does, inline), a string or collection
         within MAX_VALUE_LENGTH and the other value limits (``sized``)."""
         code, t = self.expr(value), self.types.of(value)
-        if type_ != "any" and t == "any":
+        if type_ != "any" and t != type_ and not (type_ == "float" and t == "int"):
+            # an `any` value (or one the checker refused), checked at run time
             return f"_typed({code}, {type_!r}, {self.em.entry(what)})"
         if type_ == "float" and t == "int":
             if isinstance(value, (Const, ast.Literal)) and INT_MIN <= value.value <= INT_MAX:
@@ -559,6 +779,12 @@ class _InstanceGen(Visitor):
         if t in FIXED_SIZE_TYPES or isinstance(value, (ast.ListLit, ast.SetLit)) and all(
                 self.types.of(item) in FIXED_SIZE_TYPES for item in value.items):
             return code           # a literal of numbers, bools, vectors: nothing to grow
+        if isinstance(value, ast.Comprehension) and self.types.element(value) != "any":
+            # no longer than its collection (``_each`` sized it), no nested collection
+            return code
+        if t == "list" and self.types.element(value) != "any" and \
+                (self.types.length(value) or MAX_VALUE_LENGTH + 1) <= MAX_VALUE_LENGTH:
+            return code           # a short list without a nested collection
         return f"_sized({code})"
 
     def block(self, stmts, ind: int, m: Machine) -> None:
@@ -714,6 +940,20 @@ class _Generator:
         self.initial = {inst.name: inst.initial for inst in linked.instances}
         self.element_types: dict[int, tuple[Any, str]] = {}
         """id of a constant collection -> (it, the type of its elements) (_element_type)."""
+        self.specializations: dict[tuple[str, tuple[str, ...]], str] = {}
+        """(def, the types of its parameters) -> the Python name of its specialization."""
+        self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str, int | None]] = {}
+        """(def, the types of its parameters) -> the type of its result and of its
+        elements (def_result)."""
+        self.const_elements: dict[int, tuple[Any, str]] = {}
+        """id of a constant list -> (it, the type of all its elements) (const_element)."""
+        self.pending: list[tuple[str, str, str, Span]] = []
+        """Specializations to emit after the instances: (header, name, code, span)."""
+        self.inlinable: dict[str, tuple[bool, bool]] = {}
+        """def -> whether its calls may be written inline (no comprehension), with
+        numbers as arguments (no index or field) (inlined)."""
+        self.key_tables: dict[tuple[str, str | None], str] = {}
+        """(sensor, field) -> the name of its table of keys by int index."""
 
     def motor_type(self, key: str) -> str:
         """The type of the motor with :func:`sim2d.robot.signal_key` ``key``."""
@@ -748,14 +988,123 @@ class _Generator:
                    or isinstance(node, ast.Call) and node.func in self.budgeted
                    for root in nodes for node in _expression_nodes(root))
 
+    def _def_gen(self, name: str, types: tuple[str, ...]) -> _InstanceGen:
+        """A generator of the body of def ``name`` whose parameters have these types."""
+        params, _body = self.program.functions[name]
+        gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
+        gen.locals = {p: f"p_{p}" for p in params}
+        for p, t in zip(params, types):
+            if t != "any":
+                gen.types.bind_key(f"p_{p}", t)
+        return gen
+
+    def _def_header(self, name: str, python_name: str) -> str:
+        params, _body = self.program.functions[name]
+        names = ["sensors"] * (name in self.sensing) + ["W"] * (name in self.budgeted) \
+            + ["p_" + p for p in params]
+        return f"def {python_name}({', '.join(names)}):"
+
+    def def_result(self, name: str, types: tuple[str, ...]) -> tuple[str, str, int | None]:
+        """The type of what def ``name`` returns for parameters of these types, and
+        where it is a list the type of its elements and its length: its body's
+        (_Types), where it is one of :data:`SPECIALIZED` or a list, else ``any``.  Defs
+        are not recursive (the checker), so this ends."""
+        key = (name, types)
+        if key not in self.def_types:
+            body = self.program.functions[name][1]
+            gen = self._def_gen(name, types)
+            t = gen.types.of(body)
+            if t == "list":
+                gen.expr(body)            # the code, for the types of its comprehensions
+                self.def_types[key] = (t, gen.types.element(body), gen.types.length(body))
+            else:
+                self.def_types[key] = (t if t in SPECIALIZED else "any", "any", None)
+        return self.def_types[key]
+
+    def const_element(self, value) -> str:
+        """The type all elements of a constant list have (one of :data:`SPECIALIZED`),
+        else ``any``."""
+        if value.__class__ is not tuple:
+            return "any"
+        if id(value) not in self.const_elements:
+            self.const_elements[id(value)] = (value, _one_type([value_type(v) for v in value]))
+        return self.const_elements[id(value)][1]
+
+    def specialized(self, name: str, types: tuple[str, ...]) -> str:
+        """The Python name of def ``name`` for arguments of these types: a version of
+        it generated with its parameters of those types (the typed code that instance
+        code gets: plain operators, fields by position, sensor keys from tables), or
+        the generic ``_f_<name>`` where no argument has a type of :data:`SPECIALIZED`
+        (or the def has :data:`MAX_SPECIALIZATIONS` already).  Its name is
+        ``_f_<n>_<name>``, which no def's ``_f_<name>`` is (a name does not begin with a
+        digit), and it begins with ``_f_``, so a fault in it is located at the call."""
+        key = (name, types)
+        if all(t == "any" for t in types):
+            return f"_f_{name}"
+        if key not in self.specializations:
+            if sum(k[0] == name for k in self.specializations) >= MAX_SPECIALIZATIONS:
+                return f"_f_{name}"
+            python_name = self.specializations[key] = f"_f_{len(self.specializations)}_{name}"
+            body = self.program.functions[name][1]
+            code = self._def_gen(name, types).expr(body)
+            self.pending.append((self._def_header(name, python_name), code, body.span))
+        return self.specializations[key]
+
+    def inlined(self, name: str, types: tuple[str, ...], args: list[str]) -> str | None:
+        """The body of def ``name`` written in place of its call, with arguments
+        ``args`` of these types (:meth:`specialized`'s typed code), for a short def
+        without comprehensions called with variables, slots or literals
+        (_INLINE_ARGUMENT), or elements read in range (_Types.fault_free): reading one
+        again, or not at all, has no effect and cannot fault, so the call's value and
+        faults are the same, located at the call's statement as a def's are.  None for
+        other defs."""
+        params, body = self.program.functions[name]
+        if name not in self.inlinable:
+            nodes = list(_expression_nodes(body))
+            self.inlinable[name] = (
+                not any(isinstance(node, ast.Comprehension) for node in nodes),
+                not any(isinstance(node, (ast.Index, ast.Field)) for node in nodes))
+        plain, unindexed = self.inlinable[name]
+        if not plain or not unindexed and any(a[0] in "(0123456789" or a in _CONSTANT_NAMES
+                                              for a in args):
+            return None       # (a number indexed would be Python's SyntaxWarning)
+        gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
+        gen.locals = dict(zip(params, args))
+        for code, t in zip(args, types):
+            if t != "any":
+                gen.types.bind_key(code, t)
+        code = gen.expr(body)
+        return f"({code})" if len(code) <= MAX_INLINED else None
+
+    def key_table(self, name: str, fld: str | None) -> str:
+        """The name of a table of the keys of sensor ``name.fld`` by int index (an int
+        index: ``True`` would find 1's key); an index not in it gets its key made
+        (:class:`_KeyTable`)."""
+        if (name, fld) not in self.key_tables:
+            robot = self.program.linked.robot
+            signal = robot.find("sensor", name, fld) if robot is not None else None
+            indices = [i for i in (signal.indices or ()) if i.__class__ is int] \
+                if signal is not None else []
+            table = _KeyTable(name, fld, indices)
+            self.key_tables[(name, fld)] = self.em.entry(table)
+        return self.key_tables[(name, fld)]
+
     def defs(self) -> None:
         for name, (params, body) in self.program.functions.items():
-            gen = _InstanceGen(self, _EMPTY, Layout("<def>"))
-            gen.locals = {p: f"p_{p}" for p in params}
-            names = ["sensors"] * (name in self.sensing) + ["W"] * (name in self.budgeted) \
-                + ["p_" + p for p in params]
-            self.em.line(0, f"def _f_{name}({', '.join(names)}):")
+            gen = self._def_gen(name, ("any",) * len(params))
+            self.em.line(0, self._def_header(name, f"_f_{name}"))
             self.em.line(1, f"return {gen.expr(body)}", body.span)
+            self.em.line(0, "")
+
+    def specializations_code(self) -> None:
+        """The specialized defs (:meth:`specialized`), made while generating the code
+        that calls them (a specialization's own calls may add more)."""
+        if self.pending:
+            self.em.line(0, "# ---- defs specialized for the types of their arguments ----")
+        while self.pending:
+            header, code, span = self.pending.pop(0)
+            self.em.line(0, header)
+            self.em.line(1, f"return {code}", span)
             self.em.line(0, "")
 
     def generate(self) -> CompiledProgram:
@@ -792,6 +1141,7 @@ class _Generator:
             em.line(0, f"# ---- {safe(inst.name)} ----", inst.span)
             gen.init(i)
             gen.make(i)
+        self.specializations_code()
         source = "\n".join(em.lines) + "\n"
         filename = f"<pcbl {safe(program.path)}>"
         namespace = dict(em.globals)
@@ -804,10 +1154,44 @@ class _Generator:
 
 _EMPTY = AfsmInstance("<def>", "<def>", None, (), (), (), (), (), (), ())
 
+SPECIALIZED = frozenset({"bool", "int", "float", "vec2", "vec3"})
+"""The argument types a def is specialized for, and the result types a call of a def
+is known to have (_Types): the value types whose typed code is the operations'
+fast path, bit for bit, or the same helper where PCBL refuses the operation."""
+_CONSTANT_NAMES = ("True", "False", "None")
+MAX_INLINED = 240
+"""Characters of a def's code at most, for its calls to be written inline."""
+_INLINE_ARGUMENT = re.compile(r"[A-Za-z_]\w*|S[H]?\[\d+\]|\(-\d+(\.\d+)?(e-?\d+)?\)"
+                              r"|\d+(\.\d+)?(e-?\d+)?|'[^'\\]*'")
+"""Arguments a def written inline may read any number of times: a variable, an
+instance's slot or shared register, a number (``(-1.0)``) or a string."""
+MAX_SPECIALIZATIONS = 16
+"""Specializations of one def at most (the code stays within a few times the program's)."""
+
+
+class _KeyTable(dict):
+    """``sensor.NAME[i].FIELD``'s keys by int index: the :func:`sim2d.robot.signal_key`
+    of each index, made once; an index not in the table gets its key made."""
+
+    def __init__(self, name: str, fld: str | None, indices) -> None:
+        super().__init__((i, signal_key(name, i, fld)) for i in indices)
+        self.name, self.field = name, fld
+
+    def __missing__(self, index) -> str:
+        return signal_key(self.name, index, self.field)
+
+    def __repr__(self) -> str:
+        return f"_KeyTable({self.name!r}, {self.field!r})"
+
 
 _SIMPLE = re.compile(r"[A-Za-z_]\w*(\[(\d+|'[^'\\]*')\])*")
 """Generated code that reads a name or a slot (``p_x``, ``S[3]``, ``sensors['leg[1].x']``):
 no effect and cheap, so it may be read twice."""
+
+
+_CHEAP_INT = re.compile(r"\d+|[A-Za-z_]\w*|\((\d+|[A-Za-z_]\w*) [-+] \d+\)")
+"""Generated code of an int that may be read three times: a literal, a variable, a
+variable plus or minus a literal (``(c3_i - 1)``: ints do not fault on ``+``)."""
 
 
 _CHECKED = {"+": "_add", "-": "_sub", "*": "_mul", "/": "_div", "%": "_mod", "**": "_pow",
