@@ -162,6 +162,17 @@ def work() -> list[Case]:
         cases += _both(2, f"{n} instances of a 200-line behavior",
                        f"behavior B[k in 1..{n}] {{\n  register r: int = 0\n"
                        f"  whenever true {{\n{long_body}\n  }}\n}}\n", slices=2)
+    # defs that call the next with their arguments permuted: each argument-type tuple
+    # would be a specialization of its own (the compiler types a def's body per
+    # argument types, and specializes at most MAX_SPECIALIZATIONS of them)
+    params = "a, b, c, d, e, f, g, h"
+    chain = [f"def f13({params}) = [" + ", ".join(["a == b and c == d"] * 300) + "]"]
+    chain += [f"def f{k}({params}) = [f{k + 1}(b, c, d, e, f, g, h, a), "
+              f"f{k + 1}(b, a, c, d, e, f, g, h)]" for k in range(12, 0, -1)]
+    cases += _both(2, "defs calling defs with permuted argument types",
+                   "\n".join(chain) + "\n" + _rule(
+                       "    r = len(f1(1, 2.0, true, vec(1.0, 2.0), vec(1.0, 2.0, 3.0), [1], "
+                       "[1, 2], [1.0, 2.0, 3.0]))", "  register r: int = 0"), slices=2)
     consts = "".join(f"const unused_{i} = {i}\n" for i in range(40000))
     cases += _both(2, "40,000 unused constants", consts + _rule("    log 1"))
     big = "# " + "x" * 990_000 + "\nconst pad = 1\n"

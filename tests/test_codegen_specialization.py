@@ -193,7 +193,10 @@ def test_a_short_def_written_inline_gives_the_values_and_faults_of_its_call():
     assert [(f.instance, f.message, f.span.line) for f in rt.faults] == [
         ("B", "no entry 'leg[4].x'", 10), ("C", "sqrt of a negative number (-1.0)", 14)]
     run_code = source[source.index("def run"):]
-    assert "_f_" not in run_code.split("log(t, 'C'")[0].split("log(t, 'B'")[1]   # inline
+    b_code = run_code.split("log(t, 'C'")[0].split("log(t, 'B'")[1]
+    # foot and root inline; either calls a def (root), so it is a call of its
+    # specialization (inlining a def that calls defs could grow without bound)
+    assert re.findall(r"_f_\w+", b_code) == ["_f_0_either", "_f_0_either"]
 
 
 def test_an_index_known_in_range_is_read_directly_and_one_that_may_not_be_is_checked():

@@ -945,12 +945,17 @@ class _Generator:
         self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str, int | None]] = {}
         """(def, the types of its parameters) -> the type of its result and of its
         elements (def_result)."""
+        self.typed_keys: dict[str, int] = {}
+        """def -> how many parameter types def_result has typed its body for (at most
+        MAX_SPECIALIZATIONS, then once for ``any``: defs calling defs with permuted
+        arguments would otherwise type bodies exponentially many times)."""
         self.const_elements: dict[int, tuple[Any, str]] = {}
         """id of a constant list -> (it, the type of all its elements) (const_element)."""
         self.pending: list[tuple[str, str, str, Span]] = []
         """Specializations to emit after the instances: (header, name, code, span)."""
         self.inlinable: dict[str, tuple[bool, bool]] = {}
-        """def -> whether its calls may be written inline (no comprehension), with
+        """def -> whether its calls may be written inline (no comprehension, no def
+        call), with
         numbers as arguments (no index or field) (inlined)."""
         self.key_tables: dict[tuple[str, str | None], str] = {}
         """(sensor, field) -> the name of its table of keys by int index."""
@@ -1010,7 +1015,10 @@ class _Generator:
         (_Types), where it is one of :data:`SPECIALIZED` or a list, else ``any``.  Defs
         are not recursive (the checker), so this ends."""
         key = (name, types)
+        if key not in self.def_types and self.typed_keys.get(name, 0) >= MAX_SPECIALIZATIONS:
+            key = (name, ("any",) * len(types))   # what holds for any arguments (bounds the work)
         if key not in self.def_types:
+            self.typed_keys[name] = self.typed_keys.get(name, 0) + 1
             body = self.program.functions[name][1]
             gen = self._def_gen(name, types)
             t = gen.types.of(body)
@@ -1053,7 +1061,7 @@ class _Generator:
     def inlined(self, name: str, types: tuple[str, ...], args: list[str]) -> str | None:
         """The body of def ``name`` written in place of its call, with arguments
         ``args`` of these types (:meth:`specialized`'s typed code), for a short def
-        without comprehensions called with variables, slots or literals
+        without comprehensions or def calls, called with variables, slots or literals
         (_INLINE_ARGUMENT), or elements read in range (_Types.fault_free): reading one
         again, or not at all, has no effect and cannot fault, so the call's value and
         faults are the same, located at the call's statement as a def's are.  None for
@@ -1062,7 +1070,10 @@ class _Generator:
         if name not in self.inlinable:
             nodes = list(_expression_nodes(body))
             self.inlinable[name] = (
-                not any(isinstance(node, ast.Comprehension) for node in nodes),
+                # no comprehension, and no call of a def: the inlined code is made from
+                # this body alone, so its size and the work are the body's
+                not any(isinstance(node, ast.Comprehension) or isinstance(node, ast.Call)
+                        and node.func in self.program.functions for node in nodes),
                 not any(isinstance(node, (ast.Index, ast.Field)) for node in nodes))
         plain, unindexed = self.inlinable[name]
         if not plain or not unindexed and any(a[0] in "(0123456789" or a in _CONSTANT_NAMES
