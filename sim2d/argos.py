@@ -39,8 +39,11 @@ obstacles (pymunk static polygons) stop; the ground is a height map
   feet that can carry), tipping by more than ``tip_limit`` in one slice onto feet
   that did not carry, or the underside touching the ground is a fall: ``fallen``
   reads true for that slice, ``summary()["falls"]`` counts it, and the robot is set
-  down again level at its clearance over the ground under its feet, every foot that
-  can reach on the ground where it is, the targets reset to that posture.
+  down again at rest: level over the ground under its feet and clear of the ground
+  under its underside, every foot on the ground where it is or at the nearest point
+  of its workspace where it reaches, the targets reset to that posture; where that
+  does not hold the body (a step edge under it, feet over a hole), at the nearest
+  place along its axis where it does, so a fall is never followed by another at once.
 * **Stability margin** (:func:`sim2d.stability.stability_margin`) of the feet in
   contact, projected on the body's X-Y plane, with the centre of gravity at the body
   centre, every slice.
@@ -91,6 +94,12 @@ _BISECTIONS = 10
 samples (1/1024 of it)."""
 _RIM_STEP = 5.0
 """Spacing of the points along the body's outline checked against the ground (cm)."""
+_TIE = 1e-9
+"""How near the underside's plane a foot that did not carry may touch and still carry
+nothing (cm): rounding, not a press (:meth:`Argos._equilibrium`)."""
+_SET_DOWN_SHIFTS = tuple(sign * 2.5 * k for k in range(41) for sign in ((-1.0, 1.0) if k else (0.0,)))
+"""Where along its axis the robot may be set down after a fall (cm, behind first):
+the place itself, then every 2.5 cm up to a body length of the Argos either way."""
 _REACH = 10_000.0
 """Bound of the sizes and positions among the options (cm)."""
 
@@ -303,36 +312,67 @@ class Argos:
         return X + c * u - s * v, Y + s * u + c * v
 
     def _set_down(self) -> None:
-        """The body level at its clearance over the ground under the feet, every foot
-        that can reach put on the ground where it is, the targets that posture (reset
-        and recovery).  A foot over ground too high to reach from the body's height
-        (against a step face or a rock) is moved to the nearest point of its
-        workspace where it reaches; a foot over a hole hangs at the bottom of its
-        workspace."""
+        """Put the robot down at rest (reset and recovery after a fall): the body
+        level, over the ground under the feet and clear of the ground under its
+        underside, every foot on the ground where it is or, where it cannot reach
+        (against a step face, over a hole), at the nearest point of its workspace
+        where it can; the targets that posture.  Where that rest does not hold the
+        body (no equilibrium, no positive margin, the underside on the ground: it
+        would fall again at once), the robot is put down at the nearest place along
+        its axis where it does, behind before ahead (:data:`_SET_DOWN_SHIFTS`);
+        where there is none, level where it was on the feet that reach."""
+        x0, y0, (X, Y, th) = self.x[:], self.y[:], self.pose
+        c, s = math.cos(th), math.sin(th)
+        for d in _SET_DOWN_SHIFTS:
+            self.pose = X + c * d, Y + s * d, th
+            self._place_body()
+            if self._walls and self.space.shape_query(self.shape):
+                continue
+            self.x, self.y = x0[:], y0[:]
+            rest, stands = self._rest()
+            if stands:
+                break
+        else:
+            self.pose = X, Y, th
+            self._place_body()
+            self.x, self.y = x0[:], y0[:]
+            rest, _ = self._rest()
+        self.plane, self.contact, self.load = rest
+        self.tx, self.ty, self.tz = self.x[:], self.y[:], self.z[:]
+        self._last: list[Any] = [None] * 6
+
+    def _rest(self):
+        """The rest of :meth:`_set_down` where the body is: sets the feet (x, y, z),
+        their anchors and the ground under them; returns ((plane, contact, load),
+        whether it stands)."""
         g = self.geometry
         ground = [self.terrain.height(*self._world(*uv)) for uv in zip(*self._body_uv())]
-        h = self._rest_height(ground)
+        h = max(self._rest_height(ground), self._clear_height())
         for i in range(6):
-            if ground[i] - h - self.ref_z[i] > g.z_up:
+            if not g.z_down <= ground[i] - h - self.ref_z[i] <= g.z_up:
                 self.x[i], self.y[i] = self._foothold(i, h)
         us, vs = self._body_uv()
         feet = [self._world(us[i], vs[i]) for i in range(6)]
         ground = [self.terrain.height(fx, fy) for fx, fy in feet]
         self.z = [min(g.z_up, max(g.z_down, ground[i] - h - self.ref_z[i])) for i in range(6)]
+        self.anchor, self.ground = feet, ground
         rs = [ground[i] - self.ref_z[i] - self.z[i] for i in range(6)]
         reach = [i for i in range(6) if rs[i] >= h - 1e-9]
-        found = equilibrium(reach, reach, us, vs, rs, self.options.compliance)
+        found = equilibrium(list(range(6)), reach, us, vs, rs, self.options.compliance)
         if found is None:
-            self.plane = (h, 0.0, 0.0)
-            self.contact = [i in reach for i in range(6)]
-            self.load = [1.0 / len(reach) if i in reach else 0.0 for i in range(6)]
-        else:
-            self.plane, active = found
-            self.contact = [i in active for i in range(6)]
-            self.load = self._loads(self.plane, active, us, vs, rs)
-        self.anchor, self.ground = feet, ground
-        self.tx, self.ty, self.tz = self.x[:], self.y[:], self.z[:]
-        self._last: list[Any] = [None] * 6
+            share = 1.0 / len(reach) if reach else 0.0
+            return ((h, 0.0, 0.0), [i in reach for i in range(6)],
+                    [share if i in reach else 0.0 for i in range(6)]), False
+        plane, active = found
+        stands = stability_margin([(us[i], vs[i]) for i in active]) > 0.0 \
+            and not self._on_ground(plane)
+        return (plane, [i in active for i in range(6)], self._loads(plane, active, us, vs, rs)), stands
+
+    def _clear_height(self) -> float:
+        """The lowest level body height whose underside, sagging on its springs, stays
+        clear of the ground under it."""
+        highest = max(self.terrain.height(*self._world(u, v)) for u, v in self._rim)
+        return highest + self.options.compliance
 
     def _rest_height(self, ground) -> float:
         """The body's height at rest: over the mean ground of the most feet that can
@@ -355,8 +395,9 @@ class Argos:
 
     def _foothold(self, i: int, h: float) -> tuple[float, float]:
         """The nearest point of leg ``i``'s workspace (the reference, then rings of it,
-        eight directions each) where the ground is low enough for the foot to reach
-        from body height ``h``; the reference position when there is none."""
+        eight directions each) where the foot reaches the ground from body height
+        ``h`` (not too high: a step face, a rock; not too low: a hole); the reference
+        position when there is none."""
         g = self.geometry
         radius = g.workspace_radius
         x0, y0 = self.x[i], self.y[i]
@@ -366,7 +407,7 @@ class Argos:
         points.sort(key=lambda p: math.hypot(p[0] - x0, p[1] - y0))
         for px, py in points:
             wx, wy = self._world(self.ref_u[i] + px, self.ref_v[i] + py)
-            if self.terrain.height(wx, wy) - h - self.ref_z[i] <= g.z_up:
+            if g.z_down <= self.terrain.height(wx, wy) - h - self.ref_z[i] <= g.z_up:
                 return px, py
         return 0.0, 0.0
 
@@ -403,8 +444,9 @@ class Argos:
         rs = [self.ground[i] - self.ref_z[i] - z[i] for i in range(6)]
         h, p, q = self.plane
         near = [i for i in range(6) if h + p * us[i] + q * vs[i] - rs[i] <= o.settle]
-        found = equilibrium(near, near, us, vs, rs, o.compliance)
         carrying = [i for i in range(6) if was[i]]
+        loaded = [i for i in carrying if self.load[i] * o.compliance > _TIE]
+        found = self._equilibrium(near, near, us, vs, rs, loaded)
         if found is None or self._tipped(found, self.plane, carrying):
             return self._fall(x, y, z, old_pose)
         plane, support = found
@@ -430,7 +472,8 @@ class Argos:
         rs = [ground[i] - self.ref_z[i] - z[i] for i in range(6)]
         h, p, q = plane
         active = [i for i in range(6) if i in support or rs[i] - h - p * us[i] - q * vs[i] > 0]
-        found = equilibrium(list(range(6)), active, us, vs, rs, o.compliance)
+        loaded = [i for i in support if rs[i] - h - p * us[i] - q * vs[i] > _TIE]
+        found = self._equilibrium(list(range(6)), active, us, vs, rs, loaded)
         if found is None or self._tipped(found, plane, support):
             return self._fall(x, y, z, old_pose)
         plane, active = found
@@ -471,6 +514,18 @@ class Argos:
             elif self.tz[i] > z[i]:
                 z[i] = min(self.tz[i], z[i] + o.lift_speed)
         return x, y, z
+
+    def _equilibrium(self, candidates, active, us, vs, rs, loaded):
+        """:func:`equilibrium`, where a foot that does not carry (not in ``loaded``)
+        and touches the plane of the others to within :data:`_TIE` carries nothing:
+        such an exact tie (a foot set down just onto the ground, frequent on flat
+        ground where heights are sums of the same gestures) leaves the spring
+        equilibrium with no consistent support, which would read as a fall."""
+        found = equilibrium(candidates, active, us, vs, rs, self.options.compliance)
+        if found is None:
+            eased = [r if i in loaded else r - _TIE for i, r in enumerate(rs)]
+            found = equilibrium(candidates, active, us, vs, eased, self.options.compliance)
+        return found
 
     def _tipped(self, found, before, carrying) -> bool:
         """Tilting by more than ``tip_limit`` onto feet that did not carry is tipping

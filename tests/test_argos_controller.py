@@ -7,9 +7,9 @@ margin at every slice (what Rule 3.1 with the workspace restriction of Figure 3.
 promises), and settles into a tripod gait.
 
 The distances asserted are loose bounds (about a tenth of what the controller walks
-now: some 1,240-1,340 cm in 1000 slices on either robot, from the reference posture
-and from random postures); the margins are the dissertation's promise (positive),
-not the values measured (at least 0.4 cm, usually several cm)."""
+now: some 1,480 cm in 1000 slices on either robot, from the reference posture and
+from random postures, seeds 0-19); the margins are the dissertation's promise
+(positive), not the values measured (at least 6 cm over those seeds)."""
 from __future__ import annotations
 
 import contextlib
@@ -69,16 +69,17 @@ def test_every_file_checks_without_errors_or_warnings():
 
 def test_the_layers_and_behaviors(program):
     assert program.robot_name == "argos"
-    assert program.layers == ["legs", "posture", "terrain", "gait", "heading"]
+    assert program.layers == ["legs", "posture", "terrain", "gait", "heading", "path"]
     kinds = {re.sub(r"\[.*", "", name) for name in program.instances}
     assert kinds == {"LegPosition", "Balance", "GestureExecution", "Odometry",
                      "ReferenceModification", "Step", "LegDescent", "Retract",
                      "FootholdSearch", "SlopeAdaptation", "ObstacleClimbing",
                      "ObstacleDescending", "TokenAssignment", "TokenManager",
                      "HeadingControl", "HeadingBalance", "InitialHeading", "BalanceMargins",
-                     "AepPlacement"}
-    # the dissertation's full controller: 21 kinds, 51 instances (path planning is missing)
-    assert len(program.instances) == 61
+                     "AepPlacement", "PathPlanner"}
+    # the dissertation's full controller has 21 kinds and 51 instances; this one 20 and
+    # 62 (docs/controllers.md compares them kind by kind)
+    assert len(program.instances) == 62
     for kind in ("LegPosition", "Step", "LegDescent", "TokenManager"):
         assert [f"{kind}[{leg}]" for leg in LEGS] == [i for i in program.instances if i.startswith(kind + "[")]
 

@@ -11,10 +11,10 @@ radius, fitted (least squares) to the body's world positions, is within 10 % of 
 and a positive stability margin (what Rule 3.1 and the workspace restriction promise).
 
 Measured (1000 slices, seed 0, command from slice 1, the fit from slice 200 on):
-Argos r = 150 -> 158.2, 300 -> 315.2, -150 -> 158.2, (200, 0.5) -> 210.7; spider
-150 -> 147.3, 300 -> 303.6, -150 -> 148.4, (200, 0.5) -> 199.4.  Straight: largest
-heading 1.1 degrees (Argos), 2.4 (spider).  In place: 1440 and 1313 degrees with the
-body centre within 0.4 cm of where it started.  Without the raised balance margins
+Argos r = 150 -> 149.9, 300 -> 300.0, -150 -> 150.6, (200, 0.5) -> 200.0; spider
+150 -> 150.0, 300 -> 300.5, -150 -> 149.2, (200, 0.5) -> 199.6.  Straight: largest
+heading 0.1 degrees on either robot.  In place: 1514 (Argos) and 1652 (spider)
+degrees with the body centre within 2.6 cm of where it started.  Without the raised balance margins
 (BalanceMargins) the posture balances cap the rotation at their own gesture size and
 r = 150 walks circles of 316 (Argos) and 297 (spider)."""
 from __future__ import annotations
@@ -71,8 +71,8 @@ def assert_safe(session, margin, fallen):
 
 # -- the layer -----------------------------------------------------------------------
 
-def test_the_heading_layer_is_on_top(program):
-    assert program.layers[-1] == "heading"
+def test_the_heading_layer_is_below_path_planning_only(program):
+    assert program.layers[-2:] == ["heading", "path"]
     for name in ("HeadingControl", "HeadingBalance", "InitialHeading"):
         assert name in program.instances
     # without it (`--upto gait`) the controller still walks straight ahead

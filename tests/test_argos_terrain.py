@@ -1,22 +1,28 @@
 """Terrain adaptation of the Argos controller (sections 3.5 and 3.7.1, Figures 3.13,
 3.14, 3.19): per leg Retract (a swinging foot that collides moves back, lifts higher
 and reissues its step) and FootholdSearch (a foot at the bottom of its workspace
-without ground steps again around its AEP); the body positioning mechanisms
-(SlopeAdaptation, ObstacleClimbing, ObstacleDescending) that shift the balances'
-reference through the posture layer's ReferenceModification.
+without ground steps again around its AEP); LegDescent's ground accommodation (a foot
+that touches nothing or carries too little is lowered); the body positioning
+mechanisms (SlopeAdaptation, ObstacleClimbing, ObstacleDescending) that shift the
+balances' reference through the posture layer's ReferenceModification.
 
-What the dissertation promises and what is measured now (argos, 1000 slices):
+What the dissertation promises and what is measured now (argos, 1000 slices, seeds
+0-19, argos.pcbl; before this layer's fixes in brackets):
 
 * the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
-  position): the body gets onto the top and over it from the reference posture and
-  from random postures (before these mechanisms the front feet stopped at the face,
-  body x = 54 cm; the spider, whose legs reach 12, likewise over a 17 cm step);
-  but not without falls: 6-21 falls per run (random postures, seeds 0-9), so "climbed with no
-  fall" holds in none of the seeds tried (strict xfail below);
-* a slope: walked up to the top; the Argos with 0-5 falls per run (seeds 0-2), the
-  spider with none (strict xfail for "no fall" on the Argos);
-* a hole under the left feet: no foothold within reach of a leg over it and Rule 3.1
-  keeps its neighbours down, so the robot stops before the far side (strict xfail).
+  position): climbed in 20 of 20 seeds from random postures, 11 of them with no fall
+  and 1-2 falls in the others (10 in all) [3-21 falls in every run, 224 in all]; from
+  the reference posture with no fall (a run that does not depend on the seed) [10
+  falls].  The spider over the same step: climbed in 18 of 20, no fall in 15.  So
+  "climbed with no fall in 90 % of the seeds" is not met (strict xfail below);
+* a slope of 0.15 rad: walked up to the top and along it with no fall, both robots,
+  all 20 seeds from random postures [falls in 19 runs of the Argos, 37 in all, and
+  in 14 of the spider, 23];
+* a hole under the left feet: no fall, and the gait no longer deadlocks [it stopped
+  at x = 56 cm]: the legs over it search footholds beside it and the body tilts
+  toward them, and the terrain layers alone reach x = 65-151 cm in 1000 slices
+  (seeds 0-5, random postures); with the path-planning layer the hole reads as a
+  cliff and the robot turns back (strict xfail below).
 
 'Climbed' (from the options): at some slice the body centre is over the step's top
 (feature_at <= x <= feature_at + feature_length) with the underside above the top
@@ -102,8 +108,16 @@ def test_the_body_gets_over_a_step_higher_than_a_leg_reaches(program, posture, s
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: the step is crossed with 6-21 falls per run "
-                   "(a stance foot unloads while the body tilts over the edge)")
+def test_from_the_reference_posture_the_step_is_climbed_with_no_fall(program):
+    summary, margin, fallen, on_top, _ = run(program, 0, terrain="step")
+    assert climbed(summary, on_top), (summary["x"], on_top)
+    assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: climbed in every seed, but with no fall in 6 of "
+                   "seeds 0-9 (11 of seeds 0-19; 1-2 falls in the others): a hanging foot that touches "
+                   "again tips the body over the step's edges, or the support narrows to the middle legs")
 def test_the_step_is_climbed_with_no_fall_in_nine_of_ten_seeds(program):
     good = 0
     for seed in range(10):
@@ -121,17 +135,18 @@ def test_it_walks_up_a_slope(program):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: 0-5 falls per run on the slope (random postures, seeds 0-2; "
-                   "from the reference posture 1)")
-def test_on_a_slope_there_is_no_fall(program):
-    summary, margin, fallen, _, _ = run(program, 0, terrain="slope")
+@pytest.mark.parametrize("robot,posture,seed", [("argos", "reference", 0), ("argos", "random", 1),
+                                                ("spider", "random", 2)])
+def test_on_a_slope_there_is_no_fall(program, robot, posture, seed):
+    summary, margin, fallen, _, _ = run(program, seed, terrain="slope", robot=robot, posture=posture)
     assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
+    assert summary["x"] > AT + LENGTH + 100.0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: the foothold search finds no ground within "
-                   "the workspace of a leg over the hole; with it in the air Rule 3.1 holds its "
-                   "neighbours and the robot stops at x = 50-60 cm (no fall)")
+@pytest.mark.xfail(strict=True, reason="measured: no fall; the terrain layers alone cross slowly "
+                   "(x = 65-151 cm after 1000 slices, seeds 0-5), and the path-planning layer takes "
+                   "the front foot's searches over the hole for a cliff and turns back (x = -817)")
 def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
     summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
     assert fallen == 0 and margin > 0.0

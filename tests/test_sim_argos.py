@@ -12,7 +12,7 @@ from sim2d.legs import LEFT, LEGS, TRIPODS
 from sim2d.options import OptionError
 from sim2d.robot import Robot
 from sim2d.specs import ARGOS
-from sim2d.stability import NO_SUPPORT_MARGIN
+from sim2d.stability import NO_SUPPORT_MARGIN, equilibrium
 
 ROBOTS = ("argos", "spider")
 
@@ -277,6 +277,54 @@ def test_lifting_one_side_is_a_fall_and_the_robot_is_set_down(name):
     assert all(legs(s, "contact"))            # set down again on every foot
     s = robot.step(hold(s))
     assert not s["fallen"] and robot.summary()["falls"] == 1
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("terrain", ["step", "hole", "cliff"])
+def test_after_a_fall_the_robot_is_set_down_where_it_can_stand(name, terrain):
+    """With the body over a step's edge, the feet beside a hole, at a cliff: the
+    robot is put down (at reset, and after a fall: one side lifted) at rest, near
+    where it was, the underside clear of the ground and a positive margin, and held
+    still it does not fall again (a set-down on a step edge with the underside in
+    the step's top used to fall at every slice)."""
+    places = np.arange(-40.0, 60.0, 5.0)
+    falls = 0
+    for at in places:
+        robot = argos.create(robot=name, terrain=terrain, feature_at=float(at))
+        s = robot.reset(0)
+        for fall in (False, True):
+            if fall:       # (feet already high on a step's top may not leave it)
+                s = robot.step({**hold(s), **{target(i): (0.0, 0.0, 15.0) for i in LEFT}})
+                if not s["fallen"]:
+                    continue
+                falls += 1
+            x, y, heading = robot.pose
+            assert abs(x) <= robot.geometry.length and y == 0.0 and heading == 0.0
+            assert not robot._on_ground(robot.plane), (at, fall)
+            assert s["stability_margin"] > 0.0, (at, fall)
+            for _ in range(5):
+                s = robot.step(hold(s))
+                assert not s["fallen"] and s["stability_margin"] > 0.0, (at, fall)
+    assert falls >= len(places) // 4
+
+
+def test_a_foot_set_down_exactly_onto_the_ground_is_no_fall():
+    """An exact tie, met turning the spider in place on flat ground: legs 2, 3 and 6
+    carry, legs 1, 4 and 5 come down exactly onto the ground (to rounding).  The
+    spring equilibrium then has no consistent support (each landing foot reads as
+    pressed by 1e-14 cm or not), which read as a fall; the landing feet carry
+    nothing instead."""
+    us = [32.576389329497886, 45.82534029037186, -4.920485806748146, 16.561221520165716,
+          -49.1376108496636, -40.9048544836237]
+    vs = [37.93123855416505, -20.77558494221283, 50.073701299635, -47.177600000000005,
+          9.24636144583495, -29.29811635742217]
+    rs = [14.899999999999993, 15.299999999999992, 15.299999999999992, 14.899999999999993,
+          14.899999999999993, 15.299999999999992]
+    robot = argos.create(robot="spider")
+    assert equilibrium(list(range(6)), list(range(6)), us, vs, rs, robot.options.compliance) is None
+    found = robot._equilibrium(list(range(6)), list(range(6)), us, vs, rs, [1, 2, 5])
+    assert found is not None and found[1] == [1, 2, 5]
+    assert found[0][0] == pytest.approx(15.3 - robot.options.compliance / 3)
 
 
 def test_too_few_legs_support_is_a_fall():

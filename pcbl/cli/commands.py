@@ -534,6 +534,7 @@ def _run_scenario(args, path: str, options: dict) -> int:
         written += plots.plot_argos(first, args.plot, title)
     elif args.plot:
         plots.plot_gait([f.sensors for f in first.frames], args.plot, title)
+        written.append(args.plot)
     if args.animate:
         plots.animate_argos(first, args.animate, title)
         written.append(args.animate)
