@@ -223,13 +223,11 @@ class Report:
         for c in self.scenario.criteria:
             measured = [c.measure(run) for run in self.runs]
             good = sum(ok for _, ok in measured)
-            result = {"name": c.name, "expect": c.expect,
-                      "passed": good >= c.share * len(measured),
-                      "values": {str(run.seed): value
-                                 for run, (value, _) in zip(self.runs, measured)}}
-            if c.share < 1.0:          # only these say how many seeds passed
-                result["seeds_passed"] = good
-            self.results.append(result)
+            self.results.append({"name": c.name, "expect": c.expect,
+                                 "passed": good >= c.share * len(measured),
+                                 "seeds_passed": good,
+                                 "values": {str(run.seed): value
+                                            for run, (value, _) in zip(self.runs, measured)}})
 
     @property
     def passed(self) -> bool:
@@ -295,7 +293,7 @@ def format_report(report: Report) -> str:
         values = list(r["values"].values())
         shown = values[0] if len(values) == 1 else r["values"]
         seeds = (f", {r['seeds_passed']} of {len(values)} seeds passed"
-                 if "seeds_passed" in r else "")
+                 if len(values) > 1 else "")
         lines.append(f"  [{'pass' if r['passed'] else 'FAIL'}] {r['name']}: {shown} "
                      f"(expected {r['expect']}{seeds})")
     lines.append(f"{s.name}: {'passed' if report.passed else 'FAILED'}")

@@ -336,12 +336,14 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     _argos("obstacle-too-high", "a wall 60 cm high across the way (over the body's "
            "clearance): a new heading command turns the robot away from it",
            {**_WALK, "terrain": "obstacle", "obstacle_height": 60.0, "feature_at": FEATURE,
-            "feature_length": 60.0, "obstacle_y0": -60.0, "obstacle_y1": 60.0}, 600,
+            # 1000 slices: detecting (to slice 150-260), backing off, turning and walking
+            # away take 600 to 700 (at 600 slices four seeds had walked 44-49 cm away)
+            "feature_length": 60.0, "obstacle_y0": -60.0, "obstacle_y1": 60.0}, 1000,
            (no_falls(), stable(), escapes(math.radians(90), 50.0)),
            figure="section 3.7.1"),
     _argos("cliff", "a drop of 50 cm across the way, out of the legs' reach: a new heading "
            "command turns the robot away from the edge",
-           {**_WALK, "terrain": "cliff", "feature_at": FEATURE, "hole_depth": 50.0}, 600,
+           {**_WALK, "terrain": "cliff", "feature_at": FEATURE, "hole_depth": 50.0}, 1000,
            (no_falls(), stable(), escapes(math.radians(90), 50.0)),
            figure="section 3.7.1"),
 )}
