@@ -56,6 +56,24 @@ class Run:
     """Every command given, with the slice after which it was given."""
 
 
+@dataclass(frozen=True)
+class Frame:
+    """One slice of a run: the sensors, as the controller saw them, and the
+    simulator's ground truth that the criteria read (a robot may add more)."""
+
+    sensors: dict[str, Any]
+    x: float
+    """World x of the body centre."""
+    y: float
+    """World y of the body centre."""
+    heading: float
+    """The body's heading (radians, counter-clockwise, not wrapped)."""
+    height: float
+    """World height of the body's underside at its centre."""
+    ground: tuple[float, ...]
+    """Ground height under each foot (legs 1..6)."""
+
+
 def contact(frame: Any, leg: int) -> bool:
     return bool(frame.sensors[f"leg[{leg}].contact"])
 

@@ -120,7 +120,7 @@ def sensors(contact=True, z=0.0, margin=10.0, pitch=0.0, roll=0.0, fallen=False)
 
 
 def frame(x=0.0, y=0.0, heading=0.0, height=20.0, ground=0.0, **readings) -> Frame:
-    return Frame(sensors(**readings), x, y, heading, height, ((0.0, 0.0),) * 6, (ground,) * 6)
+    return Frame(sensors(**readings), x, y, heading, height, (ground,) * 6, feet=((0.0, 0.0),) * 6)
 
 
 def hand_made(frames, given=(), falls=0, **options) -> Run:

@@ -54,21 +54,11 @@ __all__ = ["SCENARIOS", "Frame", "climbed", "get", "heading_commands", "heading_
 
 
 @dataclass(frozen=True)
-class Frame:
-    """One slice of a run: the sensors and the simulator's ground truth."""
+class Frame(_shared.Frame):
+    """One slice of a run (:class:`pcbl.scenarios.Frame`), and where the feet are."""
 
-    sensors: dict[str, Any]
-    x: float
-    """World x of the body centre."""
-    y: float
-    heading: float
-    """Body heading (radians, counter-clockwise, not wrapped)."""
-    height: float
-    """World height of the body's underside at its centre."""
-    feet: tuple[tuple[float, float], ...]
+    feet: tuple[tuple[float, float], ...] = ()
     """World (x, y) of each foot (legs 1..6)."""
-    ground: tuple[float, ...]
-    """Ground height under each foot."""
 
     @property
     def support(self) -> tuple[bool, ...]:
@@ -84,8 +74,8 @@ def _frame(session) -> Frame:
     # the Argos simulator's state; these scenarios run on it only (Scenario.sim)
     robot = session.robot
     x, y, heading = robot.pose
-    return Frame(session.sensors, x, y, heading, robot.plane[0], tuple(robot.anchor),
-                 tuple(robot.ground))
+    return Frame(session.sensors, x, y, heading, robot.plane[0], tuple(robot.ground),
+                 feet=tuple(robot.anchor))
 
 
 def heading_commands(run: Run) -> list[tuple[int, float, float]]:

@@ -37,7 +37,6 @@ truth its criteria read) and the criteria and scenarios below.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from itertools import groupby
 from typing import Any
 
@@ -48,30 +47,13 @@ from pcbl import trajectory
 from pcbl.core.values import Vec, to_json
 from pcbl.genghis.gait import LEGS, Phase
 from pcbl.genghis.phases import LIFT, MOVED, leg_phases
-from pcbl.scenarios import (Command, Criterion, Report, Robot, Run, Scenario, all_feet_down,
-                            foot_on, format_report, no_falls, run, walks)
+from pcbl.scenarios import (Command, Criterion, Frame, Report, Robot, Run, Scenario,
+                            all_feet_down, foot_on, format_report, no_falls, run, walks)
 
 __all__ = ["Command", "Criterion", "Frame", "Report", "Run", "SCENARIOS", "Scenario",
            "format_report", "get", "run", "turning_radius"]
 
 # -- the recorded run ---------------------------------------------------------------
-
-
-@dataclass
-class Frame:
-    """One slice of a run: the sensors and the simulator's ground truth."""
-
-    sensors: dict[str, Any]
-    x: float
-    """World x of the body centre."""
-    y: float
-    """World y of the body centre."""
-    heading: float
-    """The body's heading (radians, counter-clockwise +, not wrapped)."""
-    height: float
-    """World height of the body's underside at its centre."""
-    ground: tuple[float, ...]
-    """Ground height under each foot (legs 1..6)."""
 
 
 def _frame(session) -> Frame:
