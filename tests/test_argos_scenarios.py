@@ -27,6 +27,7 @@ from pcbl import scenarios as machinery
 from pcbl.argos import scenarios
 from pcbl.argos.scenarios import SCENARIOS, Frame
 from pcbl.cli import commands as cli
+from pcbl.core.values import Vec
 from pcbl.scenarios import LEGS, Command, Report, Run
 from pcbl.trajectory import STRAIGHT
 from sim2d.argos import ArgosOptions, create
@@ -308,3 +309,15 @@ def test_the_installed_pcbl_runs_a_scenario_with_json_plot_and_animation(tmp_pat
     assert (tmp_path / "out.gif").read_bytes()[:6] == b"GIF89a"
     with Image.open(tmp_path / "out.gif") as gif:
         assert gif.n_frames == 6                   # slices 0, 5, ..., 20 and the last, 24
+
+
+def test_the_commands_in_force_say_who_gave_them():
+    """A command the scenario gave after slice 1 is in force from frame 3 on; a change
+    nobody gave came from the controller (its path planner)."""
+    straight, turn, back = (1e6, 0.0), (0.0, 0.0), (1e6, math.pi)
+    commands = [straight, straight, straight, turn, turn, back, back]
+    frames = [dataclasses.replace(frame(), command=c) for c in commands]
+    given = [(1, Command(1, "HeadingControl", "command", Vec(*turn)))]
+    assert scenarios.commands_in_force(hand_made(frames, given)) == [
+        (3, 0.0, 0.0, True), (5, 1e6, math.pi, False)]
+    assert scenarios.commands_in_force(hand_made([frame(), frame()])) == []   # no heading layer

@@ -2,8 +2,9 @@
 --animate OUT.gif``), top views of the X-Y plane in which heading control lives:
 
 * the **trajectory plot** (Figure 3.21's trace): the body centre's path over the
-  ground (its height map shaded, walls outlined), where each heading command was
-  given, falls, and where each snapshot was taken;
+  ground (its height map shaded, walls outlined), where each heading command came
+  into force (the scenario's and the path planner's), falls, and where each snapshot
+  was taken;
 * the **snapshots** (Figures 3.19 and 3.20): the robot at a few slices, legs in
   support drawn black with filled feet and legs in protraction yellow with hollow
   feet (Figure 3.19's colours), the support polygon of the feet in support dashed,
@@ -23,7 +24,7 @@ import string
 import numpy as np
 
 from pcbl import trajectory
-from pcbl.argos.scenarios import Frame, heading_commands
+from pcbl.argos.scenarios import Frame, commands_in_force
 from pcbl.core.figures import new_figure, save_png
 from pcbl.scenarios import Run
 from sim2d.stability import convex_hull
@@ -175,21 +176,28 @@ def plot_trajectory(run: Run, path: str, *, title: str) -> None:
     scale = _scale(run)
     image = _ground(axes, run, extent, scale)
     if scale[1] > scale[0]:
-        figure.colorbar(image, ax=axes, shrink=0.6, label="ground height (cm)")
+        # below the view: the list of commands stands at its right
+        figure.colorbar(image, ax=axes, shrink=0.5, aspect=40, location="bottom", pad=0.2,
+                        label="ground height (cm)")
     axes.plot([f.x for f in frames], [f.y for f in frames], color=PATH, linewidth=1.5,
               label="body centre", zorder=3)
     axes.plot([frames[0].x], [frames[0].y], "o", color=PATH, label="start", zorder=4)
     axes.plot([frames[-1].x], [frames[-1].y], "s", color=PATH, label="end", zorder=4)
-    commands = heading_commands(run)[1:]
+    commands = commands_in_force(run)
+    for given, colour, label in ((True, "tab:blue", "heading command"),
+                                 (False, "tab:purple", "path planner's command")):
+        at = [frames[k] for k, _, _, by in commands if by == given]
+        if at:
+            axes.plot([f.x for f in at], [f.y for f in at], "^", color=colour,
+                      label=label, zorder=5)
+    for n, (k, _, _, given) in enumerate(commands, 1):   # alternate sides: several at one place
+        axes.annotate(str(n), (frames[k].x, frames[k].y), fontsize=7, zorder=6,
+                      color="tab:blue" if given else "tab:purple",
+                      xytext=(5, 5) if n % 2 else (5, -11), textcoords="offset points")
     if commands:
-        at = [frames[k] for k, _, _ in commands]
-        axes.plot([f.x for f in at], [f.y for f in at], "^", color="tab:blue",
-                  label="heading command", zorder=5)
-        for n, f in enumerate(at, 1):        # alternate sides: commands given at one place
-            axes.annotate(str(n), (f.x, f.y), fontsize=7, color="tab:blue", zorder=6,
-                          xytext=(5, 5) if n % 2 else (5, -11), textcoords="offset points")
         listed = "\n".join(f"{n}: slice {k}, {_command_label(r, alpha)}"
-                           for n, (k, r, alpha) in enumerate(commands, 1))
+                            + ("" if given else " (path planner)")
+                            for n, (k, r, alpha, given) in enumerate(commands, 1))
         axes.text(1.02, 1.0, listed, transform=axes.transAxes, fontsize=7, va="top")
     falls = [f for f in frames if f.sensors["fallen"]]
     if falls:
@@ -206,7 +214,7 @@ def plot_trajectory(run: Run, path: str, *, title: str) -> None:
     axes.set_ylabel("y (cm)")
     axes.set_title(f"Trajectory: {title}", fontsize=9)
     axes.legend(fontsize="small", loc="best")
-    save_png(figure, path)
+    save_png(figure, path, crop=True)          # the list of commands stands beside the view
 
 
 def _frame_axes(axes, extent) -> None:

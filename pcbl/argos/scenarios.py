@@ -59,6 +59,9 @@ class Frame(_shared.Frame):
 
     feet: tuple[tuple[float, float], ...] = ()
     """World (x, y) of each foot (legs 1..6)."""
+    command: tuple[float, float] | None = None
+    """The heading command (r, alpha) in force: HeadingControl's input, whoever sent
+    it (a host, the scenario, the path planner); None without the heading layer."""
 
     @property
     def support(self) -> tuple[bool, ...]:
@@ -74,8 +77,24 @@ def _frame(session) -> Frame:
     # the Argos simulator's state; these scenarios run on it only (Scenario.sim)
     robot = session.robot
     x, y, heading = robot.pose
+    command = session.input("HeadingControl", "command") \
+        if "HeadingControl" in session.program.instances else None
     return Frame(session.sensors, x, y, heading, robot.plane[0], tuple(robot.ground),
-                 feet=tuple(robot.anchor))
+                 feet=tuple(robot.anchor), command=command and tuple(command))
+
+
+def commands_in_force(run: Run) -> list[tuple[int, float, float, bool]]:
+    """Every change of the heading command in force (:attr:`Frame.command`) after
+    the start: (frame, r, alpha, whether the scenario gave it); the others come from
+    the controller itself (its path planner)."""
+    given = {k for k, c in run.given if (c.instance, c.port) == ("HeadingControl", "command")}
+    changes = []
+    for k in range(1, len(run.frames)):
+        now, before = run.frames[k].command, run.frames[k - 1].command
+        if now is not None and now != before:
+            # a command given after slice j is delivered in slice j + 1, seen in frame j + 2
+            changes.append((k, now[0], now[1], bool({k - 1, k - 2} & given)))
+    return changes
 
 
 def heading_commands(run: Run) -> list[tuple[int, float, float]]:

@@ -19,9 +19,11 @@ def new_figure(width: float = 8.0, height: float = 4.0):
     return figure
 
 
-def save_png(figure, path: str | Path) -> Path:
-    """Lay ``figure`` out and write it to ``path`` as PNG."""
+def save_png(figure, path: str | Path, *, crop: bool = False) -> Path:
+    """Lay ``figure`` out and write it to ``path`` as PNG; with ``crop`` the image is
+    the box of everything drawn (text placed beside the axes included), not the
+    figure's size."""
     path = Path(path)
     figure.tight_layout()
-    figure.savefig(path, format="png")
+    figure.savefig(path, format="png", bbox_inches="tight" if crop else None)
     return path
