@@ -262,8 +262,8 @@ def test_a_program_without_a_robot_picks_the_scenario_by_sim(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,message", [
     (["--scenario", "stairs"], "obstacle-too-high"),              # the Argos names
-    (["--scenario", "inversion"], "unknown scenario 'inversion'"),  # a Genghis one only
-    (["--scenario", "cliff", "--sim", "genghis"], "unknown scenario 'cliff'"),   # Genghis's names
+    (["--scenario", "inversion"], "inversion is a scenario of genghis"),  # a Genghis one only
+    (["--scenario", "cliff", "--sim", "genghis"], "cliff is a scenario of argos"),
     (["--scenario", "step-climb", "--sim", "genghis"], "is a program for argos"),
     (["--scenario", "cliff", "--option", "mud=1"], "unknown argos option"),
     (["--scenario", "cliff", "--animate", "a.png"], "does not end in .gif"),

@@ -480,7 +480,9 @@ def _find_scenario(name: str, sim: str | None, robot: str | None, path: str):
     try:
         return scenarios.get(mine, name)
     except OptionError as exc:
-        raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+        elsewhere = [owner for owner, table in tables.items() if name in table]
+        hint = f"; {name} is a scenario of {' and '.join(elsewhere)}" if elsewhere else ""
+        raise UsageError(f"{exc}{hint} (`pcbl scenarios` describes them)") from None
 
 
 def _run_scenario(args, path: str, options: dict) -> int:
