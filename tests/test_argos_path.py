@@ -10,20 +10,22 @@ robot backs off, turns in place (away from the wall, about from the cliff) and w
 straight on along its new heading; with `upto("heading")` it stays at the wall and at
 the cliff edge.  On open ground the layer never sends anything: the motor commands
 are those of the controller without it, slice for slice.  The tests run the
-reference posture (seed 0): first escape command at slice 157 (Argos) and 82 (spider)
+reference posture (seed 0): first escape command at slice 97 (Argos) and 82 (spider)
 at the wall, 212 and 368 at the cliff.
 
 Measured over seeds 0-9 from random postures (800 slices at the wall, 1000 at the
 cliff; "escaped" as the tests below judge it):
-* wall: Argos 10/10, first command at slices 156-259; spider 10/10, at 83-99; the
-  heading at the end 93-100 degrees from the start; no fall in any run;
-* cliff: Argos 7/10, at slices 228-472 (seed 5: 37 falls at the edge and no escape,
-  the same falls without the layer; seeds 2 and 9: a fall at the edge, a foot set
-  down on the cliff's bottom, then the escape); spider 10/10, at 277-542; no fall
-  from the first command on in any run;
+* wall: Argos 10/10, first command at slices 156-358; spider 10/10, at 83-99; the
+  heading at the end 92-102 degrees from the start; no fall in any run;
+* cliff: Argos 8/10, at slices 212-463, never a foot on the cliff's bottom; seeds 2
+  and 9 send their first command only at slices 821-829, turned about but not yet
+  100 cm back at the end; seeds 1, 6 and 7 fall once each at slice 228, before the
+  first command (the body pitched down over the edge, its underside on it), the same
+  fall as without the layer; spider 10/10, at 278-439; no fall from the first
+  command on in any run;
 * without the layer (`upto("heading")`): no escape; at the wall the body stays at
-  x = 30 (Argos) and 38-48 (spider), at the cliff it stops with its centre at x =
-  54-58 (the Argos falls there in 3 seeds: 1, 37 and 1 times; the spider never).
+  x = 28-30 (Argos) and 37-46 (spider), at the cliff it stops with its centre at x =
+  47-58 (the Argos falls there once in 3 seeds; the spider never).
 """
 from __future__ import annotations
 
@@ -165,10 +167,6 @@ def test_it_escapes_from_a_cliff(full, robot):
     assert track[-1][0] < track[run["escaped_at"]][0] - 100.0   # ... and walked away from the edge
 
 
-@pytest.mark.xfail(strict=True, reason="measured: from random postures (seeds 0-9) the Argos escapes "
-                   "the cliff in 7 of 10 seeds; with seed 5 it falls at the edge 37 times (as often "
-                   "without the layer), and each set-down ends the foothold search before a front "
-                   "foot has tried every spot")
 def test_it_escapes_from_a_cliff_from_a_random_posture(full):
     run = walk(full, "argos", key({**CLIFF, "posture": "random"}), seed=5)
     assert run["escapes"] >= 1 and run["falls"] == [] and run["stood"] == {0.0}
