@@ -10,22 +10,21 @@ robot backs off, turns in place (away from the wall, about from the cliff) and w
 straight on along its new heading; with `upto("heading")` it stays at the wall and at
 the cliff edge.  On open ground the layer never sends anything: the motor commands
 are those of the controller without it, slice for slice.  The tests run the
-reference posture (seed 0): first escape command at slice 97 (Argos) and 82 (spider)
+reference posture (seed 0): first escape command at slice 171 (Argos) and 82 (spider)
 at the wall, 212 and 368 at the cliff.
 
 Measured over seeds 0-9 from random postures (800 slices at the wall, 1000 at the
 cliff; "escaped" as the tests below judge it):
-* wall: Argos 10/10, first command at slices 156-358; spider 10/10, at 83-99; the
+* wall: Argos 10/10, first command at slices 156-555; spider 10/10, at 83-99; the
   heading at the end 92-102 degrees from the start; no fall in any run;
-* cliff: Argos 8/10, at slices 212-463, never a foot on the cliff's bottom; seeds 2
-  and 9 send their first command only at slices 821-829, turned about but not yet
-  100 cm back at the end; seeds 1, 6 and 7 fall once each at slice 228, before the
-  first command (the body pitched down over the edge, its underside on it), the same
-  fall as without the layer; spider 10/10, at 278-439; no fall from the first
+* cliff: Argos 7/10, at slices 212-656; seeds 1, 6 and 7 fall once each at slice
+  265, before the first command (the body pitched down over the edge, its underside
+  on it; the same fall as without the layer), are set down with a foot on the
+  cliff's bottom, then escape; spider 10/10, at 278-439; no fall from the first
   command on in any run;
 * without the layer (`upto("heading")`): no escape; at the wall the body stays at
-  x = 28-30 (Argos) and 37-46 (spider), at the cliff it stops with its centre at x =
-  47-58 (the Argos falls there once in 3 seeds; the spider never).
+  x = 29-30 (Argos) and 37-46 (spider), at the cliff it stops with its centre at x =
+  46-58 (the Argos falls there once in 3 seeds; the spider never).
 """
 from __future__ import annotations
 

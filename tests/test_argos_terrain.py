@@ -10,26 +10,26 @@ What the dissertation promises and what is measured now (argos, 1000 slices, see
 0-19, argos.pcbl; before this layer's fixes in brackets):
 
 * the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
-  position): climbed in 19 of 20 seeds from random postures (with seed 4 the
-  path-planning layer takes the step for a wall and turns back), 16 of the 20 with
-  no fall and 1-2 falls in the others (5 in all) [before the small descents of a foot
-  that stood (LegDescent): 20 climbed, 11 with no fall, 10 falls; before this
-  layer's fixes: 3-21 falls in every run, 224 in all]; from the reference posture
-  with no fall (a run that does not depend on the seed) [10 falls].  The falls left:
-  a swinging foot that meets ground higher than expected at full descent speed, or
-  a foot pressed down while it stands, tilts the body onto it past the simulator's
-  tip limit.  The spider over the same step: climbed in 20 of 20, no fall in 14.  So
-  "climbed with no fall in 90 % of the seeds" is not met (strict xfail below);
+  position): climbed in 20 of 20 seeds from random postures, 16 of them with no fall
+  and one fall in each of the others [before a foot on the ground that carries too
+  little was lowered in small steps (LegDescent): 11 with no fall, 10 falls; before
+  this layer's fixes: 3-21 falls in every run, 224 in all]; from the reference
+  posture with no fall (a run that does not depend on the seed) [10 falls].  The
+  falls left: a swinging foot that meets ground higher than expected at full
+  descent speed tilts the body onto it past the simulator's tip limit (3), the
+  underside on the step's edge (1).  The spider over the same step: climbed in 19
+  of 20, no fall in 15.  So "climbed with no fall in 90 % of the seeds" is not met
+  (strict xfail below);
 * a slope of 0.15 rad: walked up to the top and along it with no fall, both robots,
   all 20 seeds from random postures [falls in 19 runs of the Argos, 37 in all, and
   in 14 of the spider, 23];
-* a hole under the left feet: no fall, and the gait no longer deadlocks [it stopped
-  at x = 56 cm]: the legs over it search footholds beside it and the body tilts
-  toward them, and the terrain layers alone reach x = 66-198 cm in 1000 slices
-  (seeds 0-5, random postures); with the path-planning layer the robot turns back
-  in 8 of 20 seeds (it takes the front foot's searches over the hole for a cliff)
-  and reaches x = 97-198 in the others, x = 150 from the reference posture (strict
-  xfail below).
+* a hole under the left feet: the gait no longer deadlocks [it stopped at x = 56
+  cm]: the legs over it search footholds beside it and the body tilts toward them,
+  and the terrain layers alone reach x = 109-190 cm in 1000 slices (seeds 0-5,
+  random postures) with no fall; with the path-planning layer the robot turns back
+  in 4 of 20 seeds (it takes the front foot's searches over the hole for a cliff),
+  reaches x = 92-190 in the others, x = 150 from the reference posture (strict
+  xfail below); one fall (seed 8, the underside on the ground after the turn).
 
 'Climbed' (from the options): at some slice the body centre is over the step's top
 (feature_at <= x <= feature_at + feature_length) with the underside above the top
@@ -122,15 +122,17 @@ def test_from_the_reference_posture_the_step_is_climbed_with_no_fall(program):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: climbed with no fall in 5 of seeds 0-9 (15 of seeds "
-                   "0-19; 1-2 falls in 4 others; seed 4 turns back): a swinging foot meets ground higher "
-                   "than expected at full descent speed and tilts the body onto it")
-def test_the_step_is_climbed_with_no_fall_in_nine_of_ten_seeds(program):
+@pytest.mark.xfail(strict=True, reason="measured: climbed in all 20 seeds, with no fall in 16 (9 of "
+                   "seeds 0-9; one fall in each of seeds 9, 10, 18, 19): a swinging foot meets ground "
+                   "higher than expected at full descent speed and tilts the body onto it, or the "
+                   "underside touches the step's edge")
+def test_the_step_is_climbed_with_no_fall_in_90_percent_of_the_seeds(program):
+    """Issue 11's target, over the scenarios' 20 seeds."""
     good = 0
-    for seed in range(10):
+    for seed in range(20):
         summary, margin, fallen, on_top, _ = run(program, seed, terrain="step", posture="random")
         good += climbed(summary, on_top) and fallen == 0 and margin > 0.0
-    assert good >= 9
+    assert good >= 18
 
 
 # -- slope and hole ----------------------------------------------------------------------
@@ -152,7 +154,7 @@ def test_on_a_slope_there_is_no_fall(program, robot, posture, seed):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured: no fall, but slowly: x = 150 cm after 1000 slices "
-                   "(the terrain layers alone 66-198, seeds 0-5): the legs over the hole search "
+                   "(the terrain layers alone 109-190, seeds 0-5): the legs over the hole search "
                    "footholds beside it")
 def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
     summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
