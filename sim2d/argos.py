@@ -37,7 +37,9 @@ obstacles (pymunk static polygons) stop; the ground is a height map
   obstacle) stop just short of it and read ``collision`` for that slice.
 * **Falls.** No spring equilibrium (the centre of gravity outside the support of the
   feet that can carry), tipping by more than ``tip_limit`` in one slice onto feet
-  that did not carry, or the underside touching the ground is a fall: ``fallen``
+  that did not carry (the body coming down onto them; a foot that lands on higher
+  ground and presses its corner of the body up does not tip it), or the underside
+  touching the ground is a fall: ``fallen``
   reads true for that slice, ``summary()["falls"]`` counts it, and the robot is set
   down again at rest: level over the ground under its feet and clear of the ground
   under its underside, every foot on the ground where it is or at the nearest point
@@ -447,7 +449,7 @@ class Argos:
         carrying = [i for i in range(6) if was[i]]
         loaded = [i for i in carrying if self.load[i] * o.compliance > _TIE]
         found = self._equilibrium(near, near, us, vs, rs, loaded)
-        if found is None or self._tipped(found, self.plane, carrying):
+        if found is None or self._tipped(found, self.plane, carrying, us, vs):
             return self._fall(x, y, z, old_pose)
         plane, support = found
         for i in range(6):
@@ -474,7 +476,7 @@ class Argos:
         active = [i for i in range(6) if i in support or rs[i] - h - p * us[i] - q * vs[i] > 0]
         loaded = [i for i in support if rs[i] - h - p * us[i] - q * vs[i] > _TIE]
         found = self._equilibrium(list(range(6)), active, us, vs, rs, loaded)
-        if found is None or self._tipped(found, plane, support):
+        if found is None or self._tipped(found, plane, support, us, vs):
             return self._fall(x, y, z, old_pose)
         plane, active = found
         if self._on_ground(plane):
@@ -527,13 +529,20 @@ class Argos:
             found = equilibrium(candidates, active, us, vs, eased, self.options.compliance)
         return found
 
-    def _tipped(self, found, before, carrying) -> bool:
+    def _tipped(self, found, before, carrying, us, vs) -> bool:
         """Tilting by more than ``tip_limit`` onto feet that did not carry is tipping
-        over; the weight shifting among feet that stay down is not."""
+        over: the body came down onto them.  The weight shifting among feet that stay
+        down is not, and neither is a foot that came down on ground higher than the
+        others' and pressed its corner of the body up (the body rose there: it was
+        lifted, not tipped)."""
         plane, support = found
-        if set(support) <= set(carrying):
+        new = [i for i in support if i not in carrying]
+        if not new or math.hypot(plane[1] - before[1], plane[2] - before[2]) \
+                <= self.options.tip_limit:
             return False
-        return math.hypot(plane[1] - before[1], plane[2] - before[2]) > self.options.tip_limit
+        h, p, q = plane
+        h0, p0, q0 = before
+        return any(h + p * us[i] + q * vs[i] < h0 + p0 * us[i] + q0 * vs[i] for i in new)
 
     def _on_ground(self, plane) -> bool:
         """Whether the underside (its outline's corners and centre) is at or below the

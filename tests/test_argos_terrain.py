@@ -10,16 +10,14 @@ What the dissertation promises and what is measured now (argos, 1000 slices, see
 0-19, argos.pcbl; before this layer's fixes in brackets):
 
 * the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
-  position): climbed in 20 of 20 seeds from random postures, 16 of them with no fall
-  and one fall in each of the others [before a foot on the ground that carries too
-  little was lowered in small steps (LegDescent): 11 with no fall, 10 falls; before
-  this layer's fixes: 3-21 falls in every run, 224 in all]; from the reference
-  posture with no fall (a run that does not depend on the seed) [10 falls].  The
-  falls left: a swinging foot that meets ground higher than expected at full
-  descent speed tilts the body onto it past the simulator's tip limit (3), the
-  underside on the step's edge (1).  The spider over the same step: climbed in 19
-  of 20, no fall in 15.  So "climbed with no fall in 90 % of the seeds" is not met
-  (strict xfail below);
+  position): climbed in 19 of 20 seeds from random postures, 18 of them with no fall
+  (4 falls in the other two) [before the simulator told a foot that lands high and
+  presses its corner of the body up from the body tipping onto it: climbed in 20,
+  16 with no fall, 4 falls; before a foot on the ground that carries too little was
+  lowered in small steps (LegDescent): 11 with no fall, 10 falls; before this
+  layer's fixes: 3-21 falls in every run, 224 in all]; from the reference posture
+  with no fall (a run that does not depend on the seed) [10 falls].  So "climbed with
+  no fall in 90 % of the seeds" holds, just (the test below);
 * a slope of 0.15 rad: walked up to the top and along it with no fall, both robots,
   all 20 seeds from random postures [falls in 19 runs of the Argos, 37 in all, and
   in 14 of the spider, 23];
@@ -122,10 +120,6 @@ def test_from_the_reference_posture_the_step_is_climbed_with_no_fall(program):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: climbed in all 20 seeds, with no fall in 16 (9 of "
-                   "seeds 0-9; one fall in each of seeds 9, 10, 18, 19): a swinging foot meets ground "
-                   "higher than expected at full descent speed and tilts the body onto it, or the "
-                   "underside touches the step's edge")
 def test_the_step_is_climbed_with_no_fall_in_90_percent_of_the_seeds(program):
     """Issue 11's target, over the scenarios' 20 seeds."""
     good = 0

@@ -279,6 +279,21 @@ def test_lifting_one_side_is_a_fall_and_the_robot_is_set_down(name):
     assert not s["fallen"] and robot.summary()["falls"] == 1
 
 
+def test_tipping_is_coming_down_onto_a_foot_not_a_foot_pressing_the_body_up():
+    """A tilt past tip_limit onto a foot that did not carry is a fall when the body came
+    down onto it, not when the foot landed on higher ground and raised its corner."""
+    robot = argos.create()
+    robot.reset(0)
+    us, vs = robot._body_uv()
+    level, others = (20.0, 0.0, 0.0), [1, 2, 3, 4, 5]     # leg 1 (the front left) lands
+    raised = (20.0, 0.1, 0.0)        # pitch 0.1 rad, the plane higher at the front feet
+    lowered = (20.0, -0.1, 0.0)
+    assert us[0] > 0.0
+    assert not robot._tipped((raised, [0, *others]), level, others, us, vs)
+    assert robot._tipped((lowered, [0, *others]), level, others, us, vs)
+    assert not robot._tipped((lowered, others), level, others, us, vs)   # the same feet
+
+
 @pytest.mark.parametrize("name", ROBOTS)
 @pytest.mark.parametrize("terrain", ["step", "hole", "cliff"])
 def test_after_a_fall_the_robot_is_set_down_where_it_can_stand(name, terrain):
