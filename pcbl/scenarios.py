@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from pcbl.core.values import to_json
 from sim2d.options import OptionError
 
 LEGS = (1, 2, 3, 4, 5, 6)
@@ -149,6 +150,22 @@ def at_rest(still: float, axes: str, slices: int = 20) -> Criterion:
                     for s in tail for leg in LEGS for axis in axes)
         return round(moved, 3), moved < still
     return Criterion(f"foot motion over the last {slices} slices", f"< {still:g}", measure)
+
+
+def follows_arcs(segments_of: Callable[[Run], list], tolerance: float, *,
+                 need_arc: bool) -> Criterion:
+    """Every arc long enough to be judged (:attr:`pcbl.trajectory.Segment.judged`,
+    the segments ``segments_of(run)``) walked with a radius within ``tolerance`` of
+    the commanded one; a run with no judged arc fails with ``need_arc``, else it has
+    nothing to judge and passes."""
+    def measure(run: Run) -> tuple[Any, bool]:
+        judged = [s.relative for s in segments_of(run) if s.judged]
+        if not judged:
+            return "no arc judged", not need_arc
+        worst = round(max(judged), 4)
+        return to_json(worst), worst <= tolerance      # an infinite radius as "inf"
+    return Criterion("largest relative radius error of the judged arcs",
+                     f"<= {tolerance:g}" + (" (some arc judged)" if need_arc else ""), measure)
 
 
 def walks(distance: float) -> Criterion:

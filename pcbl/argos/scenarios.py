@@ -42,7 +42,7 @@ import numpy as np
 
 from pcbl import scenarios as _shared
 from pcbl import trajectory
-from pcbl.core.values import Vec, to_json
+from pcbl.core.values import Vec
 from pcbl.scenarios import (LEGS, Command, Criterion, Robot, Run, Scenario, all_feet_down,
                             contact, foot_on, no_falls, walks)
 from sim2d.stability import support_plane
@@ -168,16 +168,9 @@ def climbs(share: float) -> Criterion:
 
 
 def follows_arcs(tolerance: float) -> Criterion:
-    """Every judged arc (:attr:`pcbl.trajectory.Segment.judged`) walked with a radius
-    within ``tolerance`` of the commanded one, and at least one arc judged."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        judged = [s.relative for s in heading_segments(run) if s.judged]
-        if not judged:
-            return "no arc judged", False
-        worst = max(judged)
-        return to_json(round(worst, 4)), worst <= tolerance
-    return Criterion("largest relative radius error of the judged arcs",
-                     f"<= {tolerance:g} (some arc judged)", measure)
+    """Every judged arc within ``tolerance`` of its radius, and one at least
+    (:func:`pcbl.scenarios.follows_arcs`)."""
+    return _shared.follows_arcs(heading_segments, tolerance, need_arc=True)
 
 
 def foothold_tilt(frame: Frame) -> tuple[float, float]:

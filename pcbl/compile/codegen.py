@@ -942,6 +942,8 @@ class _Generator:
         """id of a constant collection -> (it, the type of its elements) (_element_type)."""
         self.specializations: dict[tuple[str, tuple[str, ...]], str] = {}
         """(def, the types of its parameters) -> the Python name of its specialization."""
+        self.specialized_count: dict[str, int] = {}
+        """def -> how many specializations it has (at most MAX_SPECIALIZATIONS)."""
         self.def_types: dict[tuple[str, tuple[str, ...]], tuple[str, str, int | None]] = {}
         """(def, the types of its parameters) -> the type of its result and of its
         elements (def_result)."""
@@ -1050,8 +1052,9 @@ class _Generator:
         if all(t == "any" for t in types):
             return f"_f_{name}"
         if key not in self.specializations:
-            if sum(k[0] == name for k in self.specializations) >= MAX_SPECIALIZATIONS:
+            if self.specialized_count.get(name, 0) >= MAX_SPECIALIZATIONS:
                 return f"_f_{name}"
+            self.specialized_count[name] = self.specialized_count.get(name, 0) + 1
             python_name = self.specializations[key] = f"_f_{len(self.specializations)}_{name}"
             body = self.program.functions[name][1]
             code = self._def_gen(name, types).expr(body)

@@ -44,7 +44,7 @@ import numpy as np
 
 from pcbl import scenarios as _shared
 from pcbl import trajectory
-from pcbl.core.values import Vec, to_json
+from pcbl.core.values import Vec
 from pcbl.genghis.gait import LEGS, Phase
 from pcbl.genghis.phases import LIFT, MOVED, leg_phases
 from pcbl.scenarios import (Command, Criterion, Frame, Report, Robot, Run, Scenario,
@@ -300,26 +300,18 @@ loss of the AEP's Y component, which b > f measures (:func:`half_track`)."""
 
 
 def follows_radius(tolerance: float = RADIUS_TOLERANCE) -> Criterion:
-    """Every arc long enough to be judged (``trajectory.MIN_ARC``) walked a radius
-    within ``tolerance`` of the commanded one; a run with no such arc has nothing
-    to judge."""
-    def measure(run: Run) -> tuple[Any, bool]:
-        error = trajectory.heading_error(heading_segments(run))["radius"]
-        return error, error is None or error <= tolerance
-    return Criterion("largest relative radius error of the judged arcs",
-                     f"<= {tolerance:g}", measure)
+    """Every judged arc within ``tolerance`` of its radius; a run with no arc long
+    enough to judge has nothing to judge (:func:`pcbl.scenarios.follows_arcs`)."""
+    return _shared.follows_arcs(heading_segments, tolerance, need_arc=False)
 
 
 def _heading_run_json(run: Run) -> dict[str, Any]:
     """The per-run fields of ``--json`` of the heading scenarios: the others' and
     the final pose, the commands and the heading error."""
     last = run.frames[-1]
-    error = trajectory.heading_error(heading_segments(run))
-    # strict JSON (an arc walked straight has an infinite radius); to_json takes
-    # sequences as tuples
-    error["segments"] = tuple(error["segments"])
     return {**_run_json(run), "y": round(last.y, 3), "heading": round(last.heading, 4),
-            "commands": [list(c) for c in _strokes(run)], "heading_error": to_json(error)}
+            "commands": [list(c) for c in _strokes(run)],
+            "heading_error": trajectory.heading_error(heading_segments(run))}
 
 
 GENGHIS_HEADING = Robot("genghis", _frame, _heading_run_json)
