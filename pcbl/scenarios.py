@@ -261,6 +261,8 @@ class Report:
             self.results.append({"name": c.name, "expect": c.expect,
                                  "passed": good >= c.share * len(measured),
                                  "seeds_passed": good,
+                                 "seeds_failed": [run.seed for run, (_, ok)
+                                                  in zip(self.runs, measured) if not ok],
                                  "values": {str(run.seed): value
                                             for run, (value, _) in zip(self.runs, measured)}})
 

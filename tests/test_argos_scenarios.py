@@ -124,9 +124,9 @@ def frame(x=0.0, y=0.0, heading=0.0, height=20.0, ground=0.0, **readings) -> Fra
     return Frame(sensors(**readings), x, y, heading, height, (ground,) * 6, feet=((0.0, 0.0),) * 6)
 
 
-def hand_made(frames, given=(), falls=0, **options) -> Run:
+def hand_made(frames, given=(), falls=0, seed=0, **options) -> Run:
     robot = SimpleNamespace(options=ArgosOptions(**options))
-    return Run(0, frames, {"falls": falls}, SimpleNamespace(robot=robot), None, list(given))
+    return Run(seed, frames, {"falls": falls}, SimpleNamespace(robot=robot), None, list(given))
 
 
 def verdict(criterion, run):
@@ -148,9 +148,10 @@ def test_climbs_passes_on_its_share_of_the_seeds():
     scenario = dataclasses.replace(SCENARIOS["step-climb"], criteria=(scenarios.climbs(0.9),))
 
     def passed(good: int) -> bool:
-        runs = [hand_made(up if k < good else stuck, **step) for k in range(10)]
+        runs = [hand_made(up if k < good else stuck, seed=k, **step) for k in range(10)]
         (result,) = Report(scenario, runs, {}, 2, None).results
         assert result["seeds_passed"] == good
+        assert result["seeds_failed"] == list(range(good, 10))
         return result["passed"]
     assert passed(9) and not passed(8)
 
