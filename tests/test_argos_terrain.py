@@ -41,6 +41,8 @@ import pytest
 from conftest import CONTROLLERS
 
 from pcbl import api
+from pcbl import scenarios as shared
+from pcbl.argos import scenarios
 
 TOP = CONTROLLERS / "argos" / "argos.pcbl"
 LEGS = range(1, 7)
@@ -154,3 +156,28 @@ def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
     summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
     assert fallen == 0 and margin > 0.0
     assert summary["x"] > AT + LENGTH + 50.0
+
+
+# -- standing: the settle scenarios ----------------------------------------------------
+
+def settled(program: api.Program, name: str, seeds: tuple[int, ...]) -> dict:
+    """The criteria of the Argos scenario ``name`` that failed on ``seeds``, with their
+    values (none: every one passed)."""
+    report = shared.run(program, scenarios.get(name), seeds=seeds)
+    return {r["name"]: r["values"] for r in report.results if not r["passed"]}
+
+
+@pytest.mark.slow
+def test_on_a_block_the_body_pitches_as_its_footholds_and_comes_to_rest(program):
+    # seeds 14, 19: pitched 0.111 and 0.136 (the block's 20 cm over the reference
+    # rows, 0.125) against footholds of 0.086 and 0.095; seed 14 rose and came back
+    # down for a cramped foot in a cycle of some 70 slices
+    assert settled(program, "settle-step", (14, 19)) == {}
+
+
+@pytest.mark.slow
+def test_over_a_hole_the_body_comes_down_until_every_foot_stands_with_room(program):
+    # seeds 8, 12, 13, 18: leg 1 never found the bottom again, or the body rose and
+    # came down for it without end; 18, 19: a foot within 3 cm of its workspace's
+    # bottom or top
+    assert settled(program, "settle-hole", (8, 12, 13, 18, 19)) == {}
