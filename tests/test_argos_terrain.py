@@ -10,24 +10,28 @@ What the dissertation promises and what is measured now (argos, 1000 slices, see
 0-19, argos.pcbl; before this layer's fixes in brackets):
 
 * the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
-  position): climbed in 19 of 20 seeds from random postures, 18 of them with no fall
-  (4 falls in the other two) [before the simulator told a foot that lands high and
-  presses its corner of the body up from the body tipping onto it: climbed in 20,
-  16 with no fall, 4 falls; before a foot on the ground that carries too little was
+  position): climbed in 20 of 20 seeds from random postures, 19 of them with no fall
+  (1 fall in the other) [before the body's pitch was tilted further toward the end
+  of a leg in trouble while the feet held that end up or down (ObstacleDescending,
+  ObstacleClimbing): climbed in 19, 18 with no fall, 4 falls; before the simulator
+  told a foot that lands high and presses its corner of the body up from the body
+  tipping onto it: climbed in 20, 16 with no fall, 4 falls; before a foot on the
+  ground that carries too little was
   lowered in small steps (LegDescent): 11 with no fall, 10 falls; before this
   layer's fixes: 3-21 falls in every run, 224 in all]; from the reference posture
   with no fall (a run that does not depend on the seed) [10 falls].  So "climbed with
-  no fall in 90 % of the seeds" holds, just (the test below);
+  no fall in 90 % of the seeds" holds (the test below);
 * a slope of 0.15 rad: walked up to the top and along it with no fall, both robots,
   all 20 seeds from random postures [falls in 19 runs of the Argos, 37 in all, and
   in 14 of the spider, 23];
 * a hole under the left feet: the gait no longer deadlocks [it stopped at x = 56
   cm]: the legs over it search footholds beside it and the body tilts toward them,
-  and the terrain layers alone reach x = 109-190 cm in 1000 slices (seeds 0-5,
-  random postures) with no fall; with the path-planning layer the robot turns back
-  in 4 of 20 seeds (it takes the front foot's searches over the hole for a cliff),
-  reaches x = 92-190 in the others, x = 150 from the reference posture (strict
-  xfail below); one fall (seed 8, the underside on the ground after the turn).
+  and the layers below path planning reach x = 115-162 cm in 1000 slices (seeds 0-5,
+  random postures) with no fall [109-190]; with the path-planning layer the robot
+  turns back in 1 of 20 seeds [4] (it takes the front foot's searches over the hole
+  for a cliff), reaches x = 111-162 in the others [92-190], x = 269 from the
+  reference posture, over the hole (the test below) [150]; no fall [one: seed 8,
+  the underside on the ground after the turn].
 
 'Climbed' (from the options): at some slice the body centre is over the step's top
 (feature_at <= x <= feature_at + feature_length) with the underside above the top
@@ -147,9 +151,6 @@ def test_on_a_slope_there_is_no_fall(program, robot, posture, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: no fall, but slowly: x = 150 cm after 1000 slices "
-                   "(the terrain layers alone 109-190, seeds 0-5): the legs over the hole search "
-                   "footholds beside it")
 def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
     summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
     assert fallen == 0 and margin > 0.0
