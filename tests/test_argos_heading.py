@@ -193,3 +193,20 @@ def test_at_a_new_command_the_legs_in_the_air_get_both_tokens(program, robot, at
     assert session.register("TokenAssignment", "assignments") == before + 1
     tokens = session.register("TokenAssignment", "t")
     assert all(tuple(tokens[leg - 1]) == (True, True) for leg in air)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_new_command_never_doubles_a_token(program, robot):
+    """A token that a step passes just before a new assignment arrives is one the
+    assignment gives anew: whatever the phase of the gait at the command, the managers
+    hold at most one of each of the six shared tokens (two would let both neighbours
+    of a pair step together, against Rule 3.1)."""
+    for at in range(200, 212):
+        session = program.bind(seed=0, log=None, sim_options={"robot": robot})
+        session.run(at)
+        session.inject("HeadingControl", "command", Vec(0.0, 0.0))
+        for _ in range(20):
+            session.step()
+            held = sum(session.register(f"TokenManager[{leg}]", side) for leg in range(1, 7)
+                       for side in ("tp", "tn"))
+            assert held <= 6, f"{held} tokens {session.slice - at} slices after a command at {at}"

@@ -11,20 +11,19 @@ straight on along its new heading; with `upto("heading")` it stays at the wall a
 the cliff edge.  On open ground the layer never sends anything: the motor commands
 are those of the controller without it, slice for slice.  The tests run the
 reference posture (seed 0): first escape command at slice 171 (Argos) and 82 (spider)
-at the wall, 212 and 368 at the cliff.
+at the wall, 212 and 366 at the cliff.
 
 Measured over seeds 0-9 from random postures (800 slices at the wall, 1000 at the
 cliff; "escaped" as the tests below judge it):
 * wall: Argos 10/10, first command at slices 156-555; spider 10/10, at 83-99; the
   heading at the end 92-102 degrees from the start; no fall in any run;
-* cliff: Argos 7/10, at slices 212-656; seeds 1, 6 and 7 fall once each at slice
-  265, before the first command (the body pitched down over the edge, its underside
-  on it; the same fall as without the layer), are set down with a foot on the
-  cliff's bottom, then escape; spider 10/10, at 278-439; no fall from the first
-  command on in any run;
-* without the layer (`upto("heading")`): no escape; at the wall the body stays at
-  x = 29-30 (Argos) and 37-46 (spider), at the cliff it stops with its centre at x =
-  46-58 (the Argos falls there once in 3 seeds; the spider never).
+* cliff: Argos 10/10, at slices 212-626; spider 10/10, at 265-414; the heading at
+  the end 184-190 degrees from the start; no fall in any run (before the terrain
+  layer tilted the body further toward a leg in trouble, seeds 1, 6 and 7 fell once
+  each at slice 265, the body pitched down over the edge);
+* without the layer (`upto("heading")`): no escape; at the wall the body gets no
+  further than x = 30 (Argos) and 39-48 (spider), at the cliff than x = 51-55 and
+  52-60 (its centre; the edge is at 80); no fall.
 """
 from __future__ import annotations
 

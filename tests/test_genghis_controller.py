@@ -400,3 +400,21 @@ def test_the_controllers_robot_constants_agree_with_the_simulator(program):
     assert o.x_min <= -c["X_LIMIT"] < c["X_LIMIT"] <= o.x_max      # restricted workspace
     assert o.z_min <= c["Z_BOTTOM"] < c["Z_TOP"] <= o.z_max
     assert {leg: tuple(c["NEIGHBOURS"][leg]) for leg in gait.LEGS} == NEIGHBOURS
+
+
+@pytest.mark.parametrize("command", [Vec(1.0, 0.3), Vec(-1.0, -1.0)])
+def test_a_new_heading_never_doubles_a_token(command, program):
+    """The token managers are the Argos's (controllers/shared/token_circuit.pcbl): a
+    token a step passes just before a new assignment arrives is one the assignment
+    gives anew, so whatever the phase of the gait at the command the managers hold at
+    most one of each of the six shared tokens (two would let both neighbours of a
+    pair step together, against Rule 3.1)."""
+    for at in range(100, 110):
+        s = program("genghis.pcbl").bind(seed=0, log=None)
+        s.run(at)
+        s.inject("HeadingControl", "command", command)
+        for _ in range(20):
+            s.step()
+            held = sum(s.register(f"TokenManager[{leg}]", side) for leg in gait.LEGS
+                       for side in ("tp", "tn"))
+            assert held <= 6, f"{held} tokens {s.slice - at} slices after a command at {at}"
