@@ -404,7 +404,7 @@ def test_the_controllers_robot_constants_agree_with_the_simulator(program):
 
 @pytest.mark.parametrize("command", [Vec(1.0, 0.3), Vec(-1.0, -1.0)])
 def test_a_new_heading_never_doubles_a_token(command, program):
-    """The token managers are the Argos's (controllers/shared/token_circuit.pcbl): a
+    """The token managers are the Argos's (controllers/shared/_token_circuit.pcbl): a
     token a step passes just before a new assignment arrives is one the assignment
     gives anew, so whatever the phase of the gait at the command the managers hold at
     most one of each of the six shared tokens (two would let both neighbours of a
