@@ -10,8 +10,9 @@ What the dissertation promises and what is measured now (argos, 1000 slices, see
 0-19, argos.pcbl; before this layer's fixes in brackets):
 
 * the 20 cm step of Figure 3.19 (5 cm above what a leg reaches from the reference
-  position): climbed in 20 of 20 seeds from random postures, 19 of them with no fall
-  (1 fall in the other) [before the body's pitch was tilted further toward the end
+  position): climbed in 20 of 20 seeds from random postures, all 20 with no fall
+  [before a swing on rough ground ended where its foot stood (LegDescent): 19 with
+  no fall, 1 fall; before the body's pitch was tilted further toward the end
   of a leg in trouble while the feet held that end up or down (ObstacleDescending,
   ObstacleClimbing): climbed in 19, 18 with no fall, 4 falls; before the simulator
   told a foot that lands high and presses its corner of the body up from the body
@@ -157,6 +158,24 @@ def test_it_crosses_a_hole_under_one_side_with_no_fall(program):
     summary, margin, fallen, _, _ = run(program, 0, terrain="hole")
     assert fallen == 0 and margin > 0.0
     assert summary["x"] > AT + LENGTH + 50.0
+
+
+# -- rough ground: where a swing ends ---------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("terrain,seed,slices", [("abrupt", 1, 500), ("step", 19, 1000)])
+def test_on_rough_ground_a_swing_ends_where_the_foot_stood_and_lands_with_no_fall(
+        program, terrain, seed, slices):
+    """LegDescent on rough ground (a foot more than APPROACH off the plane of the
+    others): the swing ends where the foot stood and descends LEAD a slice from there.
+    Both runs fell when a swinging foot came down at the full descent speed to a
+    target below the ground the plane of the other feet predicted (abrupt seed 1,
+    slice 111: 3.35 cm below, pressed in 2.45 cm, the body tipped onto foot 1; the
+    step's seed 19, slice 328: leg 3 landed high coming down the far side and lifted
+    the body off leg 1)."""
+    summary, margin, fallen, _, _ = run(program, seed, slices=slices, terrain=terrain,
+                                        posture="random")
+    assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
 
 
 # -- standing: the settle scenarios ----------------------------------------------------
