@@ -72,14 +72,14 @@ def test_the_layers_and_behaviors(program):
     assert program.layers == ["legs", "posture", "terrain", "gait", "heading", "path"]
     kinds = {re.sub(r"\[.*", "", name) for name in program.instances}
     assert kinds == {"LegPosition", "Balance", "GestureExecution", "Odometry",
-                     "ReferenceModification", "Step", "LegDescent", "Retract",
+                     "ReferenceModification", "Step", "LegDescent", "RoughGround", "Retract",
                      "FootholdSearch", "SlopeAdaptation", "ObstacleClimbing",
                      "ObstacleDescending", "TokenAssignment", "TokenManager",
                      "HeadingControl", "HeadingBalance", "InitialHeading", "BalanceMargins",
                      "AepPlacement", "PathPlanner"}
-    # the dissertation's full controller has 21 kinds and 51 instances; this one 20 and
-    # 62 (docs/controllers.md compares them kind by kind)
-    assert len(program.instances) == 62
+    # the dissertation's full controller has 21 kinds and 51 instances; this one 21 and
+    # 63 (docs/controllers.md compares them kind by kind)
+    assert len(program.instances) == 63
     for kind in ("LegPosition", "Step", "LegDescent", "TokenManager"):
         assert [f"{kind}[{leg}]" for leg in LEGS] == [i for i in program.instances if i.startswith(kind + "[")]
 

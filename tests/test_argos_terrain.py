@@ -178,6 +178,22 @@ def test_on_rough_ground_a_swing_ends_where_the_foot_stood_and_lands_with_no_fal
     assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [11, 15])
+def test_rough_ground_seen_by_one_foot_holds_for_the_steps_of_every_leg(program, seed):
+    """RoughGround: a foot found more than APPROACH off the plane of the others marks
+    the ground rough for every leg's step for MEMORY slices, and a swing on rough
+    ground ends APPROACH above where its foot stood.  Both runs fell after a step
+    that looked smooth (its foot and the others on one plane) came down at the full
+    descent speed to where its foot stood, on a cell higher than that in the body
+    frame: seed 11, leg 6 at slice 153 (1.5 cm) lifted leg 4 off, then leg 3 at 155
+    (2.8 cm) tipped the body; seed 15, leg 5 at slice 388 (the body had moved
+    during the swing) lifted leg 3 off as legs 1 and 4 lifted, a fall at 390."""
+    summary, margin, fallen, _, _ = run(program, seed, slices=500, terrain="abrupt",
+                                        posture="random")
+    assert fallen == 0 and summary["falls"] == 0 and margin > 0.0
+
+
 # -- standing: the settle scenarios ----------------------------------------------------
 
 def settled(program: api.Program, name: str, seeds: tuple[int, ...]) -> dict:
