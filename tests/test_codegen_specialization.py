@@ -58,28 +58,25 @@ def _calls(args: str) -> str:
             f"part({args[1]}, {args[4]}), grow({args[5]}), root({args[6]})")
 
 
+ARGUMENTS = (("i", "int", "2"), ("p", "vec3", "vec(1.5, -2.0, 3.0)"),
+             ("q", "vec3", "vec(0.5, 4.0, -6.0)"), ("r", "float", "2.5"), ("k", "int", "1"),
+             ("n", "int", "7"), ("x", "float", "2.0"))
+"""The arguments of the calls: registers of their types in Typed, `any` inputs (named
+with a leading a) in Untyped."""
+
+
 def test_typed_and_any_arguments_give_the_same_values():
-    typed = ("i", "p", "q", "r", "k", "n", "x")
-    untyped = ("ai", "ap", "aq", "ar", "ak", "an", "ax")
+    typed = tuple(name for name, _, _ in ARGUMENTS)
+    untyped = tuple(f"a{name}" for name in typed)
+    registers = "\n".join(f"      register {n}: {t} = {v}" for n, t, v in ARGUMENTS)
+    inputs = "\n".join(f"      input a{n}: any = {v}" for n, _, v in ARGUMENTS)
     _, lines, source = run(DEFS + f"""
     behavior Typed {{
-      register i: int = 2
-      register p: vec3 = vec(1.5, -2.0, 3.0)
-      register q: vec3 = vec(0.5, 4.0, -6.0)
-      register r: float = 2.5
-      register k: int = 1
-      register n: int = 7
-      register x: float = 2.0
+{registers}
       on start {{ {_calls(typed)} }}
     }}
     behavior Untyped {{
-      input ai: any = 2
-      input ap: any = vec(1.5, -2.0, 3.0)
-      input aq: any = vec(0.5, 4.0, -6.0)
-      input ar: any = 2.5
-      input ak: any = 1
-      input an: any = 7
-      input ax: any = 2.0
+{inputs}
       on start {{ {_calls(untyped)} }}
     }}
     """)
