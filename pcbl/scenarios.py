@@ -162,8 +162,8 @@ def follows_arcs(segments_of: Callable[[Run], list], tolerance: float, *,
         judged = [s.relative for s in segments_of(run) if s.judged]
         if not judged:
             return "no arc judged", not need_arc
-        worst = round(max(judged), 4)
-        return to_json(worst), worst <= tolerance      # an infinite radius as "inf"
+        worst = max(judged)
+        return to_json(round(worst, 4)), worst <= tolerance      # an infinite radius as "inf"
     return Criterion("largest relative radius error of the judged arcs",
                      f"<= {tolerance:g}" + (" (some arc judged)" if need_arc else ""), measure)
 
