@@ -238,8 +238,8 @@ def test_run_trace_one_object_per_slice(tmp_path, capsys):
     assert cli.main(["run", FOLLOW, "--slices", "25", "--trace", str(trace)]) == 0
     records = [json.loads(line) for line in trace.read_text().splitlines()]
     assert [r["slice"] for r in records] == list(range(25))
-    assert all(set(r) == {"slice", "delivered", "registers", "shared", "logs", "faults"}
-               for r in records)
+    assert all(set(r) == {"schema", "slice", "delivered", "registers", "shared", "logs",
+                          "faults"} for r in records)
     assert any(d["to"] == "motor.force" for r in records for d in r["delivered"])
 
 

@@ -41,7 +41,9 @@ def _observe(compiled, slices: int, tracer):
     rt.run(slices)
     inputs = {(lay.name, p): rt.input(lay.name, p) for lay in compiled.layouts
               for p in lay.inputs}
-    return lines, rt._register_values(), inputs, [str(f) for f in rt.faults]
+    registers = {(lay.name, r): rt.register(lay.name, r) for lay in compiled.layouts
+                 for r in lay.registers}
+    return lines, registers, inputs, [str(f) for f in rt.faults]
 
 
 @pytest.mark.parametrize("name", ["arbitration", "machines", "bench"])
@@ -87,8 +89,10 @@ def test_inject_is_delivered_next_slice_above_all_priorities():
     rt.step()
     assert rt.register("B", "got") == 77
     assert tracer.records[2]["delivered"] == [
-        {"from": "inject", "to": "B.x", "priority": None, "won": True, "value": 77},
-        {"from": "A.o", "to": "B.x", "priority": 5, "won": False, "value": 2}]
+        {"from": "inject", "to": "B.x", "priority": None, "won": True, "value": 77,
+         "wire": None, "at": None},
+        {"from": "A.o", "to": "B.x", "priority": 5, "won": False, "value": 2, "wire": 0,
+         "at": "t.pcbl:12", "reason": "injected"}]
     fast = Runtime(build(SIMPLE), log=lambda line: None)
     fast.run(2)
     fast.inject("B", "x", 77)
@@ -104,11 +108,13 @@ def test_trace_record_shape_and_jsonl_file(tmp_path):
     tracer.close()
     records = [json.loads(line) for line in path.read_text().splitlines()]
     assert [r["slice"] for r in records] == [0, 1, 2]
-    assert records[1] == {"slice": 1, "delivered": [
-        {"from": "A.o", "to": "B.x", "priority": 5, "won": True, "value": 1}],
+    assert records[1] == {"schema": 1, "slice": 1, "delivered": [
+        {"from": "A.o", "to": "B.x", "priority": 5, "won": True, "value": 1, "wire": 0,
+         "at": "t.pcbl:12"}],
         "registers": {"A.n": 2, "B.got": 1}, "shared": {}, "logs": [], "faults": []}
-    assert path.read_text().splitlines()[0] == \
-        '{"delivered":[],"faults":[],"logs":[],"registers":{"A.n":1},"shared":{},"slice":0}'
+    assert path.read_text().splitlines()[0] == ('{"delivered":[],"faults":[],"logs":[],'
+                                                '"registers":{"A.n":1},"schema":1,'
+                                                '"shared":{},"slice":0}')
 
 
 def test_generated_python_never_uses_user_names_as_python_names():

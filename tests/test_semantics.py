@@ -49,8 +49,10 @@ def test_priority_higher_wins_and_lower_loses_in_trace():
         """, 3)
     assert lines == ["t=0 C: 0", "t=1 C: 1", "t=2 C: 1"]
     assert records[1]["delivered"] == [
-        {"from": "A.o", "to": "C.x", "priority": 2, "won": True, "value": 1},
-        {"from": "B.o", "to": "C.x", "priority": 1, "won": False, "value": 2},
+        {"from": "A.o", "to": "C.x", "priority": 2, "won": True, "value": 1, "wire": 0,
+         "at": "t.pcbl:14"},
+        {"from": "B.o", "to": "C.x", "priority": 1, "won": False, "value": 2, "wire": 1,
+         "at": "t.pcbl:15", "reason": "priority", "by": 0},
     ]
 
 
@@ -75,7 +77,9 @@ def test_suppress_blocks_lower_priorities_for_n_slices_even_while_silent():
     assert lines == ["t=0 C: 100 false", "t=1 C: 9 true", "t=2 C: 9 false",
                      "t=3 C: 9 false", "t=4 C: 3 true", "t=5 C: 4 true"]
     lost = [d for d in records[2]["delivered"] if d["from"] == "L.o"]
-    assert lost == [{"from": "L.o", "to": "C.x", "priority": 1, "won": False, "value": 1}]
+    assert lost == [{"from": "L.o", "to": "C.x", "priority": 1, "won": False, "value": 1,
+                     "wire": 1, "at": "t.pcbl:15", "reason": "suppressed", "by": 0,
+                     "since": 1, "until": 3}]
 
 
 def test_inhibit_drops_sends_for_n_slices_from_the_inhibitors_slice():
@@ -99,7 +103,8 @@ def test_inhibit_drops_sends_for_n_slices_from_the_inhibitors_slice():
     assert lines == ["t=0 C: 100 false", "t=1 C: 0 true", "t=2 C: 1 true",
                      "t=3 C: 1 false", "t=4 C: 1 false", "t=5 C: 4 true"]
     assert records[3]["delivered"] == [
-        {"from": "X.o", "to": "C.x", "priority": 0, "won": False, "value": 2}]
+        {"from": "X.o", "to": "C.x", "priority": 0, "won": False, "value": 2, "wire": 0,
+         "at": "t.pcbl:14", "reason": "inhibited", "by": "Y.busy", "since": 2, "until": 3}]
 
 
 @pytest.mark.parametrize("mode, type_, values, expected", [
@@ -352,7 +357,8 @@ def test_motor_commands_are_the_sends_of_the_same_slice():
     assert rt.commands == {"force": 2.0}
     assert lines == ["t=0 Drive: 0.0", "t=1 Drive: 0.0", "t=2 Drive: 1.0"]
     assert records[2]["delivered"] == [{"from": "Drive.force", "to": "motor.force",
-                                        "priority": 0, "won": True, "value": 2.0}]
+                                        "priority": 0, "won": True, "value": 2.0,
+                                        "wire": 0, "at": "t.pcbl:9"}]
 
 
 MOTORS = """
@@ -475,7 +481,8 @@ def test_runs_are_deterministic_and_independent_of_declaration_order():
 
     def observed(text):
         rt, _, lines = run(text, 30)
-        regs = rt._register_values()
+        regs = {(lay.name, r): rt.register(lay.name, r) for lay in rt.compiled.layouts
+                for r in lay.registers}
         return sorted(lines), regs
 
     lines_a, regs_a = observed(DETERMINISM)

@@ -135,7 +135,31 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
     sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
+
+    explain = sub.add_parser("explain", help="say in words, for a slice of a trace, what "
+                             "each input and motor got and why the other messages lost")
+    explain.add_argument("trace", metavar="TRACE", help="a trace file written by "
+                         "`pcbl run --trace`")
+    explain.add_argument("--slice", required=True, type=_slices, metavar="T|A..B",
+                         help=f"the slice, or slices A to B, {SLICES.describe()}")
+    explain.add_argument("--port", action="append", default=[], metavar="PORT",
+                         help="only what reached PORT (repeatable): an input such as "
+                              "Sink.x, a motor such as motor.wheel[1].target, an instance "
+                              "(all its inputs, registers and logs), `*` matching any text")
     return parser
+
+
+def _slices(text: str) -> tuple[int, int]:
+    """``T`` or ``A..B`` (inclusive, A <= B), each in SLICES."""
+    first, _, last = text.partition("..")
+    read = _typed(SLICES)
+    try:
+        bounds = read(first), read(last if last else first)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} (T or A..B)") from None
+    if bounds[0] > bounds[1]:
+        raise argparse.ArgumentTypeError(f"{text!r}: A..B needs A <= B")
+    return bounds
 
 
 def _add_experiment_parser(sub, with_experiments: bool) -> None:
@@ -742,6 +766,20 @@ def cmd_sims(args) -> int:
     return OK
 
 
+def cmd_explain(args) -> int:
+    """``pcbl explain TRACE --slice T``: :mod:`pcbl.runtime.explain`."""
+    from pcbl.runtime import explain
+
+    first, last = args.slice
+    query = explain.Query(first, last, tuple(args.port))
+    try:
+        lines = explain.explain(explain.read(_readable(args.trace)), query)
+    except explain.TraceError as exc:
+        raise UsageError(str(exc)) from None
+    print("\n".join(lines))
+    return OK
+
+
 def _indices(values: tuple) -> str:
     """``1..6`` for consecutive ints, else the values separated by commas."""
     ints = all(isinstance(v, int) and not isinstance(v, bool) for v in values)
@@ -772,7 +810,7 @@ def _run(command, args) -> int:
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
             "learn": cmd_learn,
             "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
-            "scenarios": cmd_scenarios}
+            "scenarios": cmd_scenarios, "explain": cmd_explain}
 
 
 if __name__ == "__main__":

@@ -642,11 +642,18 @@ def _instance_lines(inst: AfsmInstance, path: str) -> list[str]:
 
 
 def _table_lines(t: InputTable) -> list[str]:
+    """Each wire with its number: the ``wire`` of the trace's records (docs/trace.md)."""
     out = [f"channels to {t.target} (combine {t.combine}):"]
     for c in t.channels:
         supp = f" suppress for {c.suppress}" if c.suppress else ""
-        out.append(f"  #{c.number} {c.source}.{c.output} priority {c.priority}{supp}")
+        out.append(f"  #{c.number} {c.source}.{c.output} priority {c.priority}{supp}"
+                   f"{_where(c.span)}")
     return out
+
+
+def _where(span: Span | None) -> str:
+    """`  # path:line` of a connection declared in any file of the program."""
+    return f"  # {span.path}:{span.line}" if span is not None and span.line else ""
 
 
 def dump(program: AfsmProgram) -> str:
@@ -666,7 +673,7 @@ def dump(program: AfsmProgram) -> str:
             out += _table_lines(t)
     for inh in program.inhibitions:
         out.append(f"inhibit {inh.instance}.{inh.output} by {inh.by_instance}.{inh.by_output} "
-                   f"for {inh.duration}")
+                   f"for {inh.duration}{_where(inh.span)}")
     for spec in program.linked.learners:
         out.append("")
         out += _learner_lines(spec)

@@ -277,6 +277,8 @@ def scheduler(slices: int = 2000, repeat: int = 5) -> dict[str, Any]:
         "pcbl_us_per_slice": round(per_slice * 1e6, 2),
         "pcbl_traced_us_per_slice": round(traced * 1e6, 2),
         "pcbl_jsonl_trace_us_per_slice": round(jsonl * 1e6, 2),
+        "traced_ratio": round(traced / per_slice, 2),
+        "jsonl_trace_ratio": round(jsonl / per_slice, 2),
         "py_trees_us_per_tick": None, "py_trees_bare_us_per_tick": None,
         "py_trees_trivial_us_per_tick": None,
         "ratio": None, "same_work": None,
@@ -531,8 +533,10 @@ def format_report(report: dict[str, Any]) -> str:
         (f"scheduler benchmark: {report['instances']} behavior instances, "
          f"{report['slices']} slices, best of {report['repeat']}"),
         f"  pcbl                   {report['pcbl_us_per_slice']:10.2f} us/slice",
-        f"  pcbl, tracing on       {report['pcbl_traced_us_per_slice']:10.2f} us/slice",
-        f"  pcbl, JSONL trace      {report['pcbl_jsonl_trace_us_per_slice']:10.2f} us/slice",
+        f"  pcbl, tracing on       {report['pcbl_traced_us_per_slice']:10.2f} us/slice"
+        f" ({report['traced_ratio']:.2f}x untraced)",
+        f"  pcbl, JSONL trace      {report['pcbl_jsonl_trace_us_per_slice']:10.2f} us/slice"
+        f" ({report['jsonl_trace_ratio']:.2f}x untraced)",
     ]
     if report["py_trees_us_per_tick"] is None:
         lines.append(f"  py_trees: {report['py_trees']}")

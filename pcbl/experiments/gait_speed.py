@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 
 from pcbl.core.limits import MAX_RUNS, MAX_SLICES
 from pcbl.core.resources import controller
+from pcbl.core.values import printable
 from pcbl.experiments import Experiment, Progress, register
 from pcbl.genghis import gait
 from pcbl.genghis.phases import ASSIGNED_BY, initial_advance, token_state
@@ -103,10 +104,14 @@ def _strategies(params: GaitSpeedParameters) -> list[str]:
 
 
 def check(params: GaitSpeedParameters) -> None:
-    """OptionError for a parameter out of its range, an unknown strategy, or holes
-    on a terrain other than abrupt."""
+    """OptionError for a parameter out of its range, an unknown strategy, a
+    controllers directory without its file, or holes on a terrain other than abrupt."""
     options.check(params, "parameter")
-    _strategies(params)
+    missing = [STRATEGIES[name] for name in _strategies(params)
+               if not (Path(params.controllers) / STRATEGIES[name]).is_file()]
+    if missing:
+        raise OptionError(f"gait-speed controllers: {printable(repr(params.controllers))} "
+                          f"holds no {', '.join(missing)}")
     if params.holes == 1.0:
         raise OptionError("gait-speed holes is a fraction in 0..1, not 1 (no ground at all)")
     if params.holes != HOLES and params.terrain != "abrupt":

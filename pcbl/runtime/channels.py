@@ -82,6 +82,8 @@ class Link:
     owner: "Table | None" = None
     arrivals: list | None = None
     """The owner table's arrivals of this slice (shared by its links)."""
+    entry: dict | None = None
+    """What every trace record of this link's messages begins with (TracedRouter)."""
 
 
 @dataclass(eq=False)
@@ -176,7 +178,8 @@ class Router:
 
     def _inhibit(self, msgs: list, t: int) -> list:
         """Drops the messages of slice t whose output is inhibited: Y sent in some
-        slice s with t - N < s <= t (Y's sends of t itself included)."""
+        slice s with t - N < s <= t (Y's sends of t itself included).  The test is
+        written out here, on the untraced path, and in :meth:`_inhibiting`."""
         last, inhibitor, by = self.last_sent, self.inhibitor, self.inhibited_by
         for k, _ in msgs:
             if inhibitor[k]:
@@ -193,6 +196,15 @@ class Router:
             else:
                 kept.append(m)
         return kept
+
+    def _inhibiting(self, rules: tuple, t: int):
+        """The ``(y, duration)`` of the first rule that drops a send of slice t (as in
+        :meth:`_inhibit`), or None."""
+        last = self.last_sent
+        for rule in rules:
+            if t - last[rule[0]] < rule[1]:
+                return rule
+        return None
 
     def motors(self, msgs: list, t: int) -> dict:
         """The motor commands of slice t (docs/language.md section 7, step 4)."""
@@ -313,83 +325,241 @@ def _take_sends(sent: list, values: list) -> list:
 
 
 class TracedRouter(Router):
-    """A :class:`Router` that also lists every message for the trace record:
-    arrivals at inputs (with ``won`` false for those that lost arbitration, were
-    suppressed, inhibited or overridden by an injection) and motor messages."""
+    """A :class:`Router` that also records every message for the trace (docs/trace.md):
+    each arrival at an input and each message to a motor, with its wire, whether it
+    won and, when it lost, why: ``priority`` (a higher-priority wire delivered),
+    ``suppressed`` (a suppressing wire's window), ``inhibited`` (the sender's output was
+    inhibited when it sent), ``combined`` (``combine last`` kept a later wire's value),
+    ``injected`` (a host injection outranks every wire) or ``fault`` (the survivors
+    could not be merged).  It delivers exactly what :class:`Router` delivers."""
 
     def __init__(self, compiled, states):
         super().__init__(compiled, states)
-        # Route every input through arbitration so each message can be recorded.
-        solo = {(id(tb.state), tb.value_slot): tb.links[0] for tb in self.tables
-                if tb.state is not None and len(tb.links) == 1}
-        for k, outs in enumerate(self.fast):
-            self.slow[k] = tuple(solo[(id(s), vs)] for s, vs, _ in outs) + self.slow[k]
-            self.fast[k] = ()
-        self.dropped: list = []
+        spans = {c.number: c.span for t in compiled.afsm.tables for c in t.channels}
+        index = {f"{inst}.{out}": k for k, (inst, out) in enumerate(compiled.outputs)}
+        self.output_names = list(index)
+        self.inputs = [[] for _ in index]
+        """Every link to an input of each output, lone ones too: each is recorded."""
+        self.lone = [[] for _ in index]
+        """``(state, value slot, stamp slot, link)`` of the inputs each output is the
+        only wire of: delivered at once unless something else happens in the slice."""
+        for table in self.tables:
+            for link in table.links:
+                link.entry = {"at": _at(spans.get(link.number)), "from": link.source,
+                              "priority": link.priority, "to": table.target,
+                              "wire": link.number}
+                if table.state is not None:
+                    k = index[link.source]
+                    self.inputs[k].append(link)
+                    if len(table.links) == 1:
+                        self.lone[k].append((table.state, table.value_slot,
+                                             table.stamp_slot, link))
+        self.inputs = [tuple(links) for links in self.inputs]
+        self.shared_inputs = [tuple(x for x in links if len(x.owner.links) > 1)
+                              for links in self.inputs]
+        self.lone = [tuple(x) for x in self.lone]
         self.carried: list = []
+        """Arrivals ``(link, value, json, reason)`` inhibited at the send in slice t:
+        recorded as lost arrivals at their inputs in slice t+1."""
+        self.dropped: list = []
+        """The same for motors, recorded in slice t itself."""
         self.entries: list = []
 
     def collect(self, sent, values, t):
         msgs = _take_sends(sent, values)
-        if self.any_inhibition:
-            kept = self._inhibit(msgs, t)
-            self.dropped = [m for m in msgs if m not in kept]
-        else:
-            kept, self.dropped = msgs, []
-        self.carried = self.dropped  # recorded as lost arrivals next slice
+        if not self.any_inhibition:
+            return msgs
+        last, by = self.last_sent, self.inhibited_by
+        for k, _ in msgs:
+            if self.inhibitor[k]:
+                last[k] = t
+        kept = []
+        for k, v in msgs:
+            rule = by[k] and self._inhibiting(by[k], t)
+            if not rule:
+                kept.append((k, v))
+                continue
+            y, duration = rule
+            lost = (trace_value(v), {"reason": "inhibited", "by": self.output_names[y],
+                                     "since": last[y], "until": last[y] + duration - 1})
+            self.carried += [(link, v, *lost) for link in self.inputs[k]]
+            self.dropped += [(link, v, *lost) for link in self.motor[k]]
         return kept
 
     def deliver(self, msgs, injects, t):
-        arrivals: dict[int, list] = {}
-        for k, v in msgs:
-            for link in self.slow[k]:
-                arrivals.setdefault(link.table, []).append((link, v))
-        injected = {table.index: value for table, value in injects}
-        for index in sorted(set(arrivals) | set(injected)):
-            table, arrived = self.tables[index], arrivals.get(index, [])
-            if index in injected:
-                value, won = injected[index], ()
-                self._note(table, "inject", None, value, True, -1)
+        if injects:
+            self._deliver_all(msgs, injects, t)
+            return
+        entries = self.entries
+        for k, v in msgs:        # a lone wire delivers at once (it has no rival)
+            for state, value_slot, stamp_slot, link in self.lone[k]:
+                state[value_slot] = v
+                state[stamp_slot] = t
+                entries.append(_won(link, trace_value(v)))
+        lost = []
+        for arrival in self.carried:
+            if len(arrival[0].owner.links) == 1:
+                entries.append(_entry(arrival[0], arrival[2], arrival[3]))
             else:
-                value, won = self.arbitrate(table, arrived, t)
-            for link, v in arrived:
-                self._note(table, link.source, link.priority, v, link in won, link.number)
-            if value is not NOTHING:
-                table.state[table.value_slot] = value
-                table.state[table.stamp_slot] = t
-        for k, v in self.carried:
-            for link in self.slow[k]:
-                self._note(self.tables[link.table], link.source, link.priority, v, False,
-                           link.number)
+                lost.append(arrival)
+        self.carried = []
+        for table in sorted(self._arrive(msgs, self.shared_inputs, lost), key=_table_index):
+            self._settle_input(table, self._settle_traced(table, t), t)
+
+    def _deliver_all(self, msgs, injects, t) -> None:
+        """:meth:`deliver` in a slice with injections: each outranks every wire."""
+        touched = self._arrive(msgs, self.inputs, self.carried)
+        self.carried = []
+        injected = {}
+        for table, value in injects:
+            if not table.arrivals and table.index not in injected:
+                touched.append(table)
+            injected[table.index] = value
+        for table in sorted(touched, key=_table_index):
+            if table.index in injected:
+                value = injected[table.index]
+                self._record_injection(table, value)
+            else:
+                value = self._settle_traced(table, t)
+            self._settle_input(table, value, t)
         injects.clear()
 
+    @staticmethod
+    def _settle_input(table: Table, value, t: int) -> None:
+        table.arrivals.clear()
+        if value is not NOTHING:
+            table.state[table.value_slot] = value
+            table.state[table.stamp_slot] = t
+
     def motors(self, msgs, t):
-        arrivals: dict[int, list] = {}
-        for k, v in msgs:
-            for link in self.motor[k]:
-                arrivals.setdefault(link.table, []).append((link, v))
-        for k, v in self.dropped:
-            for link in self.motor[k]:
-                self._note(self.tables[link.table], link.source, link.priority, v, False,
-                           link.number)
+        touched = self._arrive(msgs, self.motor, self.dropped)
+        self.dropped = []
         commands = {}
-        for index in sorted(arrivals):
-            table = self.tables[index]
-            value, won = self.arbitrate(table, arrivals[index], t)
-            for link, v in arrivals[index]:
-                self._note(table, link.source, link.priority, v, link in won, link.number)
+        for table in sorted(touched, key=_table_index):
+            value = self._settle_traced(table, t)
+            table.arrivals.clear()
             if value is not NOTHING:
                 commands[table.key] = value
         return commands
 
-    def _note(self, table, source, priority, value, won, number) -> None:
+    @staticmethod
+    def _arrive(msgs: list, links_of: list, lost: list) -> list:
+        """Files each message (and each ``lost`` arrival) at its tables; the tables
+        that got one."""
+        touched = []
+        for k, v in msgs:
+            links = links_of[k]
+            if links:
+                jv = trace_value(v)
+                for link in links:
+                    if not link.arrivals:
+                        touched.append(link.owner)
+                    link.arrivals.append((link, v, jv, None))
+        for arrival in lost:
+            if not arrival[0].arrivals:
+                touched.append(arrival[0].owner)
+            arrival[0].arrivals.append(arrival)
+        return touched
 
-        self.entries.append(((table.index, number), {
-            "from": source, "to": table.target, "priority": priority, "won": won,
-            "value": trace_value(value)}))
+    def _record_injection(self, table: Table, value) -> None:
+        self.entries.append({"at": None, "from": "inject", "priority": None,
+                             "to": table.target, "value": trace_value(value), "wire": None,
+                             "won": True})
+        for link, _, jv, reason in sorted(table.arrivals, key=_wire):
+            self.entries.append(_entry(link, jv, reason or INJECTED))
+
+    def _settle_traced(self, table: Table, t: int):
+        """What :meth:`Router._settle` delivers to ``table``, each arrival recorded."""
+        arrived = table.arrivals
+        if len(arrived) == 1 and arrived[0][3] is None:     # the common case, quickly
+            link, value, jv, _ = arrived[0]
+            for b in link.blockers:
+                if b.delivered + b.suppress > t:
+                    break
+            else:
+                if link.suppress:
+                    link.delivered = t
+                self.entries.append(_won(link, jv))
+                return value
+        arrived.sort(key=_wire)
+        outcome = [reason for *_, reason in arrived]
+        open_ = []
+        for i, (link, *_rest) in enumerate(arrived):
+            if outcome[i] is not None:
+                continue
+            b = next((b for b in link.blockers if b.delivered + b.suppress > t), None)
+            if b is None:
+                open_.append(i)
+            else:
+                outcome[i] = {"reason": "suppressed", "by": b.number, "since": b.delivered,
+                              "until": b.delivered + b.suppress - 1}
+        value = NOTHING
+        if open_:
+            value = self._survive(table, arrived, open_, outcome, t)
+        for (link, _, jv, _), o in zip(arrived, outcome):
+            self.entries.append(_entry(link, jv, o))
+        return value
+
+    def _survive(self, table: Table, arrived: list, open_: list, outcome: list, t: int):
+        """Arbitration among the unblocked arrivals ``open_`` (indices into ``arrived``,
+        sorted by wire), as :meth:`Router.arbitrate`; fills in their ``outcome``."""
+        top = max(arrived[i][0].priority for i in open_)
+        survivors = [i for i in open_ if arrived[i][0].priority == top]
+        head = arrived[survivors[-1]][0].number
+        for i in open_:
+            if arrived[i][0].priority < top:
+                outcome[i] = {"reason": "priority", "by": head}
+        for i in survivors:
+            if arrived[i][0].suppress:
+                arrived[i][0].delivered = t
+        if len(survivors) == 1:
+            return arrived[survivors[0]][1]
+        values = [arrived[i][1] for i in survivors]
+        try:
+            value = sized(COMBINE[table.combine](values))
+        except Exception as exc:  # the runtime tells a PCBL bug from the program's fault
+            self.faults.append((table.instance, table.span, _combine_problem(values, exc),
+                                f"combine {table.combine} at input {table.target}"))
+            for i in survivors:
+                outcome[i] = {"reason": "fault", "combine": table.combine}
+            return NOTHING
+        for i in survivors:
+            outcome[i] = {"combine": table.combine}
+        if table.combine == "last":
+            for i in survivors[:-1]:
+                outcome[i] = {"reason": "combined", "combine": "last", "by": head}
+        return value
 
     def take_entries(self) -> list:
-        """The recorded messages of the slice, sorted by target then declaration."""
-        out = [e for _, e in sorted(self.entries, key=lambda x: x[0])]
-        self.entries = []
+        """The recorded messages of the slice: inputs, then motors, in an order fixed by
+        the program (each table's arrivals by wire)."""
+        out, self.entries = self.entries, []
         return out
+
+
+INJECTED = {"reason": "injected"}
+
+
+def _entry(link: Link, value, outcome: dict | None) -> dict:
+    """The trace record of one message on ``link``: ``outcome`` is None (it won),
+    ``{"combine": mode}`` (it won, merged with others) or the reason it lost."""
+    if not outcome:
+        return _won(link, value)
+    return {**link.entry, **outcome, "value": value, "won": "reason" not in outcome}
+
+
+def _won(link: Link, value) -> dict:
+    """The record of a message that won alone (copying is the quickest way to build it)."""
+    entry = link.entry.copy()
+    entry["value"] = value
+    entry["won"] = True
+    return entry
+
+
+def _wire(arrival) -> int:
+    return arrival[0].number
+
+
+def _at(span: Span | None) -> str | None:
+    """``path:line`` of a connection's declaration."""
+    return f"{span.path}:{span.line}" if span is not None else None

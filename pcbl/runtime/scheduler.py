@@ -47,7 +47,7 @@ from pcbl.core.source import NO_SPAN, RuntimeFault, Span
 from pcbl.core.values import BadIndex, ValueTooLarge, format_value
 from pcbl.runtime.boundary import to_value
 from pcbl.runtime.channels import NOTHING, Router, TracedRouter
-from pcbl.runtime.trace import trace_value
+from pcbl.runtime.trace import TRACE_SCHEMA, trace_value
 
 INTERNAL = (NameError, AttributeError, SyntaxError, AssertionError, ImportError,
             SystemError, NotImplementedError)
@@ -109,7 +109,7 @@ class Runtime:
         self._injects: list = []
         self.sensors: dict[str, Any] = robot.reset(seed) if robot is not None else {}
         if tracer is not None:
-            self._last_regs = self._register_values()
+            self._watched = _RegisterWatch(compiled, self._states)
             self._last_shared = list(self._shared)
             self.step = self._step_traced
         else:
@@ -221,30 +221,18 @@ class Runtime:
         if self._router.faults:
             self._router_faults(t)
         self._run_instances(t)
-        if not self._sent:
-            self._router.collect(self._sent, self._values, t)
         self._end_slice(t)
         self.tracer.on_slice(self._record(t))
 
     def _record(self, t: int) -> dict:
-        regs = self._register_values()
-        changed = {k: trace_value(v) for k, v in regs.items()
-                   if not _same(v, self._last_regs.get(k, NOTHING))}
-        self._last_regs = regs
         shared = {name: trace_value(self._shared[k]) for k, name in enumerate(self.compiled.shared)
                   if not _same(self._shared[k], self._last_shared[k])}
         self._last_shared = list(self._shared)
-        record = {"slice": t, "delivered": self._router.take_entries(), "registers": changed,
-                  "shared": shared, "logs": self._logs, "faults": self._slice_faults}
+        record = {"schema": TRACE_SCHEMA, "slice": t, "delivered": self._router.take_entries(),
+                  "registers": self._watched.changed(), "shared": shared, "logs": self._logs,
+                  "faults": self._slice_faults}
         self._logs, self._slice_faults = [], []
         return record
-
-    def _register_values(self) -> dict:
-        out = {}
-        for lay, state in zip(self.compiled.layouts, self._states):
-            for name, slot in lay.registers.items():
-                out[f"{lay.name}.{name}"] = state[slot]
-        return out
 
     def _traced_log(self, line: str) -> None:
         self._logs.append(line)
@@ -357,4 +345,28 @@ class Runtime:
 
 def _same(a, b) -> bool:
     return type(a) is type(b) and (a is b or a == b)
+
+
+class _RegisterWatch:
+    """The registers that changed in a slice (the trace's ``registers``).  Tracing must
+    stay cheap (docs/performance.md), so the comparison of every register with its last
+    value is generated as one straight-line function, as the rules are."""
+
+    def __init__(self, compiled: CompiledProgram, states: list[list]):
+        env: dict[str, Any] = {"trace_value": trace_value}
+        self._last: list = []
+        lines = ["def changed():", "    out = {}"]
+        for i, (lay, state) in enumerate(zip(compiled.layouts, states)):
+            env[f"S{i}"] = state
+            for name, slot in lay.registers.items():
+                j = len(self._last)
+                self._last.append(state[slot])
+                lines += [f"    v = S{i}[{slot}]; w = L[{j}]",
+                          "    if v is not w and not (v.__class__ is w.__class__ and v == w):",
+                          f"        out[{f'{lay.name}.{name}'!r}] = trace_value(v); L[{j}] = v"]
+        lines.append("    return out")
+        env["L"] = self._last
+        exec(compile("\n".join(lines), "<pcbl register watch>", "exec"), env)
+        self.changed = env["changed"]
+        """The registers changed since the last call, with their new values."""
 

@@ -13,6 +13,9 @@ from typing import IO
 
 from pcbl.core.values import to_json
 
+TRACE_SCHEMA = 1
+"""The version of the record format (docs/trace.md), in every record's ``schema``."""
+
 
 def dumps(record: dict) -> str:
     """The one-line JSON text of a trace record."""
@@ -44,6 +47,15 @@ class ListTracer:
         self.records.append(record)
 
 
-trace_value = to_json
-"""A JSON-ready value for trace records, always writable as strict JSON
-(:func:`pcbl.core.values.to_json`, which ``--json`` uses too)."""
+_WORD = 1 << 63
+
+
+def trace_value(value):
+    """A JSON-ready value for trace records, always writable as strict JSON
+    (:func:`pcbl.core.values.to_json`, which ``--json`` uses too); the common scalars,
+    which it returns as they are, are passed straight through."""
+    cls = value.__class__
+    if cls is str or cls is bool or cls is int and -_WORD < value < _WORD \
+            or cls is float and value - value == 0.0:        # finite
+        return value
+    return to_json(value)
