@@ -24,6 +24,16 @@ LEFT = (1, 3, 5)
 RIGHT = (2, 4, 6)
 TRIPODS = (frozenset({1, 4, 5}), frozenset({2, 3, 6}))
 """The two tripods; neither holds two neighbours."""
+ROWS = ("front", "middle", "rear")
+"""Where legs 1-2, 3-4 and 5-6 stand along the body."""
+
+
+def leg_name(leg: int) -> str:
+    """Where ``leg`` stands on the body, as the dissertation's diagram of the robot
+    (Figure 6.9) shows it: ``"left front"`` for leg 1, ``"right rear"`` for leg 6."""
+    if leg not in LEGS:
+        raise ValueError(f"legs are numbered 1 to 6, got {leg!r}")
+    return f"{'left' if leg in LEFT else 'right'} {ROWS[(leg - 1) // 2]}"
 
 
 def neighbours(leg: int) -> tuple[int, int]:

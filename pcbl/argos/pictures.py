@@ -25,7 +25,7 @@ import numpy as np
 
 from pcbl import trajectory
 from pcbl.argos.scenarios import Frame, commands_in_force
-from pcbl.core.figures import new_figure, save_png
+from pcbl.core.figures import new_figure, save_figure
 from pcbl.scenarios import Run
 from sim2d.stability import convex_hull
 
@@ -214,7 +214,7 @@ def plot_trajectory(run: Run, path: str, *, title: str) -> None:
     axes.set_ylabel("y (cm)")
     axes.set_title(f"Trajectory: {title}", fontsize=9)
     axes.legend(fontsize="small", loc="best")
-    save_png(figure, path, crop=True)          # the list of commands stands beside the view
+    save_figure(figure, path, crop=True)          # the list of commands stands beside the view
 
 
 def _frame_axes(axes, extent) -> None:
@@ -247,7 +247,7 @@ def plot_snapshots(run: Run, path: str, *, title: str) -> None:
                        f"margin {frame.margin:.1f}", fontsize=7)
     figure.suptitle(f"Snapshots (black: support, yellow: protraction, dashed: support "
                     f"polygon): {title}", fontsize=9)
-    save_png(figure, path)
+    save_figure(figure, path)
 
 
 def animate(run: Run, path: str, *, title: str) -> None:

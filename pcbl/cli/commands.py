@@ -89,11 +89,17 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
     run.add_argument("--upto", metavar="LAYER",
                      help="run only the layers up to LAYER (see pcbl/lang/layers.py)")
     run.add_argument("--plot", metavar="OUT.png",
-                     help="draw the run (needs matplotlib): the gait diagram of a six-legged "
-                          "robot such as genghis, else its numeric sensors over time")
+                     help="draw the run (needs matplotlib; .png, .svg or .pdf): the gait "
+                          "diagram of a six-legged robot such as genghis, else its numeric "
+                          "sensors over time in panels by unit")
+    run.add_argument("--window", type=_window, metavar="A:B",
+                     help="with --plot: draw slices A to B-1 in detail (0 <= A < B <= the "
+                          "slices run; default: the whole run up to 500 slices, else the "
+                          "first 250 with an overview of the whole run below)")
     run.add_argument("--plot-position", metavar="OUT.png",
                      help="draw the position (odometry) against slice with the average "
-                          "speed dashed (Figures 3.28-3.30; needs matplotlib)")
+                          "speed dashed (Figures 3.28-3.30; needs matplotlib; .png, .svg "
+                          "or .pdf)")
     run.add_argument("--terrain", metavar="NAME",
                      help="the simulator's terrain (the same as --option terrain=NAME)")
     run.add_argument("--scenario", metavar="NAME",
@@ -166,8 +172,22 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
         one.add_argument("--json", action="store_true",
                          help="print the report as one JSON object on stdout")
         if experiment.plot is not None:
-            one.add_argument("--plot", metavar="OUT.png", help="draw the report (matplotlib)")
+            one.add_argument("--plot", metavar="OUT.png",
+                             help="draw the report (matplotlib; .png, .svg or .pdf)")
         one.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _window(text: str) -> tuple[int, int]:
+    """``--window A:B``: two integers, ``0 <= A < B`` (``B`` is checked against the
+    slices once they are known)."""
+    a, colon, b = text.partition(":")
+    try:
+        first, last = int(a), int(b)
+    except ValueError:
+        first = last = -1
+    if not colon or not 0 <= first < last:
+        raise argparse.ArgumentTypeError(f"must be A:B, two integers with 0 <= A < B, got {text!r}")
+    return first, last
 
 
 def _typed(valid: Range):
@@ -405,7 +425,11 @@ def cmd_run(args) -> int:
         print(f"pcbl: warning: {printable(path)} is written for robot '{program.robot_name}' but runs "
               f"on '{sim}'; the sensors and motors that robot lacks will fault", file=sys.stderr)
     plotting = bool(args.plot or args.plot_position)
+    _check_window(args.window, args.plot, args.slices)
     if plotting:
+        for flag, plot_path in (("--plot", args.plot), ("--plot-position", args.plot_position)):
+            if plot_path:
+                plots.figure_path(flag, plot_path)
         plots.require_matplotlib()
         _recorded(args.slices, 1, "--plot")
         for plot_path in filter(None, (args.plot, args.plot_position)):
@@ -425,13 +449,32 @@ def cmd_run(args) -> int:
         print(session.render_fault(fault), file=sys.stderr)
     title = f"{os.path.basename(path)} on {sim}"
     if args.plot:
-        plots.plot_run(result["sensors"], args.plot, title, result["gait_state"])
+        plots.plot_run(result["sensors"], args.plot, title, result["gait_state"], sim=sim,
+                       window=args.window)
     if args.plot_position:
         plots.plot_position(result["sensors"], args.plot_position, title)
     if args.json:
         print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
     failed = result["fault"] is not None or (args.strict and session.faults)
     return ERRORS if failed else OK
+
+
+def _check_window(window: tuple[int, int] | None, plot: str | None, slices: int) -> None:
+    """``--window A:B`` needs ``--plot``, ``B`` within the ``slices`` to run and at
+    most MAX_WINDOW slices (two pixels each, :mod:`pcbl.genghis.gaitplot`)."""
+    from pcbl.genghis.gaitplot import MAX_WINDOW
+
+    if window is None:
+        return
+    a, b = window
+    if not plot:
+        raise UsageError("--window chooses the slices --plot draws: use it with --plot")
+    if b > slices:
+        raise UsageError(f"--window {a}:{b} is outside the run: 0 <= A < B <= {slices} "
+                         "(the slices run)")
+    if b - a > MAX_WINDOW:
+        raise UsageError(f"--window {a}:{b} is {b - a} slices; it shows at most {MAX_WINDOW} "
+                         "(the overview below it summarizes the whole run)")
 
 
 def _simulator(name: str) -> str:
@@ -513,6 +556,12 @@ def _run_scenario(args, path: str, options: dict) -> int:
                          f"{scenario.sim}")
     if args.animate is not None and not args.animate.lower().endswith(".gif"):
         raise UsageError(f"--animate writes a GIF: {printable(args.animate)} does not end in .gif")
+    if args.window is not None and argos:
+        raise UsageError("--window chooses the slices of a gait diagram; the Argos "
+                         "scenario pictures show the whole run")
+    _check_window(args.window, args.plot, _given(args.slices, scenario.slices))
+    if args.plot:
+        plots.figure_path("--plot", args.plot)
     pictures = [p for p in (args.plot, args.animate) if p]
     if args.plot and argos:
         pictures.append(plots.snapshots_path(args.plot))
@@ -535,7 +584,8 @@ def _run_scenario(args, path: str, options: dict) -> int:
     if args.plot and argos:
         written += plots.plot_argos(first, args.plot, title)
     elif args.plot:
-        plots.plot_gait([f.sensors for f in first.frames], args.plot, title)
+        plots.plot_gait([f.sensors for f in first.frames], args.plot, title,
+                        window=args.window)
         written.append(args.plot)
     if args.animate:
         plots.animate_argos(first, args.animate, title)
@@ -685,6 +735,7 @@ def cmd_experiment(args) -> int:
               for f in dataclasses.fields(experiment.parameters)}
     plot_path = getattr(args, "plot", None)
     if plot_path:
+        plots.figure_path("--plot", plot_path)
         plots.require_matplotlib()
         writable(plot_path)
     parameters = experiment.parameters(**values)

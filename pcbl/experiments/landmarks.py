@@ -161,7 +161,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.7: mean steps per trial, with the optimum dotted."""
-    from pcbl.core.figures import new_figure, save_png
+    from pcbl.core.figures import new_figure, save_figure
 
     p = report["parameters"]
     figure = new_figure(7.0, 4.0)
@@ -174,7 +174,7 @@ def plot(report: dict[str, Any], path: str) -> Path:
     axes.set_ylabel("steps to the goal")
     axes.set_title(f"Landmark navigation, average over {p['runs']} runs")
     axes.legend()
-    return save_png(figure, path)
+    return save_figure(figure, path)
 
 
 EXPERIMENT = register(Experiment(

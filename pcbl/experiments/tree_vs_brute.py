@@ -266,7 +266,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 6.18: CPU time of the whole learning with each evaluator against the combinations."""
-    from pcbl.core.figures import new_figure, save_png
+    from pcbl.core.figures import new_figure, save_figure
 
     rows = report["rows"]
     figure = new_figure(7.0, 4.0)
@@ -280,7 +280,7 @@ def plot(report: dict[str, Any], path: str) -> Path:
     p = report["parameters"]
     axes.set_title(f"Brute force vs tree-based evaluation: {p['runs']} runs x {p['trials']} trials")
     axes.legend()
-    return save_png(figure, path)
+    return save_figure(figure, path)
 
 
 EXPERIMENT = register(Experiment(

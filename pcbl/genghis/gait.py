@@ -386,6 +386,39 @@ def gait_diagram(phases: PhaseRecord, order: Sequence[int] = DIAGRAM_ORDER) -> t
                  for leg in order)
 
 
+def duty_factors(phases: PhaseRecord, block: int,
+                 order: Sequence[int] = DIAGRAM_ORDER) -> dict[int, list[float]]:
+    """Each leg's duty factor in each block of ``block`` slices: the share of the
+    block's slices in which the foot is on the ground (the overview of a long gait
+    diagram; the dissertation's beta of section 3.6.1 over a whole cycle).  The last
+    block may be shorter: its share is of the slices it has."""
+    if block < 1:
+        raise ValueError(f"a block is at least one slice, got {block}")
+    factors = {leg: [] for leg in order}
+    for start in range(0, len(phases), block):
+        chunk = phases[start:start + block]
+        for leg in order:
+            down = sum(Phase.parse(record[leg]) is Phase.STANCE for record in chunk)
+            factors[leg].append(down / len(chunk))
+    return factors
+
+
+def overview_block(slices: int, max_blocks: int = 200, min_block: int = 50) -> int:
+    """The slices per block of an overview of ``slices`` slices: the smallest of 1, 2,
+    5, 10, 20, 25, 50, 100, 200, 250, 500, ... that is at least ``min_block`` and
+    makes at most ``max_blocks`` blocks (a round number, stated on the overview's
+    axis).  The floor keeps several gait cycles in a block (a leg of the Genghis
+    controller steps every 14 slices): a block of a few slices would show where its
+    edges fall between steps, the moire of a long diagram, not the gait."""
+    scale = 1
+    while True:
+        for step in (1, 2, 5, 10, 20, 25, 50):
+            size = step * scale
+            if size >= min_block and -(-slices // size) <= max_blocks:
+                return size
+        scale *= 100
+
+
 def diagram_relations(state: str) -> str:
     """Symbols between the rows of DIAGRAM_ORDER; the first is leg 1 vs leg 2 (Figure 3.6)."""
     check_state(state)
