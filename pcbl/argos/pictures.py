@@ -177,7 +177,7 @@ def plot_trajectory(run: Run, path: str, *, title: str) -> None:
     image = _ground(axes, run, extent, scale)
     if scale[1] > scale[0]:
         # below the view: the list of commands stands at its right
-        figure.colorbar(image, ax=axes, shrink=0.5, aspect=40, location="bottom", pad=0.2,
+        figure.colorbar(image, ax=axes, shrink=0.5, aspect=40, location="bottom", pad=0.3,
                         label="ground height (cm)")
     axes.plot([f.x for f in frames], [f.y for f in frames], color=PATH, linewidth=1.5,
               label="body centre", zorder=3)
@@ -212,8 +212,12 @@ def plot_trajectory(run: Run, path: str, *, title: str) -> None:
     _frame_axes(axes, extent)
     axes.set_xlabel("x (cm)")
     axes.set_ylabel("y (cm)")
-    axes.set_title(f"Trajectory: {title}", fontsize=9)
-    axes.legend(fontsize="small", loc="best")
+    axes.set_title(f"Trajectory: {title}", fontsize=9, pad=22)
+    # above the view, in one row: inside it the legend would cover the path or ground
+    handles, _labels = axes.get_legend_handles_labels()
+    axes.legend(fontsize="small", loc="lower left", bbox_to_anchor=(0.0, 1.0),
+                ncol=len(handles), frameon=False, borderaxespad=0.2, handletextpad=0.4,
+                columnspacing=1.2)
     save_figure(figure, path, crop=True)          # the list of commands stands beside the view
 
 
@@ -243,10 +247,10 @@ def plot_snapshots(run: Run, path: str, *, title: str) -> None:
                   color=PATH, linewidth=1, zorder=2)
         _frame_axes(axes, extent)
         axes.tick_params(labelsize=6)
-        axes.set_title(f"{letter}: slice {k}, underside {frame.height:.1f}, "
-                       f"margin {frame.margin:.1f}", fontsize=7)
-    figure.suptitle(f"Snapshots (black: support, yellow: protraction, dashed: support "
-                    f"polygon): {title}", fontsize=9)
+        axes.set_title(f"{letter}: slice {k}, underside {frame.height:.1f} cm, "
+                       f"margin {frame.margin:.1f} cm", fontsize=7)
+    figure.suptitle(f"Snapshots: {title}\nblack: support, yellow: protraction, dashed: "
+                    "support polygon; axes: x and y over the ground (cm)", fontsize=9)
     save_figure(figure, path)
 
 

@@ -452,7 +452,7 @@ def cmd_run(args) -> int:
         plots.plot_run(result["sensors"], args.plot, title, result["gait_state"], sim=sim,
                        window=args.window)
     if args.plot_position:
-        plots.plot_position(result["sensors"], args.plot_position, title)
+        plots.plot_position(result["sensors"], args.plot_position, title, sim)
     if args.json:
         print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
     failed = result["fault"] is not None or (args.strict and session.faults)

@@ -137,7 +137,7 @@ def plot_gait(history: list[dict], path: str, title: str, state: str | None = No
          initial_state=state, window=window)
 
 
-def plot_position(history: list[dict], path: str, title: str) -> None:
+def plot_position(history: list[dict], path: str, title: str, sim: str | None = None) -> None:
     """Position against slice, average speed dashed (Figures 3.28-3.30): the
     ``odometry`` sensor (genghis) or ``position`` (cart)."""
     from pcbl.genghis.gaitplot import plot_position as draw
@@ -149,7 +149,8 @@ def plot_position(history: list[dict], path: str, title: str) -> None:
     if len(history) < 2:
         raise UsageError("--plot-position needs at least one slice")
     positions = [float(record[key]) for record in history]
-    save(draw, positions, path, title=f"Position: {title}")
+    save(draw, positions, path, title=f"Position: {title}",
+         unit=_sensor_units(sim).get(key) or "units")
 
 
 def save(draw, data, path: str, **options) -> None:

@@ -303,12 +303,14 @@ def _memory(algorithm: str, learner, env) -> dict[str, Any]:
 def _summarize(params, runs: list[dict[str, Any]]) -> dict[str, Any]:
     rewards = np.array([r["rewards"] for r in runs])
     falls = np.array([r["falls"] for r in runs])
-    mean = rewards.mean(axis=0)
     blocks = params.slices // params.smooth
-    curve = mean[: blocks * params.smooth].reshape(blocks, params.smooth).mean(axis=1)
+    per_run = rewards[:, : blocks * params.smooth].reshape(len(runs), blocks, params.smooth).mean(axis=2)
+    curve = per_run.mean(axis=0)
+    spread = per_run.std(axis=0, ddof=1) if len(runs) > 1 else np.zeros(blocks)
     final = rewards[:, params.slices - params.final:].mean(axis=1)
     out: dict[str, Any] = {
         "curve": [round(float(v), 3) for v in curve],
+        "curve_std": [round(float(v), 3) for v in spread],
         "final_mean": round(float(final.mean()), 3),
         "final_std": round(float(final.std(ddof=1)), 3) if len(final) > 1 else 0.0,
         "final_min": round(float(final.min()), 3), "final_max": round(float(final.max()), 3),
@@ -390,25 +392,53 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def plot(report: dict[str, Any], path: str):
-    """The smoothed reward curves (Figures 6.10-6.15)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """The smoothed reward curves (Figures 6.10-6.15): each algorithm's mean over the
+    runs, shaded one standard deviation of the runs either side."""
+    from pcbl.core.figures import new_figure, save_figure
 
     p = report["parameters"]
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    figure = new_figure(9.0, 5.4)
+    axes = figure.add_subplot()
     for label, a in report["algorithms"].items():
         xs = (np.arange(len(a["curve"])) + 1) * p["smooth"]
-        ax.plot(xs, a["curve"], label=label, linestyle="--" if label.startswith("tokens") else "-")
-    ax.axhline(report["optimum"], color="grey", linestyle=":", linewidth=1, label="optimum")
-    ax.set_xlabel("time slice")
-    ax.set_ylabel(f"average reward (blocks of {p['smooth']} slices)")
-    ax.set_title(f"{report['experiment']} ({p['runs']} runs)")
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+        mean, spread = np.array(a["curve"]), np.array(a.get("curve_std", [0.0] * len(xs)))
+        (line,) = axes.plot(xs, mean, label=_algorithm_name(label), linewidth=1.5,
+                            linestyle="--" if label.startswith("tokens") else "-")
+        axes.fill_between(xs, mean - spread, mean + spread, color=line.get_color(),
+                          alpha=0.18, linewidth=0)
+    axes.axhline(report["optimum"], color="grey", linestyle=":", linewidth=1,
+                 label=f"optimum ({report['optimum']:g})")
+    axes.fill_between([], [], [], color="0.5", alpha=0.18,
+                      label=f"band: mean \u00b1 one standard deviation of the {p['runs']} runs")
+    axes.set_xlabel("time (slice)")
+    axes.set_ylabel(f"reward per slice (mean of each block of {p['smooth']} slices)")
+    axes.set_title(f"{_TITLES.get(report['experiment'], report['experiment'])}: "
+                   f"{p['runs']} runs x {p['slices']} slices")
+    axes.grid(color="0.92", linewidth=0.6)
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize="small",
+                frameon=False)
+    return save_figure(figure, path)
+
+
+_TITLES = {
+    "gait-incompatible": "Gait learning, 64 incompatible actions (Figure 6.10)",
+    "q-exploration": "Q-learning of the gait with several exploration rates (Figure 6.11)",
+    "gait-irrelevant": "Gait learning with irrelevant detectors (Figure 6.12)",
+    "gait-compatible": "Gait learning, 12 compatible elementary actions (Figure 6.13)",
+    "gait-no-generation": "Compatible actions with and without rule generation (Figure 6.14)",
+    "free-gait": "Free gait: 18 stable actions, hand-made rules (Figure 6.15)",
+}
+"""Each experiment's figure title in words."""
+
+
+def _algorithm_name(label: str) -> str:
+    """An algorithm's label in a legend: words, not the report's key."""
+    names = {"partial_rule": "partial rules", "no_generation": "partial rules, no generation",
+             "qlearning": "Q-learning", "tokens": "token gait (hand-coded)",
+             "tokens_no_ccn": "token gait, no CCN adjustment"}
+    if label.startswith("qlearning_epsilon_"):
+        return f"Q-learning, exploration {label.removeprefix('qlearning_epsilon_')}"
+    return names.get(label, label.replace("_", " "))
 
 
 def _register(name: str, summary: str, parameters: type, run) -> Experiment:

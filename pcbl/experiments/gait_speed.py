@@ -279,15 +279,22 @@ def format_report(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+STRATEGY_NAMES = {"tripod": "tripod gait", "tokens": "token gait",
+                  "tokens_no_ccn": "token gait, no CCN adjustment"}
+"""Each strategy in words, for the figure."""
+
+
 def plot(report: dict[str, Any], path: str) -> Path:
     """Figure 3.31 (flat) or 3.32 (abrupt): speed by strategy."""
     from pcbl.genghis.gaitplot import plot_speed_by_strategy
 
     p = report["parameters"]
-    speeds = {name: [run[name]["speed"] for run in report["runs"]] for name in report["summary"]}
+    speeds = {STRATEGY_NAMES[name]: [run[name]["speed"] for run in report["runs"]]
+              for name in report["summary"]}
+    figure = "3.31" if p["terrain"] == "flat" else "3.32"
     return plot_speed_by_strategy(speeds, path, title=(
-        f"Average speed on {_ground(p)} ({p['postures']} postures x "
-        f"{p['slices']} slices)"))
+        f"Average speed on {_ground(p)} (Figure {figure}): {p['postures']} postures x "
+        f"{p['slices']} slices"))
 
 
 EXPERIMENT = register(Experiment(

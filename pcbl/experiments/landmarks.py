@@ -160,20 +160,28 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def plot(report: dict[str, Any], path: str) -> Path:
-    """Figure 6.7: mean steps per trial, with the optimum dotted."""
+    """Figure 6.7: mean steps per trial over the runs, shaded from the fewest to the
+    most steps a run took in that trial, with the optimum dotted."""
     from pcbl.core.figures import new_figure, save_figure
 
     p = report["parameters"]
-    figure = new_figure(7.0, 4.0)
+    figure = new_figure(8.0, 4.6)
     axes = figure.add_subplot()
     trials = np.arange(1, len(report["curve"]) + 1)
-    axes.plot(trials, report["curve"], color="black", label="partial rules")
-    axes.axhline(report["optimum"], color="black", linestyle=":", label="optimum")
+    steps = np.array(report["steps"])
+    axes.fill_between(trials, steps.min(axis=0), steps.max(axis=0), color="0.6", alpha=0.3,
+                      linewidth=0, label=f"band: fewest to most steps of the {p['runs']} runs")
+    axes.plot(trials, report["curve"], color="black", label=f"partial rules, mean of {p['runs']} runs")
+    axes.axhline(report["optimum"], color="black", linestyle=":",
+                 label=f"optimum ({report['optimum']:g} steps)")
     axes.set_yscale("log")
     axes.set_xlabel("trial")
-    axes.set_ylabel("steps to the goal")
-    axes.set_title(f"Landmark navigation, average over {p['runs']} runs")
-    axes.legend()
+    axes.xaxis.get_major_locator().set_params(integer=True)
+    axes.set_ylabel("steps to the goal (log scale)")
+    axes.set_title(f"Landmark navigation, learning curve (Figure 6.7): {p['runs']} runs x "
+                   f"{p['trials']} trials")
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize="small",
+                frameon=False)
     return save_figure(figure, path)
 
 

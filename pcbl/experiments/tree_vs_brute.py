@@ -275,11 +275,12 @@ def plot(report: dict[str, Any], path: str) -> Path:
     axes.plot(combos, [r["learning_brute_s"] for r in rows], "o-", color="black", label="brute force")
     axes.plot(combos, [r["learning_tree_s"] for r in rows], "s--", color="0.4", label="tree")
     axes.set_xscale("log")
-    axes.set_xlabel("combinations of elementary actions")
+    axes.set_xlabel("combinations of elementary actions (log scale)")
     axes.set_ylabel("learning time (CPU s)")
     p = report["parameters"]
-    axes.set_title(f"Brute force vs tree-based evaluation: {p['runs']} runs x {p['trials']} trials")
-    axes.legend()
+    axes.set_title(f"Brute force vs tree-based evaluation (Figure 6.18): {p['runs']} runs x "
+                   f"{p['trials']} trials", fontsize=10)
+    axes.legend(loc="upper left", frameon=False)
     return save_figure(figure, path)
 
 

@@ -194,17 +194,20 @@ def _phase_legend(axes, with_types: bool) -> None:
 
 
 def plot_position(positions: Sequence[float], path: str | Path, *,
-                  title: str | None = None) -> Path:
-    """Body position against time slice, with the average speed dashed (Figs 3.28-3.30)."""
-    figure = new_figure(6.0, 4.0)
+                  title: str | None = None, unit: str = "units") -> Path:
+    """Body position against time slice, with the average speed dashed (Figs 3.28-3.30);
+    ``unit`` that of the positions (the Genghis simulator's lengths are units)."""
+    figure = new_figure(7.0, 4.2)
     axes = figure.add_subplot()
     slices = range(len(positions))
     speed = gait.average_speed(positions)
     axes.plot(slices, positions, color="black", linewidth=1.2, label="position")
     axes.plot([0, len(positions) - 1], [positions[0], positions[0] + speed * (len(positions) - 1)],
-              color="black", linestyle="--", linewidth=1, label=f"average speed {speed:.2f}/slice")
-    axes.set_xlabel("time slice")
-    axes.set_ylabel("position")
+              color="black", linestyle="--", linewidth=1,
+              label=f"average speed {speed:.2f} {unit}/slice")
+    axes.set_xlabel("time (slice)")
+    axes.set_ylabel(f"position ({unit})")
+    axes.grid(color="0.92", linewidth=0.6)
     axes.legend(loc="upper left", frameon=False)
     axes.set_title(title or "First steps")
     return save_figure(figure, path)
@@ -215,10 +218,14 @@ def plot_speed_by_strategy(results: Mapping[str, Sequence[float]], path: str | P
     """Mean and spread of average speed per gait strategy (Figures 3.31, 3.32).
 
     ``results`` maps a strategy name to the average speed of each run; bars show the
-    mean, error bars one standard deviation, dots the individual runs.
+    mean, error bars one standard deviation, dots the individual runs (the legend,
+    below the axes, says so).
     """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     summary = gait.speed_summary(results)
-    figure = new_figure(1.8 + 1.6 * len(summary), 4.0)
+    figure = new_figure(2.6 + 1.6 * len(summary), 4.6)
     axes = figure.add_subplot()
     for x, (name, stats) in enumerate(summary.items()):
         axes.bar(x, stats.mean, width=0.6, color="0.8", edgecolor="black")
@@ -226,7 +233,15 @@ def plot_speed_by_strategy(results: Mapping[str, Sequence[float]], path: str | P
         speeds = results[name]
         offsets = [0.4 * (i / max(len(speeds) - 1, 1) - 0.5) for i in range(len(speeds))]
         axes.plot([x + o for o in offsets], speeds, ".", color="0.35", markersize=3)
+    runs = sorted({stats.runs for stats in summary.values()})
+    handles = [Patch(facecolor="0.8", edgecolor="black"),
+               Line2D([], [], color="black", marker="_", markersize=12, linewidth=1),
+               Line2D([], [], color="0.35", marker=".", linestyle="none")]
+    labels = [f"mean of the runs ({'/'.join(map(str, runs))} per strategy)",
+              "error bar: one standard deviation of the runs", "one run"]
+    axes.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1,
+                fontsize="small", frameon=False)
     axes.set_xticks(range(len(summary)), list(summary))
-    axes.set_ylabel("average speed (units / slice)")
-    axes.set_title(title or "Average speed by gait strategy")
+    axes.set_ylabel("average speed (units/slice)")
+    axes.set_title(title or "Average speed by gait strategy", fontsize=10)
     return save_figure(figure, path)
