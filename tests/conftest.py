@@ -203,26 +203,35 @@ def tick_labels(labels) -> list[str]:
 
 
 def drawn_gait_diagram(figure) -> dict[int, list]:
-    """The gait diagram that ``figure`` draws (:func:`pcbl.genghis.gaitplot.plot_gait_diagram`),
-    read back from its lines: leg -> its :class:`pcbl.genghis.gait.Segment` runs, the
-    phase of each told by its line style, the leg by the row's tick label.  Compare it
-    with ``{row.leg: list(row.segments) for row in gait.gait_diagram(phases)}``."""
+    """The gait diagram that ``figure``'s detailed panel (its first axes) draws
+    (:func:`pcbl.genghis.gaitplot.plot_gait_diagram`), read back from its lines: leg ->
+    its :class:`pcbl.genghis.gait.Segment` runs, the phase of each told by its line
+    style, the leg by the row's tick label, the slices by the line's id
+    (``leg3 step 20:21``).  A mark is drawn from its start to at least its stop (longer
+    when the segment is shorter than the minimum mark).  Compare it with
+    ``{row.leg: list(row.segments) for row in gait.gait_diagram(phases)}``."""
     from matplotlib.colors import to_rgba
 
     from pcbl.genghis import gait
     from pcbl.genghis.gaitplot import PHASE_STYLE
 
-    (axes,) = figure.axes
-    legs = {tick: int(label.get_text().removeprefix("leg "))
+    axes = figure.axes[0]
+    legs = {tick: int(label.get_text().removeprefix("leg ").split(",")[0])
             for tick, label in zip(axes.get_yticks(), axes.get_yticklabels())}
     phases = {(to_rgba(style["color"]), style["linewidth"]): phase
               for phase, style in PHASE_STYLE.items()}
     rows: dict[int, list] = {leg: [] for leg in legs.values()}
     for line in axes.lines:
+        if line.get_gid() is None:              # the line parting right and left legs
+            continue
         (start, stop), (y, y_end) = line.get_xdata(), line.get_ydata()
         assert y == y_end, "a gait diagram draws horizontal lines only"
         phase = phases[(to_rgba(line.get_color()), line.get_linewidth())]
-        rows[legs[y]].append(gait.Segment(phase, start, stop))
+        leg, name, span = line.get_gid().split()
+        first, last = map(int, span.split(":"))
+        assert (int(leg.removeprefix("leg")), name) == (legs[y], phase.value)
+        assert start == first and stop >= last
+        rows[legs[y]].append(gait.Segment(phase, first, last))
     return rows
 
 

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, tick_labels
 
 from pcbl.cli import commands as cli
 
@@ -311,12 +311,18 @@ def test_check_warnings_exit_zero(capsys, tmp_path):
 def test_run_plot_draws_every_numeric_sensor(tmp_path, capsys, saved_figures):
     out = tmp_path / "run.png"
     assert cli.main(["run", FOLLOW, "--slices", "30", "--plot", str(out)]) == 0
-    (axes,) = saved_figures[out].axes
+    position, speed, bumper = saved_figures[out].axes                  # a panel per unit
     assert out.stat().st_size > 0
-    assert [line.get_label() for line in axes.lines] == [
-        "position", "velocity", "wheel[1].speed", "wheel[2].speed", "bumper"]
-    assert all(len(line.get_xdata()) == 31 for line in axes.lines)   # the start and 30 slices
-    assert axes.get_xlabel() == "slice" and "cart_follow.pcbl" in axes.get_title()
+    assert [[line.get_label() for line in axes.lines] for axes in (position, speed, bumper)] == [
+        ["position"], ["velocity", "wheel[1].speed", "wheel[2].speed"], ["bumper"]]
+    assert [axes.get_ylabel() for axes in (position, speed, bumper)] == [
+        "position (m)", "(m/s)", "bumper"]
+    assert tick_labels(bumper.get_yticklabels()) == ["false", "true"]
+    assert len({line.get_linestyle() for line in speed.lines}) == 3   # equal wheels both show
+    assert all(len(line.get_xdata()) == 31 for axes in (position, speed, bumper)
+               for line in axes.lines)                              # the start and 30 slices
+    assert bumper.get_xlabel() == "time (slice)"
+    assert position.get_title() == "Sensors: cart_follow.pcbl on cart"
 
 
 def test_run_unwritable_outputs_are_usage_errors(tmp_path, capsys):

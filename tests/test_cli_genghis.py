@@ -54,7 +54,8 @@ def test_run_plot_draws_the_gait_diagram(tmp_path, capsys, monkeypatch, saved_fi
                for s in row)                                        # it walked
     (axes,) = diagram.axes
     assert axes.get_title() == "Gait diagram: genghis.pcbl on genghis"
-    assert len(axes.texts) == len(gait.step_starts(drawn["phases"])) > 0   # gait types
+    letters = [text for text in axes.texts if len(text.get_text()) == 1]
+    assert len(letters) == len(gait.step_starts(drawn["phases"])) > 0   # gait types
     (position,) = saved_figures[position_png].axes
     odometry = position.lines[0].get_ydata()
     assert len(odometry) == 31 and odometry[-1] > odometry[0]        # the start and 30 slices
@@ -73,7 +74,7 @@ def test_run_plot_keeps_the_sensor_plot_for_other_sims(tmp_path, capsys, saved_f
     out, position = tmp_path / "cart.png", tmp_path / "cartpos.png"
     assert cli.main(["run", FOLLOW, "--slices", "20", "--plot", str(out),
                      "--plot-position", str(position)]) == 0
-    (axes,) = saved_figures[out].axes
+    axes = saved_figures[out].axes[0]
     assert "position" in [line.get_label() for line in axes.lines]     # sensors, not legs
     assert not axes.get_title().startswith("Gait diagram")
     (axes,) = saved_figures[position].axes
@@ -113,7 +114,8 @@ def test_experiment_gait_speed_json_and_plot(tmp_path, capsys, saved_figures):
     assert set(report["summary"]) == {"tripod", "tokens", "tokens_no_ccn"}
     assert all(set(r) >= {"posture", "sim_seed", "state", "ccn"} for r in report["runs"])
     (axes,) = saved_figures[out].axes
-    assert tick_labels(axes.get_xticklabels()) == ["tripod", "tokens", "tokens_no_ccn"]
+    assert tick_labels(axes.get_xticklabels()) == [
+        "tripod gait", "token gait", "token gait, no CCN adjustment"]
     assert [bar.get_height() for bar in axes.patches] == pytest.approx(
         [report["summary"][name]["mean"] for name in ("tripod", "tokens", "tokens_no_ccn")],
         abs=1e-3)
@@ -213,3 +215,64 @@ def test_run_scenario_bad_usage(argv, message, capsys):
 def test_run_scenario_inversion_needs_a_heading_layer(capsys):
     assert cli.main(["run", TRIPOD, "--scenario", "inversion"]) == cli.USAGE
     assert "HeadingControl.command" in capsys.readouterr().err
+
+
+def test_run_window_draws_those_slices_in_detail(tmp_path, capsys, saved_figures):
+    out = tmp_path / "window.svg"
+    assert cli.main(["run", GENGHIS, "--sim", "genghis", "--slices", "600", "--plot", str(out),
+                     "--window", "100:160"]) == 0
+    assert out.read_bytes().startswith(b"<?xml")                      # the suffix's format
+    detail, overview, _bar = saved_figures[out].axes
+    assert detail.get_xlim() == (100, 160) and overview.get_xlim() == (0, 600)
+    rows = drawn_gait_diagram(saved_figures[out])
+    assert all(sum(s.stop - s.start for s in row) == 60 for row in rows.values())
+    assert min(s.start for row in rows.values() for s in row) == 100
+
+
+@pytest.mark.parametrize("window, message", [
+    ("10:5", "0 <= A < B"), ("5:5", "0 <= A < B"), ("-1:5", "0 <= A < B"),
+    ("a:5", "two integers"), ("7", "two integers"), ("2.5:9", "two integers"),
+    ("0:31", "0 <= A < B <= 30 (the slices run)"),
+])
+def test_a_bad_window_is_a_usage_error(window, message, tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "w.png"
+    assert cli.main(["run", GENGHIS, "--sim", "genghis", "--slices", "30", "--plot", str(out),
+                     f"--window={window}"]) == cli.USAGE
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and not out.exists()
+
+
+def test_a_window_needs_a_plot_and_fits_the_detailed_panel(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    assert cli.main(["run", GENGHIS, "--slices", "30", "--window", "0:10"]) == cli.USAGE
+    assert "use it with --plot" in capsys.readouterr().err
+    assert cli.main(["run", GENGHIS, "--slices", "3000", "--plot", str(tmp_path / "w.png"),
+                     "--window", "0:1500"]) == cli.USAGE
+    assert "shows at most 1000" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", GENGHIS, "--slices", "3", "--plot", "{dir}/gait.jpg"],
+    ["run", GENGHIS, "--slices", "3", "--plot-position", "{dir}/position"],
+    ["run", GENGHIS, "--scenario", "inversion", "--plot", "{dir}/gait.gif"],
+    ["experiment", "gait-speed", "--postures", "1", "--plot", "{dir}/speed.eps"],
+])
+def test_a_plot_suffix_that_names_no_format_is_a_usage_error(argv, tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    argv = [a.replace("{dir}", str(tmp_path)) for a in argv]
+    assert cli.main(argv) == cli.USAGE
+    err = capsys.readouterr().err
+    assert "use .png, .svg or .pdf" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []                              # refused before the run
+
+
+@pytest.mark.parametrize("suffix, magic", [("png", b"\x89PNG"), ("svg", b"<?xml"),
+                                           ("pdf", b"%PDF-")])
+def test_run_plot_writes_the_format_its_name_says(suffix, magic, tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    gait_out, position_out = tmp_path / f"g.{suffix}", tmp_path / f"p.{suffix}"
+    assert cli.main(["run", GENGHIS, "--slices", "20", "--plot", str(gait_out),
+                     "--plot-position", str(position_out)]) == 0
+    assert gait_out.read_bytes().startswith(magic)
+    assert position_out.read_bytes().startswith(magic)

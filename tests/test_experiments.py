@@ -161,13 +161,15 @@ def test_plot_draws_the_speed_of_every_strategy(tiny_report, tmp_path, saved_fig
     out = gait_speed.plot(tiny_report, str(tmp_path / "speed.png"))
     (axes,) = saved_figures[out].axes
     names = list(gait_speed.STRATEGIES)
-    assert tick_labels(axes.get_xticklabels()) == names
+    assert tick_labels(axes.get_xticklabels()) == [
+        "tripod gait", "token gait", "token gait, no CCN adjustment"]      # words, not keys
     assert [bar.get_height() for bar in axes.patches] == pytest.approx(
         [tiny_report["summary"][name]["mean"] for name in names], abs=1e-3)
     dots = [line for line in axes.lines if line.get_marker() == "."]
     assert [list(d.get_ydata()) for d in dots] == [
         [run[name]["speed"] for run in tiny_report["runs"]] for name in names]
-    assert axes.get_title() == "Average speed on flat terrain (3 postures x 60 slices)"
+    assert axes.get_title() == ("Average speed on flat terrain (Figure 3.31): 3 postures x "
+                                "60 slices")
 
 
 def test_format_report(tiny_report):

@@ -7,7 +7,7 @@ import dataclasses
 import json
 
 import pytest
-from conftest import untimed
+from conftest import tick_labels, untimed
 
 from pcbl import experiments
 from pcbl.cli import commands as cli
@@ -103,7 +103,14 @@ def test_landmarks_plot_draws_the_curve_and_the_optimum(report, tmp_path, saved_
     assert list(curve.get_ydata()) == pytest.approx(report["curve"])
     assert list(optimum.get_ydata()) == [3, 3] and optimum.get_linestyle() == ":"
     assert axes.get_yscale() == "log"
-    assert axes.get_title() == "Landmark navigation, average over 2 runs"
+    assert axes.get_title() == "Landmark navigation, learning curve (Figure 6.7): 2 runs x 8 trials"
+    (band,) = axes.collections                                  # fewest to most steps
+    low, high = band.get_paths()[0].vertices[:, 1].min(), band.get_paths()[0].vertices[:, 1].max()
+    steps = [step for run in report["steps"] for step in run]
+    assert (low, high) == (min(steps), max(steps))
+    assert tick_labels(axes.get_legend().get_texts()) == [
+        "band: fewest to most steps of the 2 runs", "partial rules, mean of 2 runs",
+        "optimum (3 steps)"]
 
 
 def test_tree_vs_brute_plot_draws_both_evaluators(tmp_path, saved_figures):

@@ -189,3 +189,28 @@ def test_reset_with_a_seed_repeats_the_posture_and_without_one_draws_another():
     other = env.reset()[1]["x"]
     assert env.reset(seed=1)[1]["x"] == first != other
     assert all(-50.0 <= x <= 50.0 for x in other.values())
+
+
+def test_the_learning_curve_figure_shades_one_standard_deviation_of_the_runs(tmp_path,
+                                                                             saved_figures):
+    from pcbl.experiments import gait_learning
+
+    exp = experiments.get("gait-incompatible")
+    params = exp.parameters(runs=3, slices=120, smooth=40, final=40, falls_after=60, mu=2000,
+                            algorithms="partial_rule,tokens")
+    report = exp.run(params)
+    curve = report["algorithms"]["partial_rule"]
+    assert len(curve["curve_std"]) == 3 and max(curve["curve_std"]) > 0   # the runs differ
+    (axes,) = saved_figures[gait_learning.plot(report, str(tmp_path / "c.svg"))].axes
+    assert (tmp_path / "c.svg").read_bytes().startswith(b"<?xml")
+    bands = [band for band in axes.collections if len(band.get_paths()) and
+             len(band.get_paths()[0].vertices)]
+    assert len(bands) == 2                                     # one per algorithm
+    top = bands[0].get_paths()[0].vertices[:, 1].max()
+    assert top == pytest.approx(max(m + s for m, s in zip(curve["curve"], curve["curve_std"])))
+    labels = [text.get_text() for text in axes.get_legend().get_texts()]
+    assert labels == ["partial rules", "token gait (hand-coded)", "optimum (25)",
+                      "band: mean \u00b1 one standard deviation of the 3 runs"]
+    assert axes.get_title() == ("Gait learning, 64 incompatible actions (Figure 6.10): "
+                                "3 runs x 120 slices")                # words, not the slug
+    assert axes.get_xlabel() == "time (slice)"

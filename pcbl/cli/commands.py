@@ -427,13 +427,12 @@ def cmd_run(args) -> int:
     plotting = bool(args.plot or args.plot_position)
     _check_window(args.window, args.plot, args.slices)
     if plotting:
-        for flag, plot_path in (("--plot", args.plot), ("--plot-position", args.plot_position)):
-            if plot_path:
-                plots.figure_path(flag, plot_path)
         plots.require_matplotlib()
         _recorded(args.slices, 1, "--plot")
-        for plot_path in filter(None, (args.plot, args.plot_position)):
-            writable(plot_path)
+        for flag, plot_path in (("--plot", args.plot), ("--plot-position", args.plot_position)):
+            if plot_path:
+                writable(plot_path)
+                plots.figure_path(flag, plot_path)
     out = sys.stderr if args.json else sys.stdout
     log = lambda line: print(line, file=out)  # noqa: E731
     robot = api.make_robot(program, sim, options)     # OptionError for a bad option
@@ -560,8 +559,6 @@ def _run_scenario(args, path: str, options: dict) -> int:
         raise UsageError("--window chooses the slices of a gait diagram; the Argos "
                          "scenario pictures show the whole run")
     _check_window(args.window, args.plot, _given(args.slices, scenario.slices))
-    if args.plot:
-        plots.figure_path("--plot", args.plot)
     pictures = [p for p in (args.plot, args.animate) if p]
     if args.plot and argos:
         pictures.append(plots.snapshots_path(args.plot))
@@ -569,6 +566,8 @@ def _run_scenario(args, path: str, options: dict) -> int:
         plots.require_matplotlib("--plot" if args.plot else "--animate")
         for picture in pictures:
             writable(picture)
+    if args.plot:
+        plots.figure_path("--plot", args.plot)
     seeds = scenario.seeds if args.seed is None else (args.seed,)
     _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
     _print_warnings(program)
@@ -735,9 +734,9 @@ def cmd_experiment(args) -> int:
               for f in dataclasses.fields(experiment.parameters)}
     plot_path = getattr(args, "plot", None)
     if plot_path:
-        plots.figure_path("--plot", plot_path)
         plots.require_matplotlib()
         writable(plot_path)
+        plots.figure_path("--plot", plot_path)
     parameters = experiment.parameters(**values)
     experiment.check(parameters)                   # OptionError: parameters that do not fit
     try:
