@@ -129,6 +129,7 @@ def test_duty_factors_per_block():
     assert factors[2] == factors[3] == factors[6] == [1.0, 1.0, 1.0]
     record[0][2] = record[1][2] = "descent"
     assert gait.duty_factors(record, 10)[2][0] == 0.8
+    assert gait.duty_factors(record, 10, phase=gait.Phase.DESCENT)[2] == [0.2, 0.0, 0.0]
     assert gait.duty_factors(record, 25)[1] == [22 / 25]
     with pytest.raises(ValueError):
         gait.duty_factors(record, 0)
@@ -159,6 +160,9 @@ def test_a_long_run_gets_a_window_and_an_overview(tmp_path, saved_figures):
     for y, leg in enumerate(reversed(gait.DIAGRAM_ORDER)):       # leg 1 at the bottom
         assert list(rows[y]) == pytest.approx(factors[leg])
     assert rows[tick_labels(overview.get_yticklabels()).index("leg 6, right rear")][40] == 0.98
+    (retracts,) = [line for line in overview.lines if line.get_gid() == "retracts"]
+    assert list(retracts.get_xdata()) == [40.5 * 50]              # leg 6's, in block 40
+    assert list(retracts.get_ydata()) == [list(reversed(gait.DIAGRAM_ORDER)).index(6)]
     (frame,) = overview.patches                                    # the detailed window
     assert (frame.get_x(), frame.get_width()) == (0, gaitplot.DETAIL_SLICES)
     assert "duty factor" in bar.get_ylabel()

@@ -51,7 +51,8 @@ class Experiment:
     format: Callable[[dict[str, Any]], str]
     """The report as text (what ``pcbl experiment NAME`` prints without --json)."""
     plot: Callable[[dict[str, Any], str], Any] | None = None
-    """``plot(report, path)`` draws a PNG (``--plot OUT.png``), or None."""
+    """``plot(report, path)`` draws the report (``--plot OUT.png``; PNG, SVG or PDF by
+    the suffix, :func:`pcbl.core.figures.save_figure`), or None."""
     check: Callable[[Any], None] = lambda parameters: None
     """Raises :class:`~sim2d.options.OptionError` for parameters out of range, before
     anything runs (the command line reports it as bad usage); every number field of

@@ -386,20 +386,20 @@ def gait_diagram(phases: PhaseRecord, order: Sequence[int] = DIAGRAM_ORDER) -> t
                  for leg in order)
 
 
-def duty_factors(phases: PhaseRecord, block: int,
-                 order: Sequence[int] = DIAGRAM_ORDER) -> dict[int, list[float]]:
+def duty_factors(phases: PhaseRecord, block: int, order: Sequence[int] = DIAGRAM_ORDER,
+                 phase: Phase = Phase.STANCE) -> dict[int, list[float]]:
     """Each leg's duty factor in each block of ``block`` slices: the share of the
     block's slices in which the foot is on the ground (the overview of a long gait
-    diagram; the dissertation's beta of section 3.6.1 over a whole cycle).  The last
-    block may be shorter: its share is of the slices it has."""
+    diagram; the dissertation's beta of section 3.6.1 over a whole cycle), or in
+    ``phase``.  The last block may be shorter: its share is of the slices it has."""
     if block < 1:
         raise ValueError(f"a block is at least one slice, got {block}")
     factors = {leg: [] for leg in order}
     for start in range(0, len(phases), block):
         chunk = phases[start:start + block]
         for leg in order:
-            down = sum(Phase.parse(record[leg]) is Phase.STANCE for record in chunk)
-            factors[leg].append(down / len(chunk))
+            inside = sum(Phase.parse(record[leg]) is phase for record in chunk)
+            factors[leg].append(inside / len(chunk))
     return factors
 
 

@@ -165,13 +165,19 @@ def _draw_overview(figure, axes, phases, shown) -> None:
                         extent=(0, block * len(factors[gait.DIAGRAM_ORDER[0]]), -0.5, 5.5))
     axes.add_patch(Rectangle((shown[0], -0.5), shown[1] - shown[0], 6, fill=False,
                              edgecolor="red", linewidth=1.5))
+    retracts = gait.duty_factors(phases, block, phase=Phase.RETRACT)
+    marks = [((k + 0.5) * block, y) for y, leg in enumerate(reversed(gait.DIAGRAM_ORDER))
+             for k, share in enumerate(retracts[leg]) if share > 0]
+    if marks:
+        axes.plot(*zip(*marks), linestyle="none", marker="o", markersize=4,
+                  markerfacecolor="white", markeredgecolor="tab:red", gid="retracts")
     _leg_axis(axes)
     axes.set_xlim(0, slices)
     axes.tick_params(axis="x", labelsize=8)
     axes.set_xlabel(f"time (slice); one column per block of {block} "
                     f"slice{'s' if block > 1 else ''}", fontsize=9)
     axes.set_title(f"Whole run, {slices} slices: duty factor per leg and block (red frame: "
-                   "the slices drawn above)", fontsize=9)
+                   "the slices drawn above; red circle: a retract in the block)", fontsize=9)
     bar = figure.add_axes([(axes.get_position().x1 * figure.get_figwidth() + 0.45)
                            / figure.get_figwidth(), axes.get_position().y0, 0.12
                            / figure.get_figwidth(), axes.get_position().height])
