@@ -90,6 +90,8 @@ def test_the_detailed_window():
     for bad in ((10, 10), (20, 10), (-1, 5), (0, 5001), (0, 1001)):
         with pytest.raises(ValueError):
             gaitplot.detail_window(5000, bad)
+    with pytest.raises(ValueError, match="at least one slice"):
+        gaitplot.detail_window(0)
     for window in ((0, 10), (0, 250), (0, 500), (0, 1000), (3, 7)):
         assert gaitplot.px_per_slice(window) >= gaitplot.MIN_PX_PER_SLICE
     assert gaitplot.px_per_slice((0, 1000)) == 2 and gaitplot.px_per_slice((0, 250)) == 4

@@ -50,8 +50,10 @@ TYPE_LEGEND = ("Letters above the diagram: the type of the gait state after each
 
 def detail_window(slices: int, window: tuple[int, int] | None = None) -> tuple[int, int]:
     """The slices ``A <= t < B`` of the detailed panel: ``window``, else the whole run
-    up to :data:`WHOLE_SLICES`, else the first :data:`DETAIL_SLICES`; ValueError for a window outside ``0..slices`` or longer
-    than :data:`MAX_WINDOW`."""
+    up to :data:`WHOLE_SLICES`, else the first :data:`DETAIL_SLICES`; ValueError for no
+    slices, or a window outside ``0..slices`` or longer than :data:`MAX_WINDOW`."""
+    if slices < 1:
+        raise ValueError("a gait diagram needs at least one slice")
     if window is None:
         return 0, slices if slices <= WHOLE_SLICES else DETAIL_SLICES
     a, b = window
