@@ -144,6 +144,27 @@ def test_the_overview_block_is_round_and_keeps_at_most_200_blocks():
     assert gait.overview_block(1000, max_blocks=200, min_block=1) == 5
     for n in (501, 999, 5000, 12_345, 100_000):
         assert -(-n // gait.overview_block(n)) <= 200
+        assert -(-n // gait.overview_block(n, period=14)) <= 200
+    assert gait.overview_block(5000, period=14) == 56           # whole cycles: 4 of 14
+    assert gait.overview_block(5000, period=10) == 50
+    assert gait.overview_block(100_000, period=14) == 504
+
+
+def test_the_step_period_is_the_median_cycle_of_the_legs():
+    assert gait.step_period(long_record(100)) == 10
+    assert gait.step_period(long_record(10)) is None            # one step each: no cycle
+    state = gait.initial_state({1: 3, 2: 1, 3: 2, 4: 0, 5: 5, 6: 4})
+    assert gait.step_period(gait.token_gait_phases(state, 200)) == 12
+
+
+def test_an_overview_in_whole_cycles_shows_a_steady_gait_steady():
+    # without whole cycles, blocks of 50 slices of a 14-slice gait hold 3 or 4 steps:
+    # duty factors 0.7 and 0.6 in a checkerboard that the gait does not have
+    record = [{leg: "step" if t % 14 == 3 + 2 * (leg % 2) else "stance" for leg in gait.LEGS}
+              for t in range(5000)]
+    assert len(set(gait.duty_factors(record, 50)[1][:-1])) == 2
+    block = gait.overview_block(len(record), period=gait.step_period(record))
+    assert block == 56 and set(gait.duty_factors(record, block)[1][:-1]) == {13 / 14}
 
 
 def test_a_long_run_gets_a_window_and_an_overview(tmp_path, saved_figures):
@@ -153,7 +174,8 @@ def test_a_long_run_gets_a_window_and_an_overview(tmp_path, saved_figures):
     detail, overview, bar = saved_figures[path].axes
     assert detail.get_xlim() == (0, gaitplot.DETAIL_SLICES)
     assert overview.get_xlim() == (0, 5000)
-    assert overview.get_xlabel() == "time (slice); one column per block of 50 slices"
+    assert overview.get_xlabel() == ("time (slice); one column per block of 50 slices "
+                                     "(5 step cycles of 10)")
     assert "5000 slices" in overview.get_title() and "duty factor" in overview.get_title()
     (image,) = overview.images
     factors = gait.duty_factors(record, 50)

@@ -403,19 +403,34 @@ def duty_factors(phases: PhaseRecord, block: int, order: Sequence[int] = DIAGRAM
     return factors
 
 
-def overview_block(slices: int, max_blocks: int = 200, min_block: int = 50) -> int:
+def step_period(phases: PhaseRecord) -> int | None:
+    """The gait's cycle in slices: the median, over all legs, of the slices from one
+    step start of a leg to its next; None when no leg starts two steps."""
+    last: dict[int, int] = {}
+    gaps = []
+    for t, legs in step_starts(phases):
+        for leg in legs:
+            if leg in last:
+                gaps.append(t - last[leg])
+            last[leg] = t
+    return round(statistics.median(gaps)) if gaps else None
+
+
+def overview_block(slices: int, max_blocks: int = 200, min_block: int = 50,
+                   period: int | None = None) -> int:
     """The slices per block of an overview of ``slices`` slices: the smallest of 1, 2,
     5, 10, 20, 25, 50, 100, 200, 250, 500, ... that is at least ``min_block`` and
-    makes at most ``max_blocks`` blocks (a round number, stated on the overview's
-    axis).  The floor keeps several gait cycles in a block (a leg of the Genghis
-    controller steps every 14 slices): a block of a few slices would show where its
-    edges fall between steps, the moire of a long diagram, not the gait."""
+    makes at most ``max_blocks`` blocks, then, given the gait's ``period``
+    (:func:`step_period`), rounded up to whole cycles.  Each block then holds as many
+    steps as the next: a block that cut cycles would show where its edges fall
+    between steps (the moire of a long diagram), not the gait; the floor keeps several
+    cycles in a block (a leg of the Genghis controller steps every 14 slices)."""
     scale = 1
     while True:
         for step in (1, 2, 5, 10, 20, 25, 50):
             size = step * scale
             if size >= min_block and -(-slices // size) <= max_blocks:
-                return size
+                return size if not period else period * -(-size // period)
         scale *= 100
 
 

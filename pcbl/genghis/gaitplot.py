@@ -159,7 +159,8 @@ def _draw_overview(figure, axes, phases, shown) -> None:
     from matplotlib.patches import Rectangle
 
     slices = len(phases)
-    block = gait.overview_block(slices, MAX_BLOCKS)
+    period = gait.step_period(phases)
+    block = gait.overview_block(slices, MAX_BLOCKS, period=period)
     factors = gait.duty_factors(phases, block)
     image = axes.imshow(np.array([factors[leg] for leg in reversed(gait.DIAGRAM_ORDER)]),
                         aspect="auto", origin="lower", interpolation="nearest",
@@ -176,8 +177,9 @@ def _draw_overview(figure, axes, phases, shown) -> None:
     _leg_axis(axes)
     axes.set_xlim(0, slices)
     axes.tick_params(axis="x", labelsize=8)
+    cycles = f" ({block // period} step cycles of {period})" if period else ""
     axes.set_xlabel(f"time (slice); one column per block of {block} "
-                    f"slice{'s' if block > 1 else ''}", fontsize=9)
+                    f"slice{'s' if block > 1 else ''}{cycles}", fontsize=9)
     axes.set_title(f"Whole run, {slices} slices: duty factor per leg and block (red frame: "
                    "the slices drawn above; red circle: a retract in the block)", fontsize=9)
     bar = figure.add_axes([(axes.get_position().x1 * figure.get_figwidth() + 0.45)
