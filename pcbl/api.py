@@ -193,7 +193,11 @@ class Session:
 
     def __init__(self, program: Program, robot: Robot | None, *, seed: int = 0,
                  strict: bool = False, tracer: Any = None,
-                 log: Callable[[str], None] | None = print):
+                 log: Callable[[str], None] | None = print,
+                 on_fault: Callable[[RuntimeFault, int], None] | None = None):
+        """``log`` receives each ``log`` line, and the line of each fault unless
+        ``on_fault`` is given: then that receives the fault and its slice instead
+        (to report it once, with its source line); :attr:`logs` keeps every line."""
         from pcbl.runtime.scheduler import Runtime
 
         self.program = program
@@ -201,13 +205,19 @@ class Session:
         self.seed = seed
         self.logs: list[str] = []
         self._echo = log
+        self._report = on_fault
         self.runtime = Runtime(program.compiled, robot, seed=seed, strict=strict,
-                               tracer=tracer, log=self._log)
+                               tracer=tracer, log=self._log,
+                               on_fault=self._fault if on_fault is not None else None)
 
     def _log(self, line: str) -> None:
         self.logs.append(line)
         if self._echo is not None:
             self._echo(line)
+
+    def _fault(self, fault: RuntimeFault, t: int, line: str) -> None:
+        self.logs.append(line)
+        self._report(fault, t)
 
     # -- running --------------------------------------------------------------
     def step(self) -> None:
@@ -264,8 +274,8 @@ class Session:
             base.update(self.robot.summary())
         return base
 
-    def render_fault(self, fault: RuntimeFault) -> str:
-        return render_fault(fault, self.program.linked.sources)
+    def render_fault(self, fault: RuntimeFault, slice: int | None = None) -> str:
+        return render_fault(fault, self.program.linked.sources, slice)
 
     @property
     def learners(self) -> dict[str, Any]:
@@ -292,10 +302,13 @@ class Session:
         return text
 
 
-def render_fault(fault: RuntimeFault, sources: dict[str, Source]) -> str:
-    """gcc-style text of a run-time fault: location, message, source line, caret."""
+def render_fault(fault: RuntimeFault, sources: dict[str, Source],
+                 slice: int | None = None) -> str:
+    """gcc-style text of a run-time fault: location, message (with the ``slice`` it
+    stopped its instance in, if given), source line, caret."""
     who = f" in {fault.instance}" if fault.instance else ""
-    diagnostic = Diagnostic(fault.span, "runtime error", f"{fault.message}{who}")
+    when = f" at slice {slice}; behavior stopped" if slice is not None else ""
+    diagnostic = Diagnostic(fault.span, "runtime error", f"{fault.message}{who}{when}")
     return diagnostic.render(sources)
 
 

@@ -281,10 +281,14 @@ class Report:
 def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
         slices: int | None = None, options: dict[str, Any] | None = None,
         upto: str | None = None, strict: bool = False,
-        log: Callable[[str], None] | None = None) -> Report:
+        log: Callable[[str], None] | None = None,
+        on_fault: Callable[[Any, int], None] | None = None,
+        on_slice: Callable[[], None] | None = None) -> Report:
     """Run ``scenario`` with ``program`` (a :class:`pcbl.api.Program`) on each of its
     seeds (or ``seeds``); ``slices``, ``options`` (over the scenario's) and ``upto``
-    override the scenario's.  OptionError for an unknown layer or simulator option
+    override the scenario's.  ``log`` and ``on_fault`` are those of each
+    :class:`pcbl.api.Session`; ``on_slice`` is called after each slice of each run
+    (a progress display).  OptionError for an unknown layer or simulator option
     (before anything runs), or a command to an input the program lacks (when it is
     due); any other exception is a bug."""
     from pcbl.api import Session, make_robot
@@ -301,7 +305,8 @@ def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
     runs = []
     for seed in seeds if seeds is not None else scenario.seeds:
         robot = make_robot(program, scenario.sim, options)
-        session = Session(program, robot, seed=seed, strict=strict, log=log)
+        session = Session(program, robot, seed=seed, strict=strict, log=log,
+                          on_fault=on_fault)
         frames = [frame(session)]
         pending, given = scenario.commands_of(seed, slices), []
         for k in range(slices):
@@ -315,6 +320,8 @@ def run(program, scenario: Scenario, *, seeds: tuple[int, ...] | None = None,
                 given.append((k, c))
             session.step()
             frames.append(frame(session))
+            if on_slice is not None:
+                on_slice()
         runs.append(Run(seed, frames, session.summary(), session,
                         given[0][0] if given else None, given))
     return Report(scenario, runs, options, slices, layer)

@@ -190,8 +190,9 @@ def test_run_scenario_plot_draws_the_gait_diagram(tmp_path, capsys, saved_figure
     out = tmp_path / "inversion.png"
     assert cli.main(["run", GENGHIS, "--scenario", "inversion", "--slices", "120",
                      "--plot", str(out)]) == cli.ERRORS       # too short to walk back
-    printed = capsys.readouterr().out.rstrip().splitlines()
-    assert printed[-2:] == ["inversion: FAILED", f"wrote {out}"]
+    printed = capsys.readouterr()
+    assert printed.out.rstrip().splitlines()[-1] == "inversion: FAILED"
+    assert printed.err.splitlines()[-1] == f"wrote {out}"
     rows = drawn_gait_diagram(saved_figures[out])
     assert sorted(rows) == list(gait.LEGS)
     assert all(sum(s.stop - s.start for s in row) == 120 for row in rows.values())

@@ -21,6 +21,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import time
 import traceback
@@ -28,7 +29,9 @@ from typing import Any, Sequence
 
 from pcbl.cli import learn as learn_command
 from pcbl.cli import plots
-from pcbl.cli.output import OutputFile, StandardOutput, StandardOutputError, writable
+from pcbl.cli.faults import FaultReport
+from pcbl.cli.output import OutputFile, StandardOutput, StandardOutputError, writable, wrote
+from pcbl.cli.progress import Progress
 from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
 from pcbl.core.limits import MAX_RECORDED_SLICES, MAX_REPEAT, MAX_SLICES
 from pcbl.core.source import PCBLError, RuntimeFault, render_diagnostics
@@ -60,6 +63,9 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="show Python tracebacks (for reporting bugs in PCBL)")
     parser.add_argument("--version", action="store_true", help="print the version")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress line on stderr (run, learn, experiment; also "
+                             "accepted after the command)")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
     check = sub.add_parser("check", help="parse and check programs; print diagnostics")
@@ -87,7 +93,8 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
     run.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
                      help="simulator option (repeatable), e.g. --option length=5")
     run.add_argument("--upto", metavar="LAYER",
-                     help="run only the layers up to LAYER (see pcbl/lang/layers.py)")
+                     help="run only the layers up to LAYER (in the order the program "
+                          "declares them) and the behaviors outside any layer")
     run.add_argument("--plot", metavar="OUT.png",
                      help="draw the run (needs matplotlib): the gait diagram of a six-legged "
                           "robot such as genghis, else its numeric sensors over time")
@@ -103,6 +110,8 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
     run.add_argument("--animate", metavar="OUT.gif",
                      help="with --scenario on argos: the top view of the first run as an "
                           "animated GIF (needs matplotlib)")
+    run.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                     help="no progress line on stderr")
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
                            "Genghis simulator alone, the Genghis controller on it, the "
@@ -153,8 +162,9 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
     from sim2d import options
 
     for name, experiment in experiments.experiments().items():
-        one = names.add_parser(name, help=experiment.summary, description=experiment.summary)
-        docs = experiments.field_docs(experiment.parameters)
+        summary = _plain(experiment.summary)
+        one = names.add_parser(name, help=summary, description=summary)
+        docs = {k: _plain(v) for k, v in experiments.field_docs(experiment.parameters).items()}
         ranges = options.ranges(experiment.parameters)
         for field in dataclasses.fields(experiment.parameters):
             valid = ranges[field.name]
@@ -167,7 +177,17 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
                          help="print the report as one JSON object on stdout")
         if experiment.plot is not None:
             one.add_argument("--plot", metavar="OUT.png", help="draw the report (matplotlib)")
-        one.add_argument("--quiet", action="store_true", help="no progress on stderr")
+        one.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                         help="no progress line on stderr")
+
+
+def _plain(text: str) -> str:
+    """A docstring's reStructuredText as the plain text of ``--help``: ``code`` and a
+    :role:`target` in single backticks (a role's ``~a.b.c`` as ``c``), *emphasis*
+    bare."""
+    text = re.sub(r":[a-z]+:`~?(?:[\w.]*\.)?([^`]+)`", r"`\1`", text)
+    text = re.sub(r"``([^`]+)``", r"`\1`", text)
+    return re.sub(r"(?<![\w*])\*([^*\s][^*]*?)\*(?![\w*])", r"\1", text)
 
 
 def _typed(valid: Range):
@@ -410,28 +430,46 @@ def cmd_run(args) -> int:
         _recorded(args.slices, 1, "--plot")
         for plot_path in filter(None, (args.plot, args.plot_position)):
             writable(plot_path)
-    out = sys.stderr if args.json else sys.stdout
-    log = lambda line: print(line, file=out)  # noqa: E731
     robot = api.make_robot(program, sim, options)     # OptionError for a bad option
     trace_file = OutputFile(args.trace) if args.trace else None
     try:
-        session = api.Session(program, robot, seed=args.seed, strict=args.strict, log=log,
-                              tracer=api.JsonlTracer(trace_file) if trace_file else None)
-        result = _run_session(session, args.slices, record=plotting)
+        with Progress(args.slices, quiet=args.quiet) as progress:
+            faults = FaultReport(program.linked.sources, progress.clear)
+            session = api.Session(program, robot, seed=args.seed, strict=args.strict,
+                                  log=_logger(args.json, progress), on_fault=faults,
+                                  tracer=api.JsonlTracer(trace_file) if trace_file else None)
+            result = _run_session(session, args.slices, progress, record=plotting)
     finally:
         if trace_file:
             trace_file.close()
-    for fault in session.faults:
-        print(session.render_fault(fault), file=sys.stderr)
+    if trace_file:
+        wrote(args.trace)
+    if result["fault"] is not None:          # --strict: the run ended at it
+        faults(result["fault"], session.slice)
+    faults.finish()
     title = f"{os.path.basename(path)} on {sim}"
     if args.plot:
         plots.plot_run(result["sensors"], args.plot, title, result["gait_state"])
+        wrote(args.plot)
     if args.plot_position:
         plots.plot_position(result["sensors"], args.plot_position, title)
+        wrote(args.plot_position)
     if args.json:
         print(json.dumps(_summary(session, sim, args, result), sort_keys=True))
     failed = result["fault"] is not None or (args.strict and session.faults)
     return ERRORS if failed else OK
+
+
+def _logger(json_: bool, progress: Progress):
+    """The ``log`` of a session: each line on stdout, or on stderr with --json (stdout
+    then holds the one JSON object), the progress line erased first."""
+    out = sys.stderr if json_ else sys.stdout
+
+    def log(line: str) -> None:
+        progress.clear()
+        print(line, file=out)
+
+    return log
 
 
 def _simulator(name: str) -> str:
@@ -481,8 +519,13 @@ def _find_scenario(name: str, sim: str | None, robot: str | None, path: str):
         return scenarios.get(mine, name)
     except OptionError as exc:
         elsewhere = [owner for owner, table in tables.items() if name in table]
-        hint = f"; {name} is a scenario of {' and '.join(elsewhere)}" if elsewhere else ""
-        raise UsageError(f"{exc}{hint} (`pcbl scenarios` describes them)") from None
+        if not elsewhere:
+            raise UsageError(f"{exc} (`pcbl scenarios` describes them)") from None
+        why = (f"--sim {sim} asks for one of {sim}'s:" if sim in tables else
+               f"{printable(path)} is a program for {robot} (`robot {robot}`), whose "
+               "scenarios are")
+        raise UsageError(f"{name} is a scenario of {' and '.join(elsewhere)}, but {why} "
+                         f"{', '.join(mine)}") from None
 
 
 def _run_scenario(args, path: str, options: dict) -> int:
@@ -521,29 +564,29 @@ def _run_scenario(args, path: str, options: dict) -> int:
         for picture in pictures:
             writable(picture)
     seeds = scenario.seeds if args.seed is None else (args.seed,)
-    _recorded(_given(args.slices, scenario.slices), len(seeds), "--scenario")
+    slices = _given(args.slices, scenario.slices)
+    _recorded(slices, len(seeds), "--scenario")
     _print_warnings(program)
-    report = scenarios.run(program, scenario, slices=args.slices, options=options,
-                           seeds=seeds, upto=args.upto, strict=args.strict,
-                           log=lambda line: print(line, file=sys.stderr))
-    for run in report.runs:
-        for fault in run.session.faults:
-            print(run.session.render_fault(fault), file=sys.stderr)
+    with Progress(slices * len(seeds), quiet=args.quiet) as progress:
+        faults = FaultReport(program.linked.sources, progress.clear)
+        report = scenarios.run(program, scenario, slices=args.slices, options=options,
+                               seeds=seeds, upto=args.upto, strict=args.strict,
+                               log=_logger(True, progress), on_fault=faults,
+                               on_slice=progress.advance)
+    faults.finish()
     first = report.runs[0]
     title = f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}"
-    written = []
     if args.plot and argos:
-        written += plots.plot_argos(first, args.plot, title)
+        for picture in plots.plot_argos(first, args.plot, title):
+            wrote(picture)
     elif args.plot:
         plots.plot_gait([f.sensors for f in first.frames], args.plot, title)
-        written.append(args.plot)
+        wrote(args.plot)
     if args.animate:
         plots.animate_argos(first, args.animate, title)
-        written.append(args.animate)
+        wrote(args.animate)
     print(json.dumps(report.to_json(), sort_keys=True) if args.json
           else scenarios.format_report(report))
-    for picture in written:
-        print(f"wrote {printable(picture)}", file=sys.stderr if args.json else sys.stdout)
     return OK if report.passed else ERRORS
 
 
@@ -564,44 +607,46 @@ def cmd_learn(args) -> int:
     path = _readable(args.file)
     program = api.load(path)
     _print_warnings(program)
-    out = sys.stderr if args.json else sys.stdout
     sim = _simulator(args.sim or program.robot_name or "none")
     options = dict(parse_option(o) for o in args.option)
-    session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
-                                           args.out, lambda line: print(line, file=out))
-    for fault in session.faults:
-        print(session.render_fault(fault), file=sys.stderr)
+    with Progress(args.slices, quiet=args.quiet) as progress:
+        faults = FaultReport(program.linked.sources, progress.clear)
+        session, summary = learn_command.learn(program, sim, options, args.slices, args.seed,
+                                               args.out, _logger(args.json, progress),
+                                               faults, progress)
+    faults.finish()
+    wrote(args.out)
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:
         rules = ", ".join(f"{n}: {v['rules']} rules" for n, v in summary["learners"].items())
-        print(f"learned for {summary['slices']} slices ({rules}); wrote {printable(args.out)}")
+        print(f"learned for {summary['slices']} slices ({rules})")
     return ERRORS if session.faults else OK
 
 
-def _run_session(session, slices: int, record: bool = False) -> dict:
-    """Run and time; with --strict the runtime raises the first fault.  With
-    ``record`` the sensor values of every slice are kept (for --plot), and the initial
-    gait state of a token-gait controller (for the gait types of its diagram)."""
+def _run_session(session, slices: int, progress: Progress, record: bool = False) -> dict:
+    """Run and time, in the chunks of ``progress``; with --strict the runtime raises
+    the first fault.  With ``record`` the sensor values of every slice are kept (for
+    --plot), and the initial gait state of a token-gait controller (for the gait types
+    of its diagram)."""
     from pcbl.genghis.phases import ASSIGNED_BY, token_state
 
     fault, sensors = None, [session.sensors] if record else []
     gait_state = None
     start = time.perf_counter()
     try:
-        if record:
-            for _ in range(slices):
+        for chunk in progress.chunks(slices):
+            if not record:
+                session.run(chunk)
+                continue
+            for _ in range(chunk):
                 session.step()
                 sensors.append(session.sensors)
                 if session.slice == ASSIGNED_BY:
                     gait_state = token_state(session)
-        else:
-            session.run(slices)
     except RuntimeFault as exc:
         fault = exc
     wall = time.perf_counter() - start
-    if fault is not None and not any(f is fault for f in session.faults):
-        print(session.render_fault(fault), file=sys.stderr)
     return {"wall_s": wall, "fault": fault, "sensors": sensors, "gait_state": gait_state}
 
 
@@ -689,43 +734,13 @@ def cmd_experiment(args) -> int:
         writable(plot_path)
     parameters = experiment.parameters(**values)
     experiment.check(parameters)                   # OptionError: parameters that do not fit
-    try:
-        report = experiment.run(parameters, progress=None if args.quiet else _progress_line())
-    finally:
-        if not args.quiet:
-            _end_progress()
+    with Progress(quiet=args.quiet) as progress:
+        report = experiment.run(parameters, progress=progress.text if progress.enabled else None)
     if plot_path:
         plots.save(experiment.plot, report, plot_path)
+        wrote(plot_path)
     print(json.dumps(report, sort_keys=True) if args.json else experiment.format(report))
     return OK
-
-
-def _progress_line():
-    """A progress callback: one line rewritten in place on a terminal, else a line
-    every 10 % (and at the end) so logs stay short."""
-    tty = sys.stderr.isatty()
-    state = {"last": -1}
-
-    def show(text: str) -> None:
-        if tty:
-            print(f"\r{text}", end="", file=sys.stderr, flush=True)
-            state["last"] = 0
-            return
-        done, _, total = text.rpartition(" ")[2].partition("/")
-        try:
-            tenth = int(10 * int(done) / int(total))
-        except ValueError:
-            tenth = state["last"] + 1
-        if tenth != state["last"]:
-            state["last"] = tenth
-            print(text, file=sys.stderr, flush=True)
-
-    return show
-
-
-def _end_progress() -> None:
-    if sys.stderr.isatty():
-        print(file=sys.stderr)
 
 
 def cmd_sims(args) -> int:

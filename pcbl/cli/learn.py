@@ -9,9 +9,11 @@ called, before it learns; a learned program that would not fit a PCBL file is on
 (a smaller ``mu`` keeps fewer rules)."""
 from __future__ import annotations
 
+import argparse
 import time
 
 from pcbl.cli.output import writable, write_text
+from pcbl.cli.progress import Progress
 from pcbl.cli.usage import UsageError
 from pcbl.core.limits import MAX_SOURCE_BYTES
 from pcbl.core.source import PCBLError
@@ -40,12 +42,17 @@ def add_parser(sub, typed, slices: Range) -> None:
                        help="simulator option (repeatable)")
     learn.add_argument("--json", action="store_true",
                        help="print one JSON summary on stdout (log lines go to stderr)")
+    learn.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help="no progress line on stderr (as `pcbl --quiet learn`)")
 
 
-def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: str, log):
-    """Learn for ``slices`` slices, write ``out_path``; returns (session, summary)."""
+def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: str, log,
+          on_fault=None, progress: Progress | None = None):
+    """Learn for ``slices`` slices (``log`` and ``on_fault`` those of the session, the
+    run in the chunks of ``progress``), write ``out_path``; returns (session, summary)."""
     from pcbl import api
 
+    progress = progress or Progress(quiet=True)
     specs = program.linked.learners
     if not specs:
         raise UsageError(f"{program.path} has no learner block to learn with")
@@ -54,12 +61,14 @@ def learn(program, sim: str, options: dict, slices: int, seed: int, out_path: st
         raise UsageError(f"learner {', '.join(frozen)} is frozen; remove `frozen` to learn again")
     writable(out_path)
     robot = api.make_robot(program, sim, options)
-    session = api.Session(program, robot, seed=seed, log=log)
+    session = api.Session(program, robot, seed=seed, log=log, on_fault=on_fault)
     start = time.perf_counter()
     final = min(FINAL_SLICES, slices)
-    session.run(slices - final)
+    for chunk in progress.chunks(slices - final):
+        session.run(chunk)
     before = session.summary()
-    session.run(final)
+    for chunk in progress.chunks(final):
+        session.run(chunk)
     wall = time.perf_counter() - start
     text = session.learned_program(out_path)
     size = len(text.encode("utf-8"))

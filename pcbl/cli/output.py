@@ -1,13 +1,16 @@
 """The files ``pcbl`` writes (``--trace``, ``--plot``, ``learn --out``): a file that
 cannot be written -- a missing or unwritable directory, a path that is a directory,
 a full disk -- is a :class:`~pcbl.cli.usage.UsageError` naming the path (exit code
-2), whenever it shows: on opening, on a write in the middle of a run, or on closing."""
+2), whenever it shows: on opening, on a write in the middle of a run, or on closing.
+Each file written is announced on stderr (:func:`wrote`)."""
 from __future__ import annotations
 
 import errno
 import os
+import sys
 
 from pcbl.cli.usage import UsageError
+from pcbl.core.values import printable
 
 
 def cannot_write(path: str, exc: OSError) -> UsageError:
@@ -65,6 +68,14 @@ class OutputFile:
 
     def __exit__(self, *exc_info) -> None:
         self.close()
+
+
+def wrote(path: str) -> None:
+    """Say that the file ``path`` was written: ``wrote PATH`` on stderr, whatever the
+    options (the standard output may hold a ``--json`` object, and ``--quiet``
+    silences only the progress line: this line says what the command did to the
+    disk); the path escaped, so that a file name cannot forge an output line."""
+    print(f"wrote {printable(path)}", file=sys.stderr)
 
 
 def write_text(path: str, text: str) -> None:

@@ -80,17 +80,40 @@ def explain(exc: BaseException) -> str:
     return str(exc) or type(exc).__name__
 
 
+def _absent_motors(compiled: CompiledProgram, robot) -> dict[int, tuple]:
+    """(sender, wire, motor key) of each wire to a motor ``robot`` lacks (a program
+    for another robot, run with ``--sim``), by the number of the output it leaves;
+    none without a robot (its commands are still computed: :attr:`Runtime.commands`)."""
+    if robot is None:
+        return {}
+    has = {key for signal in robot.spec.motors for key in signal.keys()}
+    out_index = {o: k for k, o in enumerate(compiled.outputs)}
+    absent: dict[int, tuple] = {}
+    for table in compiled.afsm.tables:
+        key = getattr(table.end, "key", None)
+        if key is None or key in has:
+            continue
+        for c in table.channels:
+            k = out_index[(c.source, c.output)]
+            absent[k] = (*absent.get(k, ()), (c.source, c.span or NO_SPAN, key))
+    return absent
+
+
 class Runtime:
     """Runs a :class:`~pcbl.compile.codegen.CompiledProgram` on a robot (or on none)."""
 
     def __init__(self, compiled: CompiledProgram, robot=None, *, seed: int = 0,
-                 strict: bool = False, tracer=None, log: Callable[[str], None] | None = None):
+                 strict: bool = False, tracer=None, log: Callable[[str], None] | None = None,
+                 on_fault: Callable[[RuntimeFault, int, str], None] | None = None):
         self.compiled = compiled
         self.robot = robot
         self.seed = seed
         self.strict = strict
         self.tracer = tracer
         self._out = log if log is not None else print
+        self._on_fault = on_fault
+        """Receives (fault, slice, its log line) instead of ``log`` (a caller that
+        reports faults its own way); the line is in the trace either way."""
         self._sink = self._out
         self.faults: list[RuntimeFault] = []
         self.stopped: set[str] = set()
@@ -105,6 +128,7 @@ class Runtime:
         self._setup_buffers()
         self._setup_instances()
         self._router = (TracedRouter if tracer is not None else Router)(compiled, self._states)
+        self._absent = _absent_motors(compiled, robot)
         self._inbox: list = []
         self._injects: list = []
         self.sensors: dict[str, Any] = robot.reset(seed) if robot is not None else {}
@@ -195,6 +219,8 @@ class Runtime:
             msgs = self._router.collect(self._sent, self._values, t)
             self.commands = self._router.motors(msgs, t) if self._router.has_motors else {}
             self._inbox = msgs
+            if self._absent:
+                self._absent_faults(msgs, t)
         else:
             self._inbox = []
             self.commands = {}
@@ -270,11 +296,26 @@ class Runtime:
         self._runs = tuple(r for r in self._runs if self._run_index[id(r)] != i)
         if self.strict:
             raise fault from exc
-        self._sink(f"t={t} {name}: runtime error at {fault.span}: {fault.message}; "
-                   "behavior stopped")
+        line = f"t={t} {name}: runtime error at {fault.span}: {fault.message}; behavior stopped"
+        if self._on_fault is None:
+            self._sink(line)
+        else:
+            if self.tracer is not None:
+                self._logs.append(line)
+            self._on_fault(fault, t, line)
         if self.tracer is not None:
             self._slice_faults.append({"instance": name, "at": str(fault.span),
                                        "message": fault.message})
+
+    def _absent_faults(self, msgs: list, t: int) -> None:
+        """A message on a wire to a motor the robot lacks: a fault of its sender, at
+        the wire (docs/language.md section 8); the command goes nowhere."""
+        for k, _ in msgs:
+            for instance, span, key in self._absent.get(k, ()):
+                self.commands.pop(key, None)
+                if instance not in self.stopped:
+                    self._fault(self._index[instance], LookupError(
+                        f"robot `{self.robot.spec.name}` has no motor `{key}`"), t, span)
 
     def _router_faults(self, t: int) -> None:
         """Stop the instances of the faults the router found (a stopped instance's
