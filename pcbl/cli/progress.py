@@ -13,7 +13,7 @@ from __future__ import annotations
 import shutil
 import sys
 import time
-from typing import Callable, Iterator
+from typing import Iterator
 
 DELAY = 1.0
 """Seconds before the first draw: a run shorter than this shows nothing."""
@@ -21,6 +21,9 @@ INTERVAL = 0.25
 """Seconds between two draws (and the length the run loop aims at for a chunk)."""
 LONGEST_CHUNK = 100_000
 """Most slices run between two looks at the clock."""
+
+clock = time.monotonic
+"""The clock of the progress line (seconds)."""
 
 
 def _is_terminal(stream) -> bool:
@@ -36,11 +39,10 @@ class Progress:
     ``quiet``; a context manager that erases the line at the end."""
 
     def __init__(self, total: int = 0, unit: str = "slices", *, quiet: bool = False,
-                 stream=None, clock: Callable[[], float] = time.monotonic):
+                 stream=None):
         self.stream = sys.stderr if stream is None else stream
         self.enabled = not quiet and _is_terminal(self.stream)
         self.total, self.unit, self.done = total, unit, 0
-        self._clock = clock
         self._start = clock()
         self._next = self._start + DELAY
         self._width = 0                        # characters of the line shown; 0: none
@@ -55,7 +57,7 @@ class Progress:
         """``n`` more of the ``total`` units are done."""
         self.done += n
         if self.enabled and self._due():
-            elapsed = self._clock() - self._start
+            elapsed = clock() - self._start
             rate = f" ({self.done / elapsed:,.0f} {self.unit}/s)" if elapsed > 0 else ""
             self._draw(f"{self.done:,}/{self.total:,} {self.unit}{rate}")
 
@@ -77,11 +79,11 @@ class Progress:
         left, size = total, 1
         while left > 0:
             n = min(size, left)
-            began = self._clock()
+            began = clock()
             yield n
             left -= n
             self.advance(n)
-            took = self._clock() - began
+            took = clock() - began
             if took < INTERVAL / 2:
                 size = min(2 * size, LONGEST_CHUNK)
             elif took > 2 * INTERVAL:
@@ -95,7 +97,7 @@ class Progress:
             self._width = 0
 
     def _due(self) -> bool:
-        now = self._clock()
+        now = clock()
         if now < self._next:
             return False
         self._next = now + INTERVAL
