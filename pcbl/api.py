@@ -140,17 +140,19 @@ class Program:
     def bind(self, robot: str | Robot | None = DECLARED, *, seed: int = 0,
              strict: bool = False, tracer: Any = None,
              log: Callable[[str], None] | None = print,
+             on_fault: Callable[[RuntimeFault, int], None] | None = None,
              sim_options: Mapping[str, Any] | None = None, **options: Any) -> "Session":
         """A running session of this program on ``robot``: a simulator name (with
         ``options`` for its factory), your own object implementing
         :class:`sim2d.robot.Robot`, None for no robot at all, or (the default) the
         simulator named by the program's ``robot`` line, if any.  ``log`` receives
-        each ``log`` line (None: keep them in :attr:`Session.logs` only).
+        each ``log`` line (None: keep them in :attr:`Session.logs` only), and the
+        line of each fault unless ``on_fault`` receives (fault, slice) instead.
         ``sim_options`` gives the factory's options as a mapping, for an option whose
         name is one of ``bind``'s own (argos's ``robot``)."""
         options = {**(sim_options or {}), **options}
         return Session(self, make_robot(self, robot, options), seed=seed, strict=strict,
-                       tracer=tracer, log=log)
+                       tracer=tracer, log=log, on_fault=on_fault)
 
 
 def make_robot(program: Program, robot: str | Robot | None, options: dict) -> Robot | None:

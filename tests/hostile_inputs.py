@@ -289,7 +289,7 @@ def isolation() -> list[Case]:
 
 # -- 6. Python semantics -----------------------------------------------------------------
 
-FAULT_OR_ERROR = r"runtime error at p\.pcbl|^p\.pcbl:\d+:\d+: error"
+FAULT_OR_ERROR = r"^p\.pcbl:\d+:\d+: (?:runtime )?error"
 """Where Python would compute something, PCBL faults (or the checker refuses)."""
 
 

@@ -267,6 +267,19 @@ behavior Leg[leg in 1..8] {
 """
 
 
+def test_on_fault_receives_the_fault_instead_of_log():
+    import pcbl
+
+    echoed, reported = [], []
+    session = pcbl.loads(FAULTS_ONCE, path="f.pcbl").bind(
+        None, log=echoed.append, on_fault=lambda fault, t: reported.append((fault, t)))
+    session.run(4)
+    assert echoed == ["t=0 Sturdy: still running", "t=2 Sturdy: still running"]
+    assert [(str(f.span), f.instance, t) for f, t in reported] == [("f.pcbl:3:25", "Fragile", 2)]
+    assert session.logs[1] == ("t=2 Fragile: runtime error at f.pcbl:3:25: division by zero; "
+                               "behavior stopped")
+
+
 def test_a_fault_is_printed_once(tmp_path, capsys):
     path = write(tmp_path, "once.pcbl", FAULTS_ONCE)
     assert cli.main(["run", path, "--slices", "6"]) == 0

@@ -572,7 +572,7 @@ def _run_scenario(args, path: str, options: dict) -> int:
         report = scenarios.run(program, scenario, slices=args.slices, options=options,
                                seeds=seeds, upto=args.upto, strict=args.strict,
                                log=_logger(True, progress), on_fault=faults,
-                               on_slice=progress.advance)
+                               on_slice=progress.advance if progress.enabled else None)
     faults.finish()
     first = report.runs[0]
     title = f"{os.path.basename(args.file)}, scenario {scenario.name}, seed {first.seed}"
