@@ -108,7 +108,7 @@ def test_experiment_gait_speed_json_and_plot(tmp_path, capsys, saved_figures):
     assert cli.main(argv) == 0
     captured = capsys.readouterr()
     report = json.loads(captured.out)
-    assert "posture 2/2" in captured.err
+    assert captured.err == f"wrote {out}\n"         # no progress off a terminal
     assert report["parameters"]["terrain"] == "abrupt"
     assert set(report["summary"]) == {"tripod", "tokens", "tokens_no_ccn"}
     assert all(set(r) >= {"posture", "sim_seed", "state", "ccn"} for r in report["runs"])

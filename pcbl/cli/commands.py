@@ -182,9 +182,8 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
 
 
 def _plain(text: str) -> str:
-    """A docstring's reStructuredText as the plain text of ``--help``: ``code`` and a
-    :role:`target` in single backticks (a role's ``~a.b.c`` as ``c``), *emphasis*
-    bare."""
+    """A docstring's reStructuredText as the plain text of ``--help``: ``code`` in
+    single backticks, a :role:`a.b.c` as its last name in them, *emphasis* bare."""
     text = re.sub(r":[a-z]+:`~?(?:[\w.]*\.)?([^`]+)`", r"`\1`", text)
     text = re.sub(r"``([^`]+)``", r"`\1`", text)
     return re.sub(r"(?<![\w*])\*([^*\s][^*]*?)\*(?![\w*])", r"\1", text)
