@@ -109,7 +109,7 @@ def test_experiment_gait_speed_json_and_plot(tmp_path, capsys, saved_figures):
     assert cli.main(argv) == 0
     captured = capsys.readouterr()
     report = json.loads(captured.out)
-    assert "posture 2/2" in captured.err
+    assert captured.err == f"wrote {out}\n"         # no progress off a terminal
     assert report["parameters"]["terrain"] == "abrupt"
     assert set(report["summary"]) == {"tripod", "tokens", "tokens_no_ccn"}
     assert all(set(r) >= {"posture", "sim_seed", "state", "ccn"} for r in report["runs"])
@@ -192,8 +192,9 @@ def test_run_scenario_plot_draws_the_gait_diagram(tmp_path, capsys, saved_figure
     out = tmp_path / "inversion.png"
     assert cli.main(["run", GENGHIS, "--scenario", "inversion", "--slices", "120",
                      "--plot", str(out)]) == cli.ERRORS       # too short to walk back
-    printed = capsys.readouterr().out.rstrip().splitlines()
-    assert printed[-2:] == ["inversion: FAILED", f"wrote {out}"]
+    printed = capsys.readouterr()
+    assert printed.out.rstrip().splitlines()[-1] == "inversion: FAILED"
+    assert printed.err.splitlines()[-1] == f"wrote {out}"
     rows = drawn_gait_diagram(saved_figures[out])
     assert sorted(rows) == list(gait.LEGS)
     assert all(sum(s.stop - s.start for s in row) == 120 for row in rows.values())
