@@ -67,8 +67,21 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
 
     comp = sub.add_parser("compile", help="print a program's AST, machines or Python")
     comp.add_argument("file", metavar="FILE")
-    comp.add_argument("--emit", choices=("ast", "afsm", "python"), default="afsm",
-                      help="what to print (default: afsm)")
+    comp.add_argument("--emit", choices=("ast", "afsm", "python", "dot"), default="afsm",
+                      help="what to print (default: afsm; dot: the behavior network as "
+                           "Graphviz text)")
+
+    graph = sub.add_parser("graph", help="draw the behavior network: layers, behaviors, "
+                           "wires, suppressors and inhibitors (needs matplotlib and networkx)")
+    graph.add_argument("file", metavar="FILE")
+    graph.add_argument("--out", metavar="OUT.png",
+                       help="the picture, its format from its suffix: .png, .svg or .pdf "
+                            "(default: FILE-network.png here)")
+    around = graph.add_mutually_exclusive_group()
+    around.add_argument("--layer", metavar="NAME",
+                        help="draw only this layer's behaviors and their neighbours")
+    around.add_argument("--behavior", metavar="NAME",
+                        help="draw only this behavior and its neighbours")
 
     run = sub.add_parser("run", help="run a program on a simulator")
     run.add_argument("file", metavar="FILE")
@@ -369,8 +382,28 @@ def cmd_compile(args) -> int:
     if args.emit == "afsm":
         from pcbl.compile import afsm
         print(afsm.dump(program.afsm))
+    elif args.emit == "dot":
+        from pcbl.lang import dot, network
+        print(dot.dot(network.build(program.linked), os.path.basename(path)), end="")
     else:
         print(program.compiled.python_source)
+    return OK
+
+
+def cmd_graph(args) -> int:
+    """``pcbl graph``: see :mod:`pcbl.cli.graph`."""
+    from pcbl import api
+    from pcbl.cli import graph
+
+    path = _readable(args.file)
+    out = args.out if args.out is not None else graph.default_out(path)
+    graph.picture_format(out)
+    graph.require_drawing()
+    writable(out)
+    program = api.load(path)
+    _print_warnings(program)
+    graph.graph(program.linked, out, layer=args.layer, behavior=args.behavior)
+    print(f"wrote {printable(out)}")
     return OK
 
 
@@ -770,7 +803,7 @@ def _run(command, args) -> int:
 
 
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
-            "learn": cmd_learn,
+            "learn": cmd_learn, "graph": cmd_graph,
             "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
             "scenarios": cmd_scenarios}
 
