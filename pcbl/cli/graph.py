@@ -335,10 +335,10 @@ class _Layout:
                     cells.setdefault(b.column, []).append(b)
             tallest = max((sum(b.height + 2 * _STACK for b in cell) + _BOX_GAP * (len(cell) - 1)
                            for cell in cells.values()), default=0.5)
-            top = y + _BAND_LABEL + tallest + 0.1
+            top = y + 0.1 + tallest + _BAND_LABEL
             for cell in cells.values():
                 used = sum(b.height + 2 * _STACK for b in cell) + _BOX_GAP * (len(cell) - 1)
-                at = top - 0.05 - (tallest - used) / 2
+                at = top - _BAND_LABEL - (tallest - used) / 2
                 for b in cell:
                     at -= b.height + 2 * _STACK
                     b.y = at
@@ -548,8 +548,7 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
                 points[-2] = (points[-2][0], points[-2][1] + dy)
         source = nodes[w.source]
         sensor = source.kind == SENSOR
-        context = source.context or nodes[w.target].context
-        tint = _GREY if sensor or context else colour.get(_layer_of(net, w), _GREY)
+        tint = _GREY if sensor else colour.get(_layer_of(net, w), _GREY)
         if plan.kind == "curve":
             (x0, y0), (x1, y1) = points
             reach = max(0.4, 0.35 * abs(x1 - x0))
@@ -563,7 +562,7 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
                                  linewidth=width, zorder=2, capstyle="round",
                                  joinstyle="round"))
         _arrow_head(axes, points, tint)
-        (xa, ya), (xb, yb) = points[-2], points[-1]
+        xb, yb = points[-1]
         if (w.target, w.target_port) in several:
             axes.text(xb - 0.12 - (fanned.get(id(plan), 0) < 0) * 0.12, yb, str(w.priority),
                       ha="center", va="center", fontsize=_FONT - 2, color="black", zorder=6,
