@@ -286,34 +286,35 @@ class _Layout:
         return out
 
     def _place_columns(self) -> None:
-        """Gaps as wide as their tracks need, columns as wide as their widest box."""
+        """Gaps as wide as their tracks need, columns as wide as their widest box.
+        A gap's exits start right of its inhibitors (and, in the first gap, of the
+        layers' names), its enters end left of its suppressors."""
         self.exits, self.enters = self._tracks("exit"), self._tracks("enter")
-        depth = {}
-        inhibited = set()
-        for circle, (box, _, d) in self.attached.items():
+        gaps = range(self.count + 1)
+        depth, inhibited = dict.fromkeys(gaps, 0), set()
+        for circle, (_, _, d) in self.attached.items():
             gap = self._gap_of(circle, True)
-            if d:
-                depth[gap] = max(depth.get(gap, 0), d)
-            else:
+            depth[gap] = max(depth[gap], d)
+            if not d:
                 inhibited.add(gap)
+        names = max((len(f"layer {layer}") for layer in self.net.layers), default=0)
+        self.lead = {g: (0.45 if g in inhibited else 0.2) + (g == 0) * names * _CHAR * 1.2
+                     for g in gaps}
+        self.tail = {g: 0.3 + 0.32 * depth[g] for g in gaps}
         behaviors = [b for b in self.boxes.values() if b.node.kind == BEHAVIOR]
         self.gaps = []                        # (left, right) of each gap
         x = _MARGIN + _EDGE
-        for gap in range(self.count + 1):
-            lead = 0.45 if gap in inhibited else 0.2
-            tail = 0.3 + 0.32 * depth.get(gap, 0)
-            width = lead + _TRACK * (len(self.exits.get(gap, ())) + len(self.enters.get(gap, ()))) + 0.1 + tail
+        for gap in gaps:
+            tracks = len(self.exits.get(gap, ())) + len(self.enters.get(gap, ()))
+            width = self.lead[gap] + _TRACK * tracks + 0.1 + self.tail[gap]
             self.gaps.append((x, x + max(width, 0.8)))
             x = self.gaps[-1][1]
-            if gap == self.count:
-                break
             column = [b for b in behaviors if b.column == gap]
-            widest = max((b.width for b in column), default=1.0) + 2 * _STACK
-            for b in column:
-                b.x = x + (widest - 2 * _STACK - b.width) / 2
-            x += widest
-        self.lead = {g: (0.45 if g in inhibited else 0.2) for g in range(self.count + 1)}
-        self.tail = {g: 0.3 + 0.32 * depth.get(g, 0) for g in range(self.count + 1)}
+            if gap < self.count:
+                widest = max((b.width for b in column), default=1.0) + 2 * _STACK
+                for b in column:
+                    b.x = x + (widest - 2 * _STACK - b.width) / 2
+                x += widest
         self.width = x + _EDGE + _MARGIN
 
     def _place_bands(self, layers: list) -> None:
@@ -532,22 +533,28 @@ def _draw_bands(axes, layout: _Layout, colour: dict) -> None:
 
 
 def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
+    """The wires, then their marks: a bundle's count once on the output's bus where
+    all its wires have it (else at each wire's end), the instances a wire reaches
+    (``[yaw]``) and, at a contested input, each wire's priority, at its end."""
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
     several = contested(net)
     nodes = {n.id: n for n in net.nodes}
     fanned = _fanned(layout)
+    counts: dict[tuple, set[int]] = {}
+    for plan in layout.plans:
+        if plan.kind != "curve":
+            counts.setdefault((plan.wire.source, plan.wire.source_port), set()).add(plan.wire.count)
+    marked = set()
     for plan in layout.plans:
         w = plan.wire
         points = list(plan.points)
-        if id(plan) in fanned:               # wires into one port, side by side
-            dy = fanned[id(plan)]
-            points[-1] = (points[-1][0], points[-1][1] + dy)
-            if len(points) > 2:
-                points[-2] = (points[-2][0], points[-2][1] + dy)
-        source = nodes[w.source]
-        sensor = source.kind == SENSOR
+        dy, rank = fanned.get(id(plan), (0.0, 0))
+        points[-1] = (points[-1][0], points[-1][1] + dy)     # wires into one port side by side
+        if len(points) > 2:
+            points[-2] = (points[-2][0], points[-2][1] + dy)
+        sensor = nodes[w.source].kind == SENSOR
         tint = _GREY if sensor else colour.get(_layer_of(net, w), _GREY)
         if plan.kind == "curve":
             (x0, y0), (x1, y1) = points
@@ -557,29 +564,31 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
             axes.add_patch(PathPatch(path, facecolor="none", edgecolor=tint, linewidth=0.5,
                                      alpha=0.4, zorder=1))
             continue
-        width = 2.0 if w.count > 1 else 0.9
         axes.add_patch(PathPatch(_rounded(points), facecolor="none", edgecolor=tint,
-                                 linewidth=width, zorder=2, capstyle="round",
-                                 joinstyle="round"))
+                                 linewidth=2.0 if w.count > 1 else 0.9, zorder=2,
+                                 capstyle="round", joinstyle="round"))
         _arrow_head(axes, points, tint)
+        mark = dict(fontsize=_FONT - 2, color=tint, zorder=5, va="bottom")
         xb, yb = points[-1]
         if (w.target, w.target_port) in several:
-            axes.text(xb - 0.12 - (fanned.get(id(plan), 0) < 0) * 0.12, yb, str(w.priority),
-                      ha="center", va="center", fontsize=_FONT - 2, color="black", zorder=6,
-                      weight="bold", bbox=dict(boxstyle="circle,pad=0.12", facecolor="white",
-                                               edgecolor=tint, linewidth=0.6))
-        label = (f"x{w.count}" if w.count > 1 else "") + (f" [{', '.join(w.only)}]" if w.only else "")
-        if label and plan.kind != "straight":
-            x0, y0 = points[0]
-            xc = points[1][0]
-            axes.text((x0 + xc) / 2 if xc - x0 > 0.25 else x0 + 0.04, y0 + 0.015,
-                      label.strip(), ha="center", va="bottom", fontsize=_FONT - 2,
-                      color=tint, zorder=5)
+            axes.text(xb - 0.12 - 0.11 * (rank % 2), yb, str(w.priority), ha="center",
+                      va="center", fontsize=_FONT - 2, color="black", zorder=6, weight="bold",
+                      bbox=dict(boxstyle="circle,pad=0.12", facecolor="white", edgecolor=tint,
+                                linewidth=0.6))
+        shared = counts[(w.source, w.source_port)] == {w.count}
+        if shared and w.count > 1 and plan.kind != "straight" and (w.source, w.source_port) not in marked:
+            marked.add((w.source, w.source_port))
+            (x0, y0), (x1, _) = points[0], points[1]
+            axes.text(x0 + min(0.2, (x1 - x0) / 2), y0 + 0.015, f"x{w.count}", ha="center", **mark)
+        at_end = ([f"x{w.count}"] if not shared and w.count > 1 else []) + \
+            ([f"[{', '.join(w.only)}]"] if w.only else [])
+        if at_end:
+            axes.text(points[-2][0] + 0.04, yb + 0.015, " ".join(at_end), ha="left", **mark)
 
 
-def _fanned(layout: _Layout) -> dict[int, float]:
-    """A vertical offset for each wire into a port that other wires reach too, so
-    that their arrows and priorities do not cover each other."""
+def _fanned(layout: _Layout) -> dict[int, tuple[float, int]]:
+    """A vertical offset and a rank for each wire into a port that other wires reach
+    too, so that their arrows and priorities do not cover each other."""
     groups: dict[tuple, list[_Plan]] = {}
     for plan in layout.plans:
         w = plan.wire
@@ -591,7 +600,7 @@ def _fanned(layout: _Layout) -> dict[int, float]:
             continue
         plans.sort(key=lambda p: (-p.points[-2][1], -p.wire.priority))
         for k, plan in enumerate(plans):
-            out[id(plan)] = (len(plans) - 1) * 0.045 - k * 0.09
+            out[id(plan)] = ((len(plans) - 1) * 0.045 - k * 0.09, k)
     return out
 
 
