@@ -402,7 +402,7 @@ def cmd_graph(args) -> int:
     writable(out)
     program = api.load(path)
     _print_warnings(program)
-    graph.graph(program.linked, out, layer=args.layer, behavior=args.behavior)
+    graph.draw(program.linked, out, layer=args.layer, behavior=args.behavior)
     print(f"wrote {printable(out)}")
     return OK
 

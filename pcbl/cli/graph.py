@@ -83,7 +83,7 @@ def default_out(program_path: str) -> str:
     return f"{stem}-network.png"
 
 
-def graph(linked, path: str, layer: str | None = None, behavior: str | None = None) -> None:
+def draw(linked, path: str, layer: str | None = None, behavior: str | None = None) -> None:
     """``pcbl graph``: the network of the checked program ``linked`` (or the
     neighbourhood of ``layer`` or ``behavior``) drawn into ``path``; an unknown layer
     or behavior is a usage error with a hint."""

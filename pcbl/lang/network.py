@@ -110,9 +110,13 @@ class Network:
                 here = stack.pop()
                 for w in self.wires:
                     for a, b in ((w.source, w.target), (w.target, w.source)):
-                        if a == here and b not in seen:
-                            seen.add(b)
-                            (stack.append(b) if b in circles else reach[c].add(b))
+                        if a != here or b in seen:
+                            continue
+                        seen.add(b)
+                        if b in circles:       # a chain of suppressors
+                            stack.append(b)
+                        else:
+                            reach[c].add(b)
         kept_circles = {c for c in circles if reach[c] & focus}
         neighbours = set().union(*(reach[c] for c in kept_circles)) if kept_circles else set()
         for w in self.wires:
