@@ -568,7 +568,9 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
                                  linewidth=2.0 if w.count > 1 else 0.9, zorder=2,
                                  capstyle="round", joinstyle="round"))
         _arrow_head(axes, points, tint)
-        mark = dict(fontsize=_FONT - 2, color=tint, zorder=5, va="bottom")
+        mark = dict(fontsize=_FONT - 2, color=tint, zorder=5, va="bottom",
+                    bbox=dict(boxstyle="square,pad=0.02", facecolor="white", edgecolor="none",
+                              alpha=0.75))
         xb, yb = points[-1]
         if (w.target, w.target_port) in several:
             axes.text(xb - 0.12 - 0.11 * (rank % 2), yb, str(w.priority), ha="center",
@@ -594,13 +596,15 @@ def _fanned(layout: _Layout) -> dict[int, tuple[float, int]]:
         w = plan.wire
         if plan.kind != "curve" and not w.side and w.target not in layout.circles:
             groups.setdefault((w.target, w.target_port), []).append(plan)
+    several = contested(layout.net)
     out = {}
-    for plans in groups.values():
+    for port, plans in groups.items():
         if len(plans) < 2:
             continue
+        step = 0.09 if port in several else 0.04      # room for the priorities
         plans.sort(key=lambda p: (-p.points[-2][1], -p.wire.priority))
         for k, plan in enumerate(plans):
-            out[id(plan)] = ((len(plans) - 1) * 0.045 - k * 0.09, k)
+            out[id(plan)] = ((len(plans) - 1) * step / 2 - k * step, k)
     return out
 
 
