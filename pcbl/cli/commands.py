@@ -135,6 +135,11 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
     sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
+    sub.add_parser("lsp", help="run the language server on stdin/stdout, for editors",
+                   description="Run the PCBL language server on stdin/stdout (the "
+                   "Language Server Protocol), for editors: diagnostics while typing, "
+                   "hover, go to definition, completion, document symbols. Needs pygls: "
+                   "pip install 'pcbl[lsp]'.")
     return parser
 
 
@@ -750,6 +755,18 @@ def _indices(values: tuple) -> str:
     return ", ".join(map(str, values))
 
 
+def cmd_lsp(args) -> int:
+    """Serve an editor until it says exit; pygls (the ``lsp`` extra) is imported only here."""
+    try:
+        import pygls  # noqa: F401
+    except ImportError:
+        raise UsageError("pcbl lsp needs pygls: pip install 'pcbl[lsp]'") from None
+    from pcbl.cli import lsp
+
+    lsp.serve()
+    return OK
+
+
 #: Commands that build a program and stop: they make hundreds of thousands of objects
 #: (the AST, the checked program, the machines) and no cycles worth collecting, which
 #: the cyclic collector would scan again and again as they pile up (a fifth of the
@@ -772,7 +789,7 @@ def _run(command, args) -> int:
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
             "learn": cmd_learn,
             "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
-            "scenarios": cmd_scenarios}
+            "scenarios": cmd_scenarios, "lsp": cmd_lsp}
 
 
 if __name__ == "__main__":

@@ -142,13 +142,15 @@ def _include_closure(path: str, parse) -> set[str]:
 
 def check_program(program: ast.Program, source: Source | None = None,
                   natives: dict[str, Callable] | None = None, *,
-                  robots: dict[str, RobotSpec] | None = None, parse=None) -> LinkedProgram:
-    """Check an already parsed program (hand-built ASTs in tests use this)."""
+                  robots: dict[str, RobotSpec] | None = None, parse=None,
+                  read=Source.from_path) -> LinkedProgram:
+    """Check an already parsed program (hand-built ASTs in tests use this); ``read``
+    reads included files (pcbl.lang.loader.Read)."""
     if parse is None:
         from pcbl.lang.parser import parse
     checker = Checker(natives, robots)
     checker.where = program.span
-    loaded = load(program, source, parse)
+    loaded = load(program, source, parse, read)
     checker.diagnostics.extend(loaded.diagnostics)
     if loaded.parse_failed:
         raise PCBLError([loaded.annotate(d) for d in checker.diagnostics], loaded.sources)

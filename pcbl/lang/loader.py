@@ -21,6 +21,9 @@ from pcbl.core.source import Diagnostic, PCBLError, Source, Span, error
 from pcbl.lang import ast
 
 Parse = Callable[[str, str], ast.Program]
+Read = Callable[[str], Source]
+"""How an included file's text is read: :meth:`Source.from_path` by default; an editor
+(pcbl.lang.ide) reads the unsaved text of the files it has open."""
 
 
 @dataclass
@@ -64,8 +67,9 @@ def file_identity(path: str) -> str:
 
 
 class _Loader:
-    def __init__(self, parse: Parse):
+    def __init__(self, parse: Parse, read: Read):
         self.parse = parse
+        self.read = read
         self.out = Loaded()
         self.seen: set[str] = set()
         self.bytes = 0
@@ -106,7 +110,7 @@ class _Loader:
             return
         self.seen.add(key)
         try:
-            source = Source.from_path(path)
+            source = self.read(path)
         except (OSError, UnicodeDecodeError) as exc:
             reason = "no such file" if isinstance(exc, FileNotFoundError) else _reason(exc)
             self.out.diagnostics.append(error(
@@ -142,8 +146,10 @@ def _reason(exc: Exception) -> str:
     return exc.strerror or type(exc).__name__
 
 
-def load(program: ast.Program, source: Source | None, parse: Parse) -> Loaded:
-    """The root ``program`` with its includes merged, parsing included files."""
-    loader = _Loader(parse)
+def load(program: ast.Program, source: Source | None, parse: Parse,
+         read: Read = Source.from_path) -> Loaded:
+    """The root ``program`` with its includes merged, parsing included files (their
+    text from ``read``)."""
+    loader = _Loader(parse, read)
     loader.program(program, source)
     return loader.out
