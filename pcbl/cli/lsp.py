@@ -167,39 +167,39 @@ class PcblServer(LanguageServer):
         return types.Location(uri=uri, range=self.to_client(uri, location.range))
 
 
-def _guarded(handler):
+def guarded(handler):
     """A handler that logs an exception (a bug of PCBL) and answers nothing, so that
     the server stays up."""
     @functools.wraps(handler)
-    def guarded(ls, params):
+    def safe(ls, params):
         try:
             return handler(ls, params)
         except Exception:
             LOG.exception("pcbl lsp: internal error in %s", handler.__name__)
             return None
-    return guarded
+    return safe
 
 
 def build_server() -> PcblServer:
     server = PcblServer()
 
     @server.feature(types.TEXT_DOCUMENT_DID_OPEN)
-    @_guarded
+    @guarded
     def did_open(ls: PcblServer, params: types.DidOpenTextDocumentParams):
         ls.check(params.text_document.uri)
 
     @server.feature(types.TEXT_DOCUMENT_DID_CHANGE)
-    @_guarded
+    @guarded
     def did_change(ls: PcblServer, params: types.DidChangeTextDocumentParams):
         ls.check(params.text_document.uri)
 
     @server.feature(types.TEXT_DOCUMENT_DID_CLOSE)
-    @_guarded
+    @guarded
     def did_close(ls: PcblServer, params: types.DidCloseTextDocumentParams):
         ls.forget(params.text_document.uri)
 
     @server.feature(types.TEXT_DOCUMENT_HOVER)
-    @_guarded
+    @guarded
     def hover(ls: PcblServer, params: types.HoverParams):
         uri = params.text_document.uri
         analysis = ls.analyses.get(uri)
@@ -210,7 +210,7 @@ def build_server() -> PcblServer:
                                                         value=text))
 
     @server.feature(types.TEXT_DOCUMENT_DEFINITION)
-    @_guarded
+    @guarded
     def definition(ls: PcblServer, params: types.DefinitionParams):
         uri = params.text_document.uri
         analysis = ls.analyses.get(uri)
@@ -219,7 +219,7 @@ def build_server() -> PcblServer:
 
     @server.feature(types.TEXT_DOCUMENT_COMPLETION,
                     types.CompletionOptions(trigger_characters=[".", " "]))
-    @_guarded
+    @guarded
     def completion(ls: PcblServer, params: types.CompletionParams):
         uri = params.text_document.uri
         analysis = ls.analyses.get(uri)
@@ -232,7 +232,7 @@ def build_server() -> PcblServer:
         return types.CompletionList(is_incomplete=False, items=items)
 
     @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
-    @_guarded
+    @guarded
     def document_symbol(ls: PcblServer, params: types.DocumentSymbolParams):
         uri = params.text_document.uri
         analysis = ls.analyses.get(uri)

@@ -13,6 +13,7 @@ with ``read`` (an editor gives the text of the files it has open).
 """
 from __future__ import annotations
 
+import functools
 import os
 import re
 from dataclasses import dataclass, field
@@ -83,6 +84,11 @@ class Analysis:
     linked: LinkedProgram | None = None
     """The checked program, when it has no errors (resolved types and values)."""
 
+    @functools.cached_property
+    def lines(self) -> list[str]:
+        """The text's lines, split as the parser counts them (on newlines only)."""
+        return [line.rstrip("\r") for line in self.text.split("\n")]
+
     @property
     def files(self) -> set[str]:
         """The paths of the files the program read (for re-checking when one changes)."""
@@ -124,7 +130,7 @@ def analyse(text: str, path: str, read: Read = Source.from_path) -> Analysis:
 
 
 def _parse_without(text: str, path: str, lines: set[int], parse) -> ast.Program | None:
-    kept = [("" if number in lines else line)
+    kept = ["" if number in lines else line
             for number, line in enumerate(text.split("\n"), start=1)]
     try:
         return parse("\n".join(kept), path)
@@ -206,8 +212,7 @@ def _contains(span: Span, pos: Position) -> bool:
 
 def _line(analysis: Analysis, number: int) -> str:
     """0-based line ``number`` of the analysed text."""
-    lines = analysis.text.split("\n")
-    return lines[number].rstrip("\r") if 0 <= number < len(lines) else ""
+    return analysis.lines[number] if 0 <= number < len(analysis.lines) else ""
 
 
 def _in_comment_or_string(line: str, character: int) -> bool:
