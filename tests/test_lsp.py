@@ -23,7 +23,8 @@ _PACKAGE_ROOT = str(Path(pcbl.__file__).resolve().parents[1])
 _ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
     [_PACKAGE_ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
 
-pytestmark = pytest.mark.asyncio(loop_scope="module")
+#: The tests that talk to the server, on the event loop of its (module) fixture.
+on_the_server = pytest.mark.asyncio(loop_scope="module")
 
 BUMPER = """\
 robot cart
@@ -81,6 +82,7 @@ def at(text: str, needle: str, offset: int = 0) -> types.Position:
     return types.Position(line=line, character=i - (text.rfind("\n", 0, i) + 1))
 
 
+@on_the_server
 async def test_an_error_is_published_with_the_checkers_message_and_range(client, tmp_path):
     text = BUMPER.replace("ticks + 1", "tikcs + 1")
     uri = await open_file(client, tmp_path / "typo.pcbl", text)
@@ -90,12 +92,14 @@ async def test_an_error_is_published_with_the_checkers_message_and_range(client,
     assert d.range == types.Range(start=at(text, "tikcs"), end=at(text, "tikcs", 5))
 
 
+@on_the_server
 async def test_a_change_that_fixes_the_error_clears_the_diagnostics(client, tmp_path):
     uri = await open_file(client, tmp_path / "fixme.pcbl", BUMPER.replace("GAIN;", "GAIN +;"))
     assert [d.message for d in client.diagnostics[uri]][0].startswith("expected")
     assert await change(client, uri, BUMPER, version=2) == []
 
 
+@on_the_server
 async def test_an_error_in_an_included_file_goes_to_that_file(client, tmp_path):
     (tmp_path / "_gains.pcbl").write_text("const GAIN = 0.8 +\n")
     main = tmp_path / "main.pcbl"
@@ -108,6 +112,7 @@ async def test_an_error_in_an_included_file_goes_to_that_file(client, tmp_path):
     assert list(client.diagnostics[uri]) == []
 
 
+@on_the_server
 async def test_hover_shows_a_registers_type_and_a_behaviors_ports(client, tmp_path):
     uri = await open_file(client, tmp_path / "hover.pcbl", BUMPER)
     document = types.TextDocumentIdentifier(uri=uri)
@@ -124,6 +129,7 @@ async def test_hover_shows_a_registers_type_and_a_behaviors_ports(client, tmp_pa
     assert "value `0.8`" in constant.contents.value
 
 
+@on_the_server
 async def test_definition_of_a_port_and_of_an_included_constant(client, tmp_path):
     (tmp_path / "_gains.pcbl").write_text("# gains\nconst GAIN = 0.8\n")
     text = 'include "_gains.pcbl"\n' + BUMPER.replace("const GAIN = 0.8\n", "")
@@ -143,6 +149,7 @@ async def test_definition_of_a_port_and_of_an_included_constant(client, tmp_path
     assert include.uri == gain.uri
 
 
+@on_the_server
 async def test_completion_after_connect_and_after_a_behavior(client, tmp_path):
     text = BUMPER + "connect \n"
     uri = await open_file(client, tmp_path / "complete.pcbl", text)
@@ -161,6 +168,7 @@ async def test_completion_after_connect_and_after_a_behavior(client, tmp_path):
     assert "wheel" in [item.label for item in motors.items]
 
 
+@on_the_server
 async def test_document_symbols_nest_behaviors_in_their_layer(client, tmp_path):
     uri = await open_file(client, tmp_path / "symbols.pcbl", BUMPER)
     [layer] = await client.text_document_document_symbol_async(types.DocumentSymbolParams(
@@ -174,6 +182,7 @@ async def test_document_symbols_nest_behaviors_in_their_layer(client, tmp_path):
                                                    end=at(BUMPER, " {\n    output"))
 
 
+@on_the_server
 async def test_hostile_text_is_a_diagnostic_and_the_server_stays_up(client, tmp_path):
     deep = "const X = " + "(" * 5000 + "1" + ")" * 5000 + "\n"
     uri = await open_file(client, tmp_path / "deep.pcbl", deep + "\x00 behavior {{{")
@@ -184,3 +193,30 @@ async def test_hostile_text_is_a_diagnostic_and_the_server_stays_up(client, tmp_
     assert hover is None
     fine = await open_file(client, tmp_path / "after.pcbl", BUMPER)
     assert list(client.diagnostics[fine]) == []
+
+
+def test_without_pygls_the_command_says_which_extra_to_install(monkeypatch, capsys):
+    from pcbl.cli import main
+
+    monkeypatch.setitem(sys.modules, "pygls", None)      # `import pygls` fails
+    assert main(["lsp"]) == 2
+    assert capsys.readouterr().err == \
+        "pcbl: error: pcbl lsp needs pygls: pip install 'pcbl[lsp]'\n"
+
+
+def test_the_help_says_what_the_command_is_for(capsys):
+    from pcbl.cli import main
+
+    assert main(["lsp", "--help"]) == 0
+    assert "language server" in capsys.readouterr().out.replace("\n", " ")
+
+
+def test_a_handler_that_fails_is_logged_and_answers_nothing(caplog):
+    from pcbl.cli.lsp import guarded
+
+    def hover(ls, params):
+        raise KeyError("a bug")
+
+    with caplog.at_level("ERROR", logger="pcbl.lsp"):
+        assert guarded(hover)(None, None) is None
+    assert "internal error in hover" in caplog.text and "KeyError: 'a bug'" in caplog.text

@@ -2,8 +2,8 @@
 program or a check failed, 2 bad usage, 3 an internal error).
 
 :mod:`~pcbl.cli.commands` holds the subcommands; :mod:`~pcbl.cli.learn` is
-``pcbl learn``, :mod:`~pcbl.cli.plots` draws ``--plot``, :mod:`~pcbl.cli.usage` has the
-exit codes.  The top layer: it may use every other part of :mod:`pcbl`, and
+``pcbl learn``, :mod:`~pcbl.cli.lsp` is ``pcbl lsp`` (the language server),
+:mod:`~pcbl.cli.plots` draws ``--plot``, :mod:`~pcbl.cli.usage` has the exit codes.  The top layer: it may use every other part of :mod:`pcbl`, and
 nothing imports it.
 """
 from pcbl.cli.commands import main

@@ -12,7 +12,8 @@ constants (:mod:`~pcbl.lang.consteval`), types expressions (the type checker,
 (:mod:`~pcbl.lang.learner_lowering`, :mod:`~pcbl.lang.learner_spec`) and expands
 replication and wires (:mod:`~pcbl.lang.wiring`) into the
 :class:`~pcbl.lang.model.LinkedProgram` that the compiler trusts;
-:mod:`~pcbl.lang.layers` cuts one to its lower layers (``--upto``).  Passes share
+:mod:`~pcbl.lang.layers` cuts one to its lower layers (``--upto``); :mod:`~pcbl.lang.ide`
+answers an editor's questions about a program (``pcbl lsp``).  Passes share
 :mod:`~pcbl.lang.visitor` (node dispatch) and :mod:`~pcbl.lang.pass_helpers`.
 
 May use: :mod:`pcbl.core` and :mod:`sim2d`'s robot interface and registry (robot
