@@ -6,6 +6,7 @@ One server serves the module (starting one takes about a second); each test open
 files of its own, under its own names."""
 from __future__ import annotations
 
+import asyncio
 import os
 import sys
 from pathlib import Path
@@ -62,8 +63,13 @@ async def open_file(client: LanguageClient, path: Path, text: str | None = None)
 
 
 async def diagnostics_of(client: LanguageClient, uri: str) -> list[types.Diagnostic]:
-    while uri not in client.diagnostics:
-        await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    """The diagnostics published for ``uri`` (waiting for them: at most 20 s, so that a
+    server that publishes none fails the test instead of hanging it)."""
+    async def published():
+        while uri not in client.diagnostics:
+            await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+
+    await asyncio.wait_for(published(), 20)
     return list(client.diagnostics[uri])
 
 
@@ -220,3 +226,31 @@ def test_a_handler_that_fails_is_logged_and_answers_nothing(caplog):
     with caplog.at_level("ERROR", logger="pcbl.lsp"):
         assert guarded(hover)(None, None) is None
     assert "internal error in hover" in caplog.text and "KeyError: 'a bug'" in caplog.text
+
+
+@on_the_server
+async def test_an_included_file_open_in_the_editor_is_checked_with_its_text(client, tmp_path):
+    """Editing an included file (unsaved) re-checks the open file that includes it; the
+    included file, checked as part of it, shows only what that program finds there."""
+    lib = tmp_path / "_consts.pcbl"
+    lib.write_text("const GAIN = 0.8\n")
+    text = 'include "_consts.pcbl"\n' + BUMPER.replace("const GAIN = 0.8\n", "")
+    main = await open_file(client, tmp_path / "uses.pcbl", text)
+    assert list(client.diagnostics[main]) == []
+    client.diagnostics.pop(main)
+    lib_uri = await open_file(client, lib, "const GAIN2 = 0.8\n")
+    [d] = await diagnostics_of(client, main)
+    assert d.message == "unknown name `GAIN`\nhint: did you mean `GAIN2`?"
+    assert list(client.diagnostics[lib_uri]) == []      # not "no behaviors": part of uses.pcbl
+    assert await change(client, lib_uri, "const GAIN = 0.8\n", version=2) == []
+    assert list(client.diagnostics[main]) == []
+
+
+@on_the_server
+async def test_positions_are_in_the_editors_utf16_units(client, tmp_path):
+    text = BUMPER.replace("ticks + 1", 'ticks + 1; log "\U0001F600", nope')
+    uri = await open_file(client, tmp_path / "emoji.pcbl", text)
+    [d] = client.diagnostics[uri]
+    column = at(text, "nope").character + 1               # the emoji is two UTF-16 units
+    assert d.range.start == types.Position(line=at(text, "nope").line, character=column)
+    assert d.range.end.character == column + 4

@@ -99,8 +99,8 @@ class PcblServer(LanguageServer):
         self.publish_all()
 
     def publish_all(self) -> None:
-        """Publish each file's diagnostics: what the programs of the open files found
-        there, each once.  An open file that another open file's program reads is
+        """Publish the diagnostics of each open file and of each file with some: what the
+        programs of the open files found there, each once.  An open file that another open file's program reads is
         checked as part of that one, as ``pcbl check A B`` does."""
         found: dict[str, dict] = {}
         for uri, analysis in self.analyses.items():
@@ -109,7 +109,7 @@ class PcblServer(LanguageServer):
                     target = found.setdefault(self.uri_of(path), {})
                     for d in diagnostics:
                         target.setdefault((d.span, d.severity, d.message), d)
-        for target in sorted(set(found) | self.published):
+        for target in sorted(set(found) | self.published | set(self.analyses)):
             diagnostics = [self.diagnostic(target, d) for d in found.get(target, {}).values()]
             self.text_document_publish_diagnostics(
                 types.PublishDiagnosticsParams(uri=target, diagnostics=diagnostics))
