@@ -23,7 +23,7 @@ from pcbl.core.builtins import BUILTINS
 from pcbl.core.source import Diagnostic, PCBLError, Source, Span
 from pcbl.core.values import format_value
 from pcbl.lang import ast
-from pcbl.lang.loader import Read, load
+from pcbl.lang.loader import Read, included_path, load
 from pcbl.lang.model import Instance, LinkedProgram
 from sim2d.robot import RobotSpec
 
@@ -276,21 +276,24 @@ def _enclosing(analysis: Analysis, pos: Position):
 
 
 def _locals(node, pos: Position) -> dict[str, object]:
-    """The let, for and replication names declared before ``pos`` in ``node``: name ->
-    the declaring Let, For or ForClause (the last one before ``pos``)."""
+    """The local names at ``pos`` in ``node`` (a behavior, learner or wire): the
+    replication variable, the lets before ``pos`` and the ``for`` variables around it
+    in the rule that holds ``pos``, a wire's ``for`` variables: name -> the declaring
+    Let, For or ForClause."""
     out: dict[str, object] = {}
     if isinstance(node, ast.Behavior) and node.replicate is not None:
         out[node.replicate.var] = node.replicate
     if isinstance(node, (ast.Behavior, ast.Learner)):
         items = node.members if isinstance(node, ast.Behavior) else node.items
-        for item in items:
-            for stmt in _statements(getattr(item, "body", ())):
-                before = (stmt.span.line, stmt.span.column) <= (pos.line + 1, pos.character + 1)
-                if isinstance(stmt, (ast.Let, ast.For)) and before:
-                    out[stmt.name if isinstance(stmt, ast.Let) else stmt.var] = stmt
-            if isinstance(item, (ast.Feature, ast.LearnerMotor)) and item.replicate is not None \
-                    and _contains(item.span, pos):
+        here = (pos.line + 1, pos.character + 1)
+        for item in (i for i in items if _contains(i.span, pos)):
+            if isinstance(item, (ast.Feature, ast.LearnerMotor)) and item.replicate is not None:
                 out[item.replicate.var] = item.replicate
+            for stmt in _statements(getattr(item, "body", ())):
+                if isinstance(stmt, ast.Let) and (stmt.span.line, stmt.span.column) <= here:
+                    out[stmt.name] = stmt
+                elif isinstance(stmt, ast.For) and _contains(stmt.span, pos):
+                    out[stmt.var] = stmt
     for clause in getattr(node, "clauses", ()):
         out[clause.var] = clause
     return out
@@ -392,12 +395,6 @@ def definition(analysis: Analysis, pos: Position) -> Location | None:
     if target.kind == "parameter":
         return Location(target.node.span.path, _param_range(analysis, target.node, target.name))
     return Location(target.node.span.path, name_range(analysis, target.node.span, target.name))
-
-
-def included_path(including: str, path: str) -> str:
-    """The file ``include "path"`` in ``including`` reads (as pcbl.lang.loader resolves it)."""
-    base = "" if including.startswith("<") else os.path.dirname(including)
-    return os.path.normpath(os.path.join(base, path))
 
 
 def name_range(analysis: Analysis, span: Span, name: str) -> Range:

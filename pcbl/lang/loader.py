@@ -66,6 +66,12 @@ def file_identity(path: str) -> str:
     return path if path.startswith("<") else os.path.realpath(path)
 
 
+def included_path(including: str, path: str) -> str:
+    """The file that ``include "path"`` in the file ``including`` reads."""
+    base = "" if including.startswith("<") else os.path.dirname(including)
+    return os.path.normpath(os.path.join(base, path))
+
+
 class _Loader:
     def __init__(self, parse: Parse, read: Read):
         self.parse = parse
@@ -99,8 +105,7 @@ class _Loader:
                 inc.span, f'cannot include "{inc.path}": only `.pcbl` files can be included',
                 "name a PCBL source file, e.g. `include \"lib.pcbl\"`"))
             return
-        base = "" if including.startswith("<") else os.path.dirname(including)
-        path = os.path.normpath(os.path.join(base, inc.path))
+        path = included_path(including, inc.path)
         key = file_identity(path)
         if key in self.seen or self.bytes > MAX_PROGRAM_BYTES:   # over: reported once
             return
