@@ -194,6 +194,13 @@ def test_hover_of_a_robot_signal_and_a_builtin(program):
     assert ide.hover(analysis, at(text, "log")) is None     # the statement, not log(x)
 
 
+def test_hover_of_the_robot_lists_its_sensors_and_motors(program):
+    text = ide.hover(program, Position(0, 7))
+    assert text.startswith("robot `cart`: ")
+    assert "motors: `motor.force`, `motor.wheel`, `motor.led`" in text
+    assert ide.definition(program, Position(0, 7)) is None
+
+
 def test_hover_without_a_checked_program_shows_the_declaration(program):
     text = PROGRAM.replace("ticks + 1", "ticks + nope")
     analysis = ide.analyse(text, "prog.pcbl")

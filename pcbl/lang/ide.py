@@ -327,6 +327,8 @@ def target_at(analysis: Analysis, pos: Position) -> Target | None:
         return None
     start, word = found
     before = line[:start]
+    if re.fullmatch(r"\s*robot\s+", before):
+        return Target("robot", word)
     signal = _SIGNAL.search(before)
     if signal:
         return Target(signal.group(1), word)
@@ -386,7 +388,7 @@ def _wire_at(analysis: Analysis, pos: Position):
 def definition(analysis: Analysis, pos: Position) -> Location | None:
     """Where the name at ``pos`` is declared (an ``include`` line: the included file)."""
     target = target_at(analysis, pos)
-    if target is None or target.kind in ("sensor", "motor", "builtin"):
+    if target is None or target.kind in ("sensor", "motor", "builtin", "robot"):
         return None
     if target.kind == "include":
         path = included_path(analysis.path, target.name)
@@ -439,6 +441,8 @@ def hover(analysis: Analysis, pos: Position) -> str | None:
         return None
     if target.kind in ("sensor", "motor"):
         return _signal_hover(analysis, target)
+    if target.kind == "robot":
+        return _robot_hover(analysis)
     if target.kind == "builtin":
         return f"```pcbl\n{target.name}(...)\n```\nbuilt-in function: {target.node.doc}"
     if target.kind == "include":
@@ -532,6 +536,17 @@ def robot_of(analysis: Analysis) -> RobotSpec | None:
         return registry.robot_spec(decl.name)
     except Exception:             # a broken simulator module: the checker reports it
         return None
+
+
+def _robot_hover(analysis: Analysis) -> str | None:
+    robot = robot_of(analysis)
+    if robot is None:
+        return None
+    lines = [f"robot `{robot.name}`" + (f": {robot.doc}" if robot.doc else "")]
+    for kind, signals in (("sensors", robot.sensors), ("motors", robot.motors)):
+        names = dict.fromkeys(kind[:-1] + "." + s.name for s in signals)
+        lines.append(f"{kind}: {', '.join(f'`{n}`' for n in names) or 'none'}")
+    return "\n\n".join(lines)
 
 
 def _signal_hover(analysis: Analysis, target: Target) -> str | None:
