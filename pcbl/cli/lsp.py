@@ -6,7 +6,8 @@ on every change (full text sync), and the checker's diagnostics are published to
 file they point into: an error in an included file shows in that file.  An included
 file that is open in the editor is read from the editor, not from the disk, and a
 change to it re-checks the open files that include it.  A file's diagnostics are what
-all the open programs that read it found, each once.
+the programs of the open files found there, each once; an open file that another
+open file includes is checked as part of that one, as ``pcbl check A B`` does.
 
 The server never goes down on a program: a syntax error is a diagnostic, the
 checker's limits bound hostile text, and an exception inside a handler (a bug of
@@ -48,8 +49,7 @@ _SYMBOL_KIND = {"layer": types.SymbolKind.Namespace, "behavior": types.SymbolKin
 
 
 class PcblServer(LanguageServer):
-    """The server and what it knows: each open file's analysis and what each program
-    found in each file."""
+    """The server and what it knows: each open file's analysis (pcbl.lang.ide)."""
 
     def __init__(self):
         super().__init__("pcbl", __version__,
@@ -85,7 +85,7 @@ class PcblServer(LanguageServer):
 
     def check(self, uri: str) -> None:
         """Check the file at ``uri`` and the open files whose programs read it, then
-        publish what changed."""
+        publish the diagnostics."""
         changed = file_identity(self.path_of(uri))
         readers = [other for other, analysis in self.analyses.items() if other != uri
                    and changed in {file_identity(p) for p in analysis.files}]
@@ -99,9 +99,9 @@ class PcblServer(LanguageServer):
         self.publish_all()
 
     def publish_all(self) -> None:
-        """Publish the diagnostics of each open file and of each file with some: what the
-        programs of the open files found there, each once.  An open file that another open file's program reads is
-        checked as part of that one, as ``pcbl check A B`` does."""
+        """Publish the diagnostics of each open file and of each file that has or had
+        some: what the programs of the open files found there, each once (those of
+        an open file that is :meth:`part_of` another are that one's)."""
         found: dict[str, dict] = {}
         for uri, analysis in self.analyses.items():
             if self.part_of(uri) is None:
@@ -110,7 +110,8 @@ class PcblServer(LanguageServer):
                     for d in diagnostics:
                         target.setdefault((d.span, d.severity, d.message), d)
         for target in sorted(set(found) | self.published | set(self.analyses)):
-            diagnostics = [self.diagnostic(target, d) for d in found.get(target, {}).values()]
+            lines = self.lines(target)
+            diagnostics = [self.diagnostic(lines, d) for d in found.get(target, {}).values()]
             self.text_document_publish_diagnostics(
                 types.PublishDiagnosticsParams(uri=target, diagnostics=diagnostics))
         self.published = {target for target, diagnostics in found.items() if diagnostics}
@@ -129,8 +130,8 @@ class PcblServer(LanguageServer):
                 return other
         return None
 
-    def diagnostic(self, uri: str, d: Diagnostic) -> types.Diagnostic:
-        return types.Diagnostic(range=self.to_client(uri, ide.span_range(d.span)),
+    def diagnostic(self, lines: list[str], d: Diagnostic) -> types.Diagnostic:
+        return types.Diagnostic(range=self.to_client(lines, ide.span_range(d.span)),
                                 message=ide.diagnostic_text(d), severity=_SEVERITY[d.severity],
                                 source="pcbl")
 
@@ -152,8 +153,9 @@ class PcblServer(LanguageServer):
         server = codec.position_from_client_units(self.lines(uri), position)
         return ide.Position(server.line, server.character)
 
-    def to_client(self, uri: str, range_: ide.Range) -> types.Range:
-        codec, lines = self.workspace.position_codec, self.lines(uri)
+    def to_client(self, lines: list[str], range_: ide.Range) -> types.Range:
+        """``range_`` in the editor's units, in the file of ``lines`` (:meth:`lines`)."""
+        codec = self.workspace.position_codec
 
         def convert(p: ide.Position) -> types.Position:
             if p.line >= len(lines):
@@ -164,7 +166,7 @@ class PcblServer(LanguageServer):
 
     def location(self, location: ide.Location) -> types.Location:
         uri = self.uri_of(location.path)
-        return types.Location(uri=uri, range=self.to_client(uri, location.range))
+        return types.Location(uri=uri, range=self.to_client(self.lines(uri), location.range))
 
 
 def guarded(handler):
@@ -239,10 +241,12 @@ def build_server() -> PcblServer:
         if analysis is None:
             return None
 
+        lines = ls.lines(uri)
+
         def symbol(s: ide.Symbol) -> types.DocumentSymbol:
             return types.DocumentSymbol(name=s.name, kind=_SYMBOL_KIND[s.kind],
-                                        range=ls.to_client(uri, s.range),
-                                        selection_range=ls.to_client(uri, s.selection),
+                                        range=ls.to_client(lines, s.range),
+                                        selection_range=ls.to_client(lines, s.selection),
                                         children=[symbol(c) for c in s.children])
 
         return [symbol(s) for s in ide.outline(analysis)]
