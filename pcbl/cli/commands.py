@@ -174,6 +174,12 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
                          help="only what reached PORT (repeatable): an input such as "
                               "Sink.x, a motor such as motor.wheel[1].target, an instance "
                               "(all its inputs, registers and logs), `*` matching any text")
+
+    sub.add_parser("lsp", help="run the language server on stdin/stdout, for editors",
+                   description="Run the PCBL language server on stdin/stdout (the "
+                   "Language Server Protocol), for editors: diagnostics while typing, "
+                   "hover, go to definition, completion, document symbols. Needs pygls: "
+                   "pip install 'pcbl[lsp]'.")
     return parser
 
 
@@ -885,6 +891,18 @@ def _indices(values: tuple) -> str:
     return ", ".join(map(str, values))
 
 
+def cmd_lsp(args) -> int:
+    """Serve an editor until it says exit; pygls (the ``lsp`` extra) is imported only here."""
+    try:
+        import pygls  # noqa: F401
+    except ImportError:
+        raise UsageError("pcbl lsp needs pygls: pip install 'pcbl[lsp]'") from None
+    from pcbl.cli import lsp
+
+    lsp.serve()
+    return OK
+
+
 #: Commands that build a program and stop: they make hundreds of thousands of objects
 #: (the AST, the checked program, the machines) and no cycles worth collecting, which
 #: the cyclic collector would scan again and again as they pile up (a fifth of the
@@ -907,7 +925,7 @@ def _run(command, args) -> int:
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
             "learn": cmd_learn, "graph": cmd_graph,
             "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
-            "scenarios": cmd_scenarios, "explain": cmd_explain}
+            "scenarios": cmd_scenarios, "explain": cmd_explain, "lsp": cmd_lsp}
 
 
 if __name__ == "__main__":

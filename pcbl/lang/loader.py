@@ -21,6 +21,9 @@ from pcbl.core.source import Diagnostic, PCBLError, Source, Span, error
 from pcbl.lang import ast
 
 Parse = Callable[[str, str], ast.Program]
+Read = Callable[[str], Source]
+"""How an included file's text is read: :meth:`Source.from_path` by default; an editor
+(pcbl.lang.ide) reads the unsaved text of the files it has open."""
 
 
 @dataclass
@@ -63,9 +66,16 @@ def file_identity(path: str) -> str:
     return path if path.startswith("<") else os.path.realpath(path)
 
 
+def included_path(including: str, path: str) -> str:
+    """The file that ``include "path"`` in the file ``including`` reads."""
+    base = "" if including.startswith("<") else os.path.dirname(including)
+    return os.path.normpath(os.path.join(base, path))
+
+
 class _Loader:
-    def __init__(self, parse: Parse):
+    def __init__(self, parse: Parse, read: Read):
         self.parse = parse
+        self.read = read
         self.out = Loaded()
         self.seen: set[str] = set()
         self.bytes = 0
@@ -95,8 +105,7 @@ class _Loader:
                 inc.span, f'cannot include "{inc.path}": only `.pcbl` files can be included',
                 "name a PCBL source file, e.g. `include \"lib.pcbl\"`"))
             return
-        base = "" if including.startswith("<") else os.path.dirname(including)
-        path = os.path.normpath(os.path.join(base, inc.path))
+        path = included_path(including, inc.path)
         key = file_identity(path)
         if key in self.seen or self.bytes > MAX_PROGRAM_BYTES:   # over: reported once
             return
@@ -106,7 +115,7 @@ class _Loader:
             return
         self.seen.add(key)
         try:
-            source = Source.from_path(path)
+            source = self.read(path)
         except (OSError, UnicodeDecodeError) as exc:
             reason = "no such file" if isinstance(exc, FileNotFoundError) else _reason(exc)
             self.out.diagnostics.append(error(
@@ -142,8 +151,10 @@ def _reason(exc: Exception) -> str:
     return exc.strerror or type(exc).__name__
 
 
-def load(program: ast.Program, source: Source | None, parse: Parse) -> Loaded:
-    """The root ``program`` with its includes merged, parsing included files."""
-    loader = _Loader(parse)
+def load(program: ast.Program, source: Source | None, parse: Parse,
+         read: Read = Source.from_path) -> Loaded:
+    """The root ``program`` with its includes merged, parsing included files (their
+    text from ``read``)."""
+    loader = _Loader(parse, read)
     loader.program(program, source)
     return loader.out
