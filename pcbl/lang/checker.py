@@ -87,16 +87,9 @@ def check_files(paths, natives: dict[str, Callable] | None = None, *,
     A diagnostic that an earlier program already reported (a file included by both)
     is not in ``fresh``.  Each file is parsed once.
     """
-    from pcbl.lang.parser import parse as parse_text
+    from pcbl.lang.parser import memoized
 
-    parsed: dict[tuple[str, str], ast.Program] = {}
-
-    def parse(text: str, path: str) -> ast.Program:
-        key = (path, text)
-        if key not in parsed:
-            parsed[key] = parse_text(text, path)
-        return parsed[key]
-
+    parse = memoized()
     paths = [str(p) for p in paths]
     ids = [file_identity(p) for p in paths]
     closures = [_include_closure(p, parse) for p in paths]

@@ -98,15 +98,10 @@ class Analysis:
 def analyse(text: str, path: str, read: Read = Source.from_path) -> Analysis:
     """Check ``text`` as the file ``path`` and index its names."""
     from pcbl.lang.checker import check_program
+    from pcbl.lang.parser import memoized
     from pcbl.lang.parser import parse as parse_text
 
-    parsed: dict[tuple[str, str], ast.Program] = {}
-
-    def parse(source_text: str, source_path: str) -> ast.Program:
-        key = (source_path, source_text)
-        if key not in parsed:
-            parsed[key] = parse_text(source_text, source_path)
-        return parsed[key]
+    parse = memoized()
 
     source = Source(path, text)
     try:

@@ -28,6 +28,7 @@ import re
 import sys
 from contextlib import contextmanager
 from functools import lru_cache
+from typing import Callable
 
 
 # lark's lexer imports interegular (15 ms of every start), which only a strict build
@@ -146,6 +147,20 @@ def keywords() -> list[str]:
     """The reserved words of PCBL: every keyword of the grammar but SOFT_KEYWORDS and
     NAME_KEYWORDS."""
     return sorted(set(_keyword_types()) - SOFT_KEYWORDS - NAME_KEYWORDS)
+
+
+def memoized() -> Callable[[str, str], ast.Program]:
+    """A :func:`parse` that parses each (path, text) once: a check of several programs
+    (or an editor's check after each change) reads an included file again and again."""
+    parsed: dict[tuple[str, str], ast.Program] = {}
+
+    def parse_once(text: str, path: str) -> ast.Program:
+        key = (path, text)
+        if key not in parsed:
+            parsed[key] = parse(text, path)
+        return parsed[key]
+
+    return parse_once
 
 
 def parse(text: str, path: str = "<string>") -> ast.Program:
