@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import shutil
+import subprocess
 import sys
 
 import pytest
@@ -204,7 +206,7 @@ def test_an_unknown_neighbourhood_names_the_nearest(net, option, name, hint):
 
 def parse_dot(text: str) -> dict:
     """A small reading of the DOT text the writer makes (one statement a line):
-    clusters and their nodes, nodes and their record ports, edges; braces balanced."""
+    clusters and their nodes, nodes and their ports, edges; braces balanced."""
     depth, clusters, nodes, edges, current = 0, {}, {}, [], None
     lines = text.splitlines()
     assert lines[0].startswith("digraph \"") and lines[0].endswith("{")
@@ -215,8 +217,7 @@ def parse_dot(text: str) -> dict:
         elif m := re.match(r'\s*"([^"]+)"(?::(\w+))? -> "([^"]+)"(?::(\w+))?( \[.*\])?;$', line):
             edges.append(m.groups()[:4])
         elif m := re.match(r'\s*"([^"]+)" \[(.*)\];$', line):
-            label = re.search(r'label="((\\.|[^"\\])*)"', m.group(2)).group(1)
-            nodes[m.group(1)] = set(re.findall(r"<(\w+)>", label))
+            nodes[m.group(1)] = set(re.findall(r'PORT="(\w+)"', m.group(2)))
             if current is not None and depth == 2:
                 current.append(m.group(1))
         depth += outside.count("{") - outside.count("}")
@@ -240,6 +241,19 @@ def test_the_dot_text_is_the_network(net, path):
         assert into is None or into in parsed["nodes"][target]
     behaviors = {b.id for b in n.boxes()}
     assert all(out is not None for source, out, _, _ in parsed["edges"] if source in behaviors)
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz is not installed")
+@pytest.mark.parametrize("path", [BUMPER, GENGHIS, ARGOS], ids=lambda p: p.stem)
+def test_graphviz_reads_the_dot_text(net, path, tmp_path):
+    """Where Graphviz is installed, its ``dot`` lays the text out (its warnings about
+    record shapes are its own layout's)."""
+    source = tmp_path / "net.dot"
+    source.write_text(dot.dot(net(path), path.name))
+    done = subprocess.run(["dot", "-Tsvg", str(source)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.lstrip().startswith("<?xml") and "</svg>" in done.stdout
 
 
 def test_compile_emit_dot_needs_neither_networkx_nor_matplotlib(monkeypatch, capsys, net):

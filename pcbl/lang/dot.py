@@ -1,7 +1,7 @@
 """The behavior network as Graphviz DOT text (``pcbl compile --emit dot``).
 
 The same :class:`pcbl.lang.network.Network` that ``pcbl graph`` draws: one cluster
-per layer holding its behaviors (records: inputs | name | outputs), the sensors in
+per layer holding its behaviors (tables: inputs | name | outputs), the sensors in
 the first rank and the motors in the last, suppressors and inhibitors as circles
 labelled ``S``/``I`` and their duration in slices.  Edges carry the bundled count
 (``x6``) and, at the head, the priority where an input has wires of several
@@ -9,6 +9,8 @@ priorities (as the numbers "close to connections" of Figure 3.11).  ``dot -Tpng`
 draws it; PCBL itself needs no Graphviz.
 """
 from __future__ import annotations
+
+from html import escape
 
 from pcbl.lang.network import (BEHAVIOR, INHIBITOR, MOTOR, SENSOR, SUPPRESSOR, Network,
                                Node, Wire, contested)
@@ -53,16 +55,20 @@ def _node(n: Node) -> str:
         return (f"{_quote(n.id)} [shape=circle, width=0.3, fixedsize=true, "
                 f"label={_quote(f'{n.label}{chr(10)}{n.duration}')}];")
     title = n.label + (f" x{n.count}" if n.kind == BEHAVIOR and n.count > 1 else "")
-    fields = [_record([f"<i_{p}> {p}" for p in n.inputs]), title,
-              _record([f"<o_{p}> {p}" for p in n.outputs])]
-    label = "{" + "|".join(f for f in fields if f) + "}"   # rankdir=LR: side by side
+    cells = [_ports("i", n.inputs), f"<TD><B>{escape(title)}</B></TD>", _ports("o", n.outputs)]
     fill = _CONTEXT if n.context else "#ffffff" if n.kind != BEHAVIOR else _FILL
-    return (f'{_quote(n.id)} [shape=record, style="filled", fillcolor="{fill}", '
-            f"label={_quote(label)}];")
+    table = (f'<TABLE BORDER="0" CELLBORDER="1" CELLSPACING="0" CELLPADDING="3" '
+             f'BGCOLOR="{fill}"><TR>{"".join(c for c in cells if c)}</TR></TABLE>')
+    return f"{_quote(n.id)} [shape=plaintext, label=<{table}>];"
 
 
-def _record(ports: list[str]) -> str:
-    return "{" + "|".join(ports) + "}" if ports else ""
+def _ports(side: str, ports) -> str:
+    """A column of port cells (inputs left, outputs right: rankdir=LR).  HTML-like
+    labels, not records: Graphviz cannot route edges between records of one rank."""
+    if not ports:
+        return ""
+    rows = "".join(f'<TR><TD PORT="{side}_{p}">{escape(p)}</TD></TR>' for p in ports)
+    return f'<TD><TABLE BORDER="0" CELLBORDER="1" CELLSPACING="0">{rows}</TABLE></TD>'
 
 
 def _edge(w: Wire, several: set, sensor: bool) -> str:
@@ -84,6 +90,5 @@ def _edge(w: Wire, several: set, sensor: bool) -> str:
 
 
 def _quote(text: str) -> str:
-    """A DOT string; the names in it are PCBL identifiers, so no record syntax
-    (``{}|<>``) needs escaping."""
+    """A DOT string."""
     return '"' + text.replace('"', '\\"').replace("\n", "\\n") + '"'
