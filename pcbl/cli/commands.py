@@ -223,6 +223,22 @@ def _add_experiment_parser(sub, with_experiments: bool) -> None:
                              help="draw the report (matplotlib; .png, .svg or .pdf)")
         one.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
                          help="no progress line on stderr")
+        if experiment.parallel:
+            _add_runner_options(one)
+
+
+def _add_runner_options(parser) -> None:
+    """``--workers N`` and ``--ray [ADDRESS]`` (:mod:`pcbl.experiments.parallel`)."""
+    from pcbl.experiments import parallel
+
+    parser.add_argument("--workers", type=_typed(parallel.WORKERS), default=None, metavar="N",
+                        help=f"run the independent jobs (runs, postures, seeds) in N processes, "
+                             f"{parallel.WORKERS.describe()} (default: this machine's cores, "
+                             f"{parallel.cores()}; 1: one after the other in this process)")
+    parser.add_argument("--ray", nargs="?", const="auto", default=None, metavar="ADDRESS",
+                        help="run the jobs on a Ray cluster: ADDRESS (ray://HOST:10001 or "
+                             "HOST:6379), or none or auto for the one ray.init() finds (RAY_ADDRESS, "
+                             "`ray start`), else a new local one (needs pip install 'pcbl[ray]')")
 
 
 def _plain(text: str) -> str:
@@ -840,8 +856,14 @@ def cmd_experiment(args) -> int:
         plots.figure_path("--plot", plot_path)
     parameters = experiment.parameters(**values)
     experiment.check(parameters)                   # OptionError: parameters that do not fit
+    options = {}
+    if experiment.parallel:
+        from pcbl.experiments import parallel
+
+        options["runner"] = parallel.runner(args.workers, args.ray)
     with Progress(quiet=args.quiet) as progress:
-        report = experiment.run(parameters, progress=progress.text if progress.enabled else None)
+        report = experiment.run(parameters, progress=progress.text if progress.enabled else None,
+                                **options)
     if plot_path:
         plots.save(experiment.plot, report, plot_path)
         wrote(plot_path)

@@ -96,3 +96,6 @@ MAX_CONST_WORK = 10 * MAX_COLLECTION
 time (each is evaluated where it stands, in every `for` site and for every instance,
 by more than one pass): 200 sites of a 100,000-element comprehension took 40 s to
 check.  The controllers in controllers/ compute none."""
+MAX_WORKERS = 1_024
+"""Most processes ``--workers`` starts for the independent jobs of an experiment or a
+sweep (a process each, some tens of megabytes: more than a large machine's cores)."""

@@ -3,7 +3,11 @@
 An :class:`Experiment` is a parameter dataclass (one field per option, a docstring
 under each field, as CleanRL's ``Args``), a ``run`` function from parameters to a
 JSON-ready report, a ``format`` function giving the report as text and, optionally,
-a ``plot`` function drawing it.  :func:`register` adds one; the command line builds
+a ``plot`` function drawing it.  An experiment made of independent runs (seeds,
+postures, algorithms) maps them with a :class:`~pcbl.experiments.parallel.Runner`
+given to ``run`` (``pcbl experiment NAME --workers N`` or ``--ray``), and
+:mod:`~pcbl.experiments.sweep` runs it over a grid of parameters and seeds.
+:func:`register` adds one; the command line builds
 each experiment's options from its dataclass (``--postures 100`` for a field
 ``postures: int = 100``), so a new experiment needs no change to :mod:`pcbl.cli`.
 
@@ -35,6 +39,24 @@ MODULES = ("pcbl.experiments.gait_speed", "pcbl.experiments.gait_learning", "pcb
 Progress = Callable[[str], None]
 """Receives one line of progress text (the command line shows it on stderr)."""
 
+TIMINGS = frozenset({
+    "compile_s", "wall_s", "slices_per_s", "steps_per_s", "learner_steps_per_s",
+    # tree-vs-brute: its rows are measured times, besides its decisions and steps
+    "brute_us_per_decision", "tree_us_per_decision", "speedup", "learning_tree_s",
+    "learning_brute_s", "learning_speedup", "learning_brute62_s", "learning_speedup62"})
+"""The keys, at any depth of a report, that hold measured times: they differ from
+run to run, and between the backends of :mod:`~pcbl.experiments.parallel`."""
+
+
+def untimed(report: Any) -> Any:
+    """``report`` without its :data:`TIMINGS` at any depth: what the same
+    parameters and seeds repeat bit for bit, whatever the runner."""
+    if isinstance(report, dict):
+        return {k: untimed(v) for k, v in report.items() if k not in TIMINGS}
+    if isinstance(report, list):
+        return [untimed(v) for v in report]
+    return report
+
 
 @dataclass(frozen=True)
 class Experiment:
@@ -47,7 +69,8 @@ class Experiment:
     parameters: type
     """A dataclass of the experiment's parameters; every field has a default."""
     run: Callable[..., dict[str, Any]]
-    """``run(parameters, progress=None) -> report`` (a JSON-ready dict)."""
+    """``run(parameters, progress=None) -> report`` (a JSON-ready dict); with
+    ``parallel``, ``run(parameters, progress=None, runner=None)``."""
     format: Callable[[dict[str, Any]], str]
     """The report as text (what ``pcbl experiment NAME`` prints without --json)."""
     plot: Callable[[dict[str, Any], str], Any] | None = None
@@ -57,6 +80,13 @@ class Experiment:
     """Raises :class:`~sim2d.options.OptionError` for parameters out of range, before
     anything runs (the command line reports it as bad usage); every number field of
     ``parameters`` has its range declared in ``RANGES`` (:mod:`sim2d.options`)."""
+    parallel: bool = False
+    """``run`` takes ``runner=`` (:class:`~pcbl.experiments.parallel.Runner`, None:
+    inline) and maps its independent jobs with it, the report the same whatever the
+    runner but for its :data:`TIMINGS`."""
+    headline: Callable[[dict[str, Any]], dict[str, float]] | None = None
+    """The numbers of a report that a sweep tabulates and plots per seed (``{"name":
+    value}``; :mod:`~pcbl.experiments.sweep`), or None: the experiment cannot be swept."""
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -121,5 +151,5 @@ def option_name(field_name: str) -> str:
     return "--" + field_name.replace("_", "-")
 
 
-__all__ = ["Experiment", "Progress", "experiments", "field_docs", "get", "option_name",
-           "register"]
+__all__ = ["Experiment", "Progress", "TIMINGS", "experiments", "field_docs", "get", "option_name",
+           "register", "untimed"]

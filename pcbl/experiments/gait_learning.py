@@ -327,47 +327,55 @@ def _summarize(params, runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _run(name: str, params, env_config, algorithms: list[tuple[str, str, float | None]],
-         progress: Progress | None) -> dict[str, Any]:
-    """Run ``algorithms`` (label, algorithm, exploration) on the task ``env_config``."""
-    from pcbl.genghis.gait_task import OPTIMUM, GaitLearning
+         progress: Progress | None, runner=None) -> dict[str, Any]:
+    """Run ``algorithms`` (label, algorithm, exploration) on the task ``env_config``:
+    one job per algorithm and run, mapped by ``runner`` (default: inline)."""
+    from pcbl.experiments.parallel import INLINE
+    from pcbl.genghis.gait_task import OPTIMUM
 
     check(params)
     params = _with_window(params)
-    env = GaitLearning(env_config)
     began = time.perf_counter()
-    results: dict[str, Any] = {}
-    total, done = len(algorithms) * params.runs, 0
-    for label, algorithm, epsilon in algorithms:
-        runs = []
-        for r in range(params.runs):
-            env_seed, rng = _seeds(params.seed, r)
-            runs.append(_run_one(algorithm, params, env, env_seed, rng, epsilon))
-            done += 1
-            if progress is not None:
-                progress(f"{name} {label} run {r + 1}/{params.runs}: {done}/{total}")
-        results[label] = _summarize(params, runs)
+    jobs = [(params, env_config, algorithm, epsilon, r)
+            for _, algorithm, epsilon in algorithms for r in range(params.runs)]
+    runs = (runner or INLINE).map(run_job, jobs, progress, label=f"{name}: run ")
+    results = {label: _summarize(params, runs[i * params.runs:(i + 1) * params.runs])
+               for i, (label, _, _) in enumerate(algorithms)}
     return {"experiment": name, "parameters": asdict(params), "task": asdict(env_config),
             "optimum": OPTIMUM, "algorithms": results, "wall_s": round(time.perf_counter() - began, 2)}
 
 
+def run_job(job: tuple) -> dict[str, Any]:
+    """Run ``r`` of one algorithm, ``job = (params, env_config, algorithm, epsilon, r)``:
+    a job of :mod:`pcbl.experiments.parallel`, its randomness all from the seeds of
+    (``params.seed``, ``r``)."""
+    from pcbl.genghis.gait_task import GaitLearning
+
+    params, env_config, algorithm, epsilon, r = job
+    env_seed, rng = _seeds(params.seed, r)
+    return _run_one(algorithm, params, GaitLearning(env_config), env_seed, rng, epsilon)
+
+
 def _learning_run(name: str, actions: str):
-    def run(params: PartialRuleParameters, progress: Progress | None = None) -> dict[str, Any]:
+    def run(params: PartialRuleParameters, progress: Progress | None = None,
+            runner=None) -> dict[str, Any]:
         from pcbl.genghis.gait_task import GaitLearningConfig
 
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
                                     falls=params.falls, heading_every=getattr(params, "heading_every", 0))
         algorithms = [(a, a, None) for a in _algorithms(params.algorithms)]
-        return _run(name, params, config, algorithms, progress)
+        return _run(name, params, config, algorithms, progress, runner)
     return run
 
 
-def run_q_exploration(params: QExplorationParameters, progress: Progress | None = None) -> dict[str, Any]:
+def run_q_exploration(params: QExplorationParameters, progress: Progress | None = None,
+                      runner=None) -> dict[str, Any]:
     """Figure 6.11: Q-learning with each exploration probability."""
     from pcbl.genghis.gait_task import GaitLearningConfig
 
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
     return _run("q-exploration", params, GaitLearningConfig(restep=params.restep, falls=params.falls),
-                algorithms, progress)
+                algorithms, progress, runner)
 
 
 # -- reporting ---------------------------------------------------------------------------
@@ -389,6 +397,11 @@ def format_report(report: dict[str, Any]) -> str:
     lines.append(f"  (final: mean reward over the last {p['final']} slices, mean and spread over runs; "
                  f"falls>: fraction of slices with a fall after slice {p['falls_after']})")
     return "\n".join(lines)
+
+
+def headline(report: dict[str, Any]) -> dict[str, float]:
+    """What a sweep tabulates: each algorithm's final mean reward (mean over the runs)."""
+    return {f"{label} final": a["final_mean"] for label, a in report["algorithms"].items()}
 
 
 def plot(report: dict[str, Any], path: str):
@@ -443,7 +456,8 @@ def _algorithm_name(label: str) -> str:
 
 def _register(name: str, summary: str, parameters: type, run) -> Experiment:
     return register(Experiment(name=name, summary=summary, parameters=parameters, run=run,
-                               format=format_report, plot=plot, check=check))
+                               format=format_report, plot=plot, check=check,
+                               parallel=True, headline=headline))
 
 
 _register("gait-incompatible", "gait learning with 64 incompatible actions vs Q-learning and the "
@@ -461,4 +475,5 @@ _register("q-exploration", "Q-learning on the gait task with several exploration
 
 __all__ = ["ALGORITHMS", "FreeGaitParameters", "GaitCompatibleParameters", "GaitIrrelevantParameters",
            "GaitLearningParameters", "GaitNoGenerationParameters", "PartialRuleParameters",
-           "QExplorationParameters", "check", "format_report", "plot", "run_q_exploration"]
+           "QExplorationParameters", "check", "format_report", "headline", "plot", "run_job",
+           "run_q_exploration"]

@@ -21,6 +21,7 @@ search for a foothold, so the time each foot takes to find ground varies much mo
 """
 from __future__ import annotations
 
+import functools
 import statistics
 import time
 from dataclasses import asdict, dataclass
@@ -144,29 +145,20 @@ def run_one(program, terrain: str, sim_seed: int, slices: int,
     return result
 
 
-def run(params: GaitSpeedParameters, progress: Progress | None = None) -> dict[str, Any]:
-    """Run the experiment; a JSON-ready report (see :func:`format_report`)."""
-    from pcbl import api
+def run(params: GaitSpeedParameters, progress: Progress | None = None,
+        runner=None) -> dict[str, Any]:
+    """Run the experiment, one job per posture mapped by ``runner`` (default:
+    inline); a JSON-ready report (see :func:`format_report`)."""
+    from pcbl.experiments.parallel import INLINE
 
     check(params)
     names = _strategies(params)
     began = time.perf_counter()
-    programs = {name: api.load(Path(params.controllers) / STRATEGIES[name]) for name in names}
+    for name in names:
+        _program(Path(params.controllers) / STRATEGIES[name])
     compiled = time.perf_counter()
-    runs: list[dict[str, Any]] = []
-    for i in range(params.postures):
-        sim_seed = posture_seed(params.seed, i)
-        record: dict[str, Any] = {"posture": i, "sim_seed": sim_seed}
-        for name in names:
-            result = run_one(programs[name], params.terrain, sim_seed, params.slices,
-                             params.holes)
-            start = result.pop("start")
-            record.setdefault("state", initial_state(start))
-            record[name] = {k: _round(v) for k, v in result.items()}
-        record["ccn"] = gait.ccn(record["state"])
-        runs.append(record)
-        if progress is not None:
-            progress(f"gait-speed {params.terrain}: posture {i + 1}/{params.postures}")
+    runs = (runner or INLINE).map(run_posture, [(params, names, i) for i in range(params.postures)],
+                                  progress, label=f"gait-speed {params.terrain}: posture ")
     wall = time.perf_counter() - compiled
     report = {"experiment": "gait-speed", "parameters": asdict(params),
               "strategies": {n: STRATEGIES[n] for n in names},
@@ -177,6 +169,35 @@ def run(params: GaitSpeedParameters, progress: Progress | None = None) -> dict[s
               if wall > 0 else None}
     report["parameters"].pop("controllers")     # a local path: not part of the result
     return report
+
+
+def run_posture(job: tuple) -> dict[str, Any]:
+    """Every strategy from posture ``i``, ``job = (params, names, i)``: a job of
+    :mod:`pcbl.experiments.parallel`, its randomness all from :func:`posture_seed`."""
+    params, names, i = job
+    sim_seed = posture_seed(params.seed, i)
+    record: dict[str, Any] = {"posture": i, "sim_seed": sim_seed}
+    for name in names:
+        result = run_one(_program(Path(params.controllers) / STRATEGIES[name]), params.terrain,
+                         sim_seed, params.slices, params.holes)
+        start = result.pop("start")
+        record.setdefault("state", initial_state(start))
+        record[name] = {k: _round(v) for k, v in result.items()}
+    record["ccn"] = gait.ccn(record["state"])
+    return record
+
+
+def _program(path: Path):
+    """The compiled controller at ``path``, compiled once per process (and again when
+    the file changes)."""
+    return _compiled(str(path), path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled(path: str, _mtime_ns: int):
+    from pcbl import api
+
+    return api.load(path)
 
 
 def _round(value: Any) -> Any:
@@ -251,6 +272,19 @@ def _assignments(runs: list[dict[str, Any]], name: str) -> dict[str, Any]:
             "assigned_ccn": dict(sorted(counts.items()))}
 
 
+def headline(report: dict[str, Any]) -> dict[str, float]:
+    """What a sweep tabulates: each strategy's mean speed, its ratio to the tripod's
+    and its falls."""
+    out: dict[str, float] = {}
+    for name, s in report["summary"].items():
+        out[f"{name} speed"] = s["mean"]
+    for name, entry in report["comparison"].items():
+        out[f"{name} / tripod"] = entry["mean_ratio_to_tripod"]
+    for name, s in report["summary"].items():
+        out[f"{name} falls"] = s["falls"]
+    return out
+
+
 def _ground(p: dict[str, Any]) -> str:
     """The terrain of a report's parameters in words ("abrupt terrain (10% holes)")."""
     if p["terrain"] != "abrupt":
@@ -307,4 +341,4 @@ EXPERIMENT = register(Experiment(
     summary="tripod vs token gait with and without CCN adjustment from random postures "
             "(Figures 3.31, 3.32)",
     parameters=GaitSpeedParameters, run=run, format=format_report, plot=plot,
-    check=check))
+    check=check, parallel=True, headline=headline))

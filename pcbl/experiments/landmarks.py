@@ -105,26 +105,19 @@ def trace_row(learner, area: str, action, reward: float, rows: int) -> dict[str,
             "reward": reward, "evaluations": shown}
 
 
-def run(params: LandmarksParameters, progress: Progress | None = None) -> dict[str, Any]:
-    """Run the experiment; a JSON-ready report (see the module docstring)."""
-    from sim2d.landmarks import LandmarkNavigation, run_trials, shortest_steps
+def run(params: LandmarksParameters, progress: Progress | None = None,
+        runner=None) -> dict[str, Any]:
+    """Run the experiment, one job per run mapped by ``runner`` (default: inline); a
+    JSON-ready report (see the module docstring)."""
+    from pcbl.experiments.parallel import INLINE
+    from sim2d.landmarks import shortest_steps
 
     check(params)
     params = _with_window(params)
     began = time.perf_counter()
-    runs, rules, trace = [], [], []
-    for k in range(params.runs):
-        learner = make_learner(params.evaluation, params.algorithm, params.seed + k)
-        env = LandmarkNavigation()
-        runs.append(run_trials(env, learner, params.trials, seed=1000 + params.seed + k))
-        rules.append(learner.table.size)
-        if k == 0:                                # Table 6.1: one more trial, traced
-            def record(_trial, info, action, reward, learner=learner):
-                trace.append(trace_row(learner, info["area"], action, reward, params.trace_rows))
-
-            run_trials(env, learner, 1, seed=2000 + params.seed, on_step=record)
-        if progress is not None:
-            progress(f"landmarks: run {k + 1}/{params.runs}")
+    done = (runner or INLINE).map(run_job, [(params, k) for k in range(params.runs)], progress,
+                                  label="landmarks: run ")
+    runs, rules, trace = [d["steps"] for d in done], [d["rules"] for d in done], done[0]["trace"]
     steps = np.array(runs)
     late = steps[:, params.late_first - 1:].mean(axis=1)
     wall = time.perf_counter() - began
@@ -134,6 +127,30 @@ def run(params: LandmarksParameters, progress: Progress | None = None) -> dict[s
             "late_median": round(float(np.median(late)), 3), "rules_per_run": rules,
             "trace": trace, "wall_s": round(wall, 3),
             "steps_per_s": round(float(steps.sum()) / wall, 1) if wall > 0 else None}
+
+
+def run_job(job: tuple) -> dict[str, Any]:
+    """Run ``k`` of the experiment, ``job = (params, k)``: a job of
+    :mod:`pcbl.experiments.parallel`, seeded by ``params.seed + k`` alone.  Run 0
+    also traces one more learning trial (Table 6.1)."""
+    from sim2d.landmarks import LandmarkNavigation, run_trials
+
+    params, k = job
+    learner = make_learner(params.evaluation, params.algorithm, params.seed + k)
+    env = LandmarkNavigation()
+    steps = run_trials(env, learner, params.trials, seed=1000 + params.seed + k)
+    rules, trace = learner.table.size, []
+    if k == 0:
+        def record(_trial, info, action, reward):
+            trace.append(trace_row(learner, info["area"], action, reward, params.trace_rows))
+
+        run_trials(env, learner, 1, seed=2000 + params.seed, on_step=record)
+    return {"steps": steps, "rules": rules, "trace": trace}
+
+
+def headline(report: dict[str, Any]) -> dict[str, float]:
+    """What a sweep tabulates: the mean steps per trial over the late window."""
+    return {"late steps": report["late_mean"]}
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -189,4 +206,5 @@ EXPERIMENT = register(Experiment(
     name="landmarks",
     summary="partial rule learning of the landmark navigation task: learning curve and "
             "trace (Figure 6.7, Table 6.1)",
-    parameters=LandmarksParameters, run=run, format=format_report, plot=plot, check=check))
+    parameters=LandmarksParameters, run=run, format=format_report, plot=plot, check=check,
+    parallel=True, headline=headline))
