@@ -30,7 +30,8 @@ from typing import Any, Sequence
 from pcbl.cli import learn as learn_command
 from pcbl.cli import plots
 from pcbl.cli.faults import FaultReport
-from pcbl.cli.output import OutputFile, StandardOutput, StandardOutputError, writable, wrote
+from pcbl.cli.output import (OutputFile, StandardOutput, StandardOutputError, cannot_write,
+                             writable, wrote)
 from pcbl.cli.progress import Progress
 from pcbl.cli.usage import ERRORS, INTERNAL, OK, USAGE, UsageError
 from pcbl.core.limits import MAX_RECORDED_SLICES, MAX_REPEAT, MAX_SLICES
@@ -160,6 +161,7 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
 
     learn_command.add_parser(sub, _typed, SLICES)
     _add_experiment_parser(sub, with_experiments)
+    _add_sweep_parsers(sub)
 
     sub.add_parser("sims", help="list the simulators and their sensors and motors")
     sub.add_parser("scenarios", help="list the scenarios of `pcbl run --scenario`")
@@ -239,6 +241,33 @@ def _add_runner_options(parser) -> None:
                         help="run the jobs on a Ray cluster: ADDRESS (ray://HOST:10001 or "
                              "HOST:6379), or none or auto for the one ray.init() finds (RAY_ADDRESS, "
                              "`ray start`), else a new local one (needs pip install 'pcbl[ray]')")
+
+
+def _add_sweep_parsers(sub) -> None:
+    """``pcbl sweep NAME ...`` and ``pcbl report PATH...`` (:mod:`pcbl.experiments.sweep`,
+    :mod:`pcbl.experiments.report`)."""
+    sweep = sub.add_parser("sweep", help="run an experiment over a grid of parameter values "
+                           "and seeds; one JSON result per point, a table and a plot")
+    sweep.add_argument("experiment", metavar="NAME", help="the experiment (`pcbl experiment --list`)")
+    sweep.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2",
+                       help="a parameter of the grid and its values (repeatable; every "
+                            "combination is a point); NAME is the experiment's option name")
+    sweep.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="a parameter fixed for every point, the value whole "
+                            "(algorithms=partial_rule,qlearning; repeatable)")
+    sweep.add_argument("--seeds", required=True, metavar="A..B,C",
+                       help="the seeds of every point: A..B and single seeds, by commas")
+    sweep.add_argument("--out", required=True, metavar="DIR",
+                       help="the directory of the results; a rerun skips the points it holds")
+    sweep.add_argument("--no-plot", action="store_true", help="no plot.png")
+    sweep.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help="no progress line on stderr")
+    _add_runner_options(sweep)
+    report = sub.add_parser("report", help="Markdown tables of stored results: sweep "
+                            "directories, `pcbl experiment NAME --json` outputs")
+    report.add_argument("paths", nargs="+", metavar="PATH",
+                        help="a sweep directory or a gait-learning experiment's --json output")
+    report.add_argument("--out", metavar="FILE", help="write the Markdown to FILE, not stdout")
 
 
 def _plain(text: str) -> str:
@@ -871,6 +900,53 @@ def cmd_experiment(args) -> int:
     return OK
 
 
+def cmd_sweep(args) -> int:
+    """``pcbl sweep NAME --param ... --seeds ... --out DIR``."""
+    from pathlib import Path
+
+    from pcbl.experiments import parallel, report, sweep
+
+    try:
+        grid = sweep.make(args.experiment, args.param, args.set, args.seeds)
+    except KeyError as exc:
+        raise UsageError(exc.args[0]) from None
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cannot_write(args.out, exc) from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"cannot write into {printable(args.out)}: permission denied")
+    if not args.no_plot:
+        plots.require_matplotlib("a sweep's plot (or --no-plot)")
+    runner = parallel.runner(args.workers, args.ray)
+    with Progress(quiet=args.quiet) as progress:
+        done = sweep.run(grid, out, runner, progress.text if progress.enabled else None)
+    print(f"{grid.experiment}: {done['points']} points x {len(grid.seeds)} seeds, "
+          f"{done['skipped']} points already in {printable(args.out)}, {done['jobs']} jobs run",
+          file=sys.stderr)
+    for path in report.write_sweep(out, plot=not args.no_plot):
+        wrote(str(path))
+    print(report.sweep_markdown(*report.load(out)[1]))
+    return OK
+
+
+def cmd_report(args) -> int:
+    """``pcbl report PATH... [--out FILE]``."""
+    from pcbl.experiments import report
+
+    if args.out:
+        writable(args.out)
+    text = report.markdown(args.paths)
+    if args.out:
+        with OutputFile(args.out) as f:
+            f.write(text)
+        wrote(args.out)
+    else:
+        sys.stdout.write(text)
+    return OK
+
+
 def cmd_sims(args) -> int:
     from sim2d import registry
 
@@ -928,7 +1004,8 @@ def _run(command, args) -> int:
 
 COMMANDS = {"check": cmd_check, "compile": cmd_compile, "run": cmd_run,
             "learn": cmd_learn, "graph": cmd_graph,
-            "bench": cmd_bench, "experiment": cmd_experiment, "sims": cmd_sims,
+            "bench": cmd_bench, "experiment": cmd_experiment, "sweep": cmd_sweep,
+            "report": cmd_report, "sims": cmd_sims,
             "scenarios": cmd_scenarios, "explain": cmd_explain}
 
 

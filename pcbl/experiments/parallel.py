@@ -65,23 +65,30 @@ class Runner:
     address: str | None = None
 
     def map(self, function: Callable[[Any], Any], jobs: Sequence[Any],
-            progress: Callable[[str], None] | None = None, label: str = "") -> list[Any]:
-        """``[function(job) for job in jobs]``, run by the backend; ``progress``
-        gets ``f"{label}{done}/{total}"`` as jobs finish (in any order)."""
+            progress: Callable[[str], None] | None = None, label: str = "",
+            each: Callable[[int, Any], None] | None = None) -> list[Any]:
+        """``[function(job) for job in jobs]``, run by the backend; as each job
+        finishes (in any order), ``each(index, result)`` is called in this process
+        and ``progress`` gets ``f"{label}{done}/{total}"``."""
         jobs = list(jobs)
+        finished = 0
 
-        def done(n: int) -> None:
+        def done(i: int, result: Any) -> None:
+            nonlocal finished
+            finished += 1
+            if each is not None:
+                each(i, result)
             if progress is not None:
-                progress(f"{label}{n}/{len(jobs)}")
+                progress(f"{label}{finished}/{len(jobs)}")
 
         if self.backend == "ray":
             return _ray_map(function, jobs, self.address, done)
         if self.backend == "processes" and self.workers > 1 and len(jobs) > 1:
             return _process_map(function, jobs, min(self.workers, len(jobs)), done)
         results = []
-        for job in jobs:
+        for i, job in enumerate(jobs):
             results.append(function(job))
-            done(len(results))
+            done(i, results[-1])
         return results
 
 
@@ -125,25 +132,24 @@ def _context():
     return context
 
 
-def _process_map(function, jobs: list, workers: int, done: Callable[[int], None]) -> list:
+def _process_map(function, jobs: list, workers: int, done: Callable[[int, Any], None]) -> list:
     results: list[Any] = [None] * len(jobs)
     with ProcessPoolExecutor(max_workers=workers, mp_context=_context()) as pool:
         pending = {pool.submit(function, job): i for i, job in enumerate(jobs)}
-        finished = 0
         try:
             while pending:
                 ready, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in ready:
-                    results[pending.pop(future)] = future.result()   # a job's exception
-                    finished += 1
-                done(finished)
+                    i = pending.pop(future)
+                    results[i] = future.result()          # a job's exception, raised here
+                    done(i, results[i])
         except BaseException:                 # an error or Ctrl-C: drop the jobs not started
             pool.shutdown(wait=True, cancel_futures=True)
             raise
     return results
 
 
-def _ray_map(function, jobs: list, address: str | None, done: Callable[[int], None]) -> list:
+def _ray_map(function, jobs: list, address: str | None, done: Callable[[int, Any], None]) -> list:
     import ray
 
     started = not ray.is_initialized()
@@ -155,13 +161,13 @@ def _ray_map(function, jobs: list, address: str | None, done: Callable[[int], No
         refs = [task.remote(job) for job in jobs]
         index = {ref: i for i, ref in enumerate(refs)}
         results: list[Any] = [None] * len(jobs)
-        pending, finished = list(refs), 0
+        pending = list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             for ref in ready:
-                results[index[ref]] = ray.get(ref)
-                finished += 1
-            done(finished)
+                i = index[ref]
+                results[i] = ray.get(ref)
+                done(i, results[i])
         return results
     finally:
         if started:

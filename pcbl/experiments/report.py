@@ -1,0 +1,226 @@
+"""Markdown tables (and a sweep's CSV and plot) from stored results, for ``pcbl report``
+and ``pcbl sweep``: the tables of docs/results.md are made by this module from
+results stored in the repository, each under the command that made it.
+
+Two kinds of stored result are read:
+
+* a sweep directory (:mod:`~pcbl.experiments.sweep`): one row per point, the
+  experiment's headline numbers as mean, sample standard deviation and range over
+  the seeds, then each seed's value;
+* the output of ``pcbl experiment NAME --json`` for a gait-learning experiment
+  (section 6.4): one row per algorithm (final mean reward and its spread over the
+  runs, falls, rules, values stored, steps per second), then each algorithm's
+  smoothed reward curve.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+from sim2d.options import OptionError, shown
+
+
+def load(path: str | Path) -> tuple[str, Any]:
+    """``("sweep", (manifest, points))`` for a sweep directory (its points in grid
+    order; None for one not run yet) or ``("experiment", report)`` for a report file;
+    OptionError for anything else."""
+    from pcbl.experiments.sweep import MANIFEST
+
+    path = Path(path)
+    if path.is_dir():
+        manifest = _json(path / MANIFEST)
+        points = []
+        for name in manifest.get("points", []):
+            point = path / name
+            points.append(_json(point) if point.is_file() else None)
+        return "sweep", (manifest, points)
+    report = _json(path)
+    if not isinstance(report, dict) or not isinstance(report.get("algorithms"), dict):
+        raise OptionError(f"{shown(str(path))} is neither a sweep directory nor the --json "
+                          "report of a gait-learning experiment")
+    return "experiment", report
+
+
+def _json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise OptionError(f"cannot read {shown(str(path))}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise OptionError(f"{shown(str(path))} is not JSON: {exc}") from None
+
+
+def markdown(paths: list[str | Path]) -> str:
+    """The Markdown of every stored result in ``paths``, one block each."""
+    blocks = []
+    for path in paths:
+        kind, value = load(path)
+        blocks.append(sweep_markdown(*value) if kind == "sweep" else learning_markdown(value))
+    return "\n\n".join(blocks) + "\n"
+
+
+# -- sweeps --------------------------------------------------------------------------------
+
+def _number(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    return str(int(value)) if float(value).is_integer() else f"{value:.3f}"
+
+
+def _setting(value: Any) -> str:
+    """A parameter's value as given: 0.1, not 0.100."""
+    return format(value, "g") if isinstance(value, float) else _number(value)
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """``0..19`` for consecutive seeds, else runs of them separated by commas."""
+    runs: list[list[int]] = []
+    for s in seeds:
+        if runs and s == runs[-1][-1] + 1:
+            runs[-1].append(s)
+        else:
+            runs.append([s])
+    return ", ".join(f"{r[0]}..{r[-1]}" if len(r) > 2 else ", ".join(map(str, r)) for r in runs)
+
+
+def _keys(points: list) -> list[str]:
+    done = [p for p in points if p is not None]
+    return list(done[0]["headline"]) if done else []
+
+
+def sweep_markdown(manifest: dict[str, Any], points: list) -> str:
+    """A sweep as a Markdown table: a row per point, a cell per headline number
+    (mean ± standard deviation over the seeds, min .. max), then the values per seed."""
+    grid, keys = list(manifest["grid"]), _keys(points)
+    fixed = ", ".join(f"{k} {_setting(v)}" for k, v in manifest["fixed"].items())
+    title = (f"#### {manifest['experiment']} sweep: {len(points)} points x seeds "
+             f"{seeds_text(manifest['seeds'])}" + (f" ({fixed})" if fixed else ""))
+    head = [*grid, *keys] if grid else ["point", *keys]
+    lines = [title, "", "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for name, point in zip(manifest["points"], points):
+        values = [_setting(v) for v in point["point"].values()] if point else [name]
+        if not grid:
+            values = ["defaults"]
+        cells = [(f"{_number(h['mean'])} ± {_number(h['std'])} ({_number(h['min'])} .. "
+                  f"{_number(h['max'])})") for h in (point["headline"][k] for k in keys)] \
+            if point else ["(not run yet)"] * len(keys)
+        lines.append("| " + " | ".join(values + cells) + " |")
+    lines.append("")
+    lines.append(f"(mean ± sample standard deviation over the seeds (min .. max); per seed, in "
+                 f"the order {seeds_text(manifest['seeds'])}:)")
+    lines.append("")
+    for point in points:
+        if point is None:
+            continue
+        where = ", ".join(f"{k}={_setting(v)}" for k, v in point["point"].items()) or "defaults"
+        for k in keys:
+            lines.append(f"- {where}, {k}: "
+                         + ", ".join(_number(v) for v in point["headline"][k]["per_seed"]))
+    return "\n".join(lines)
+
+
+def sweep_csv(manifest: dict[str, Any], points: list) -> str:
+    """A sweep as CSV: a row per point run, the grid's values, then per headline
+    number its mean, std, min, max and the values per seed (separated by spaces)."""
+    grid, keys = list(manifest["grid"]), _keys(points)
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([*grid, "seeds", *(f"{k} {s}" for k in keys
+                                        for s in ("mean", "std", "min", "max", "per seed"))])
+    for point in points:
+        if point is None:
+            continue
+        row = [point["point"][g] for g in grid] + [" ".join(map(str, point["seeds"]))]
+        for k in keys:
+            h = point["headline"][k]
+            row += [h["mean"], h["std"], h["min"], h["max"], " ".join(map(str, h["per_seed"]))]
+        writer.writerow(row)
+    return out.getvalue()
+
+
+def sweep_plot(manifest: dict[str, Any], points: list, path: str | Path) -> Path:
+    """One panel per headline number: its mean over the seeds against the first grid
+    parameter, a line per combination of the others, shaded one standard deviation
+    of the seeds either side."""
+    from pcbl.core.figures import new_figure, save_figure
+
+    grid, keys = list(manifest["grid"]), _keys(points)
+    done = [p for p in points if p is not None]
+    x_name = grid[0] if grid else None
+    xs = manifest["grid"][x_name] if x_name else ["defaults"]
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs)
+    figure = new_figure(5.0 * min(len(keys), 3) or 5.0, 3.8 * ((len(keys) + 2) // 3 or 1))
+    for n, key in enumerate(keys):
+        axes = figure.add_subplot((len(keys) + 2) // 3, min(len(keys), 3), n + 1)
+        lines: dict[str, list] = {}
+        for p in done:
+            rest = ", ".join(f"{k}={_setting(v)}" for k, v in p["point"].items() if k != x_name)
+            lines.setdefault(rest, []).append(p)
+        for rest, group in lines.items():
+            at = [xs.index(p["point"][x_name]) if x_name else 0 for p in group]
+            x = [xs[i] for i in at] if numeric else at
+            mean = [p["headline"][key]["mean"] for p in group]
+            std = [p["headline"][key]["std"] for p in group]
+            (line,) = axes.plot(x, mean, "o-", label=rest or None, linewidth=1.5)
+            axes.fill_between(x, [m - s for m, s in zip(mean, std)],
+                              [m + s for m, s in zip(mean, std)], color=line.get_color(),
+                              alpha=0.18, linewidth=0)
+        if not numeric:
+            axes.set_xticks(range(len(xs)), [str(v) for v in xs])
+        axes.set_xlabel(x_name or "")
+        axes.set_title(key, fontsize=10)
+        axes.grid(color="0.92", linewidth=0.6)
+        if any(lines):
+            axes.legend(fontsize="x-small", frameon=False)
+    figure.suptitle(f"{manifest['experiment']}: mean over seeds {seeds_text(manifest['seeds'])}, "
+                    "band one standard deviation", fontsize=10)
+    return save_figure(figure, path)
+
+
+TABLES = ("table.md", "table.csv", "plot.png")
+"""What :func:`write_sweep` writes into a sweep directory."""
+
+
+def write_sweep(directory: str | Path, plot: bool = True) -> list[Path]:
+    """Write the Markdown table, the CSV and (with ``plot``) the plot of the sweep in
+    ``directory`` into it (:data:`TABLES`); the paths written."""
+    directory = Path(directory)
+    _, (manifest, points) = load(directory)
+    md, table, figure = (directory / name for name in TABLES)
+    md.write_text(sweep_markdown(manifest, points) + "\n", encoding="utf-8")
+    table.write_text(sweep_csv(manifest, points), encoding="utf-8")
+    if not plot:
+        return [md, table]
+    return [md, table, sweep_plot(manifest, points, figure)]
+
+
+# -- gait-learning reports -----------------------------------------------------------------
+
+def learning_markdown(report: dict[str, Any]) -> str:
+    """A gait-learning report (``pcbl experiment NAME --json``) as docs/results.md shows
+    it: a row per algorithm, then each algorithm's curve at ten points."""
+    p = report["parameters"]
+    lines = [f"#### {report['experiment']}: {p['runs']} runs x {p['slices']} slices (final "
+             f"window: last {p['final']}; wall {report['wall_s']:.0f} s)", "",
+             "| algorithm | final mean | std over runs | min .. max | falls after slice "
+             f"{p['falls_after']} | rules | values stored | steps/s (with env) | learner steps/s |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for label, a in report["algorithms"].items():
+        extra = [format(a[k], ".0f") if a.get(k) is not None else "-"
+                 for k in ("rules", "values_stored", "steps_per_s", "learner_steps_per_s")]
+        lines.append(f"| {label} | {a['final_mean']:.2f} | {a['final_std']:.2f} | "
+                     f"{a['final_min']:.2f} .. {a['final_max']:.2f} | "
+                     f"{a['falls_fraction_after']:.3f} | " + " | ".join(extra) + " |")
+    lines.append("")
+    for label, a in report["algorithms"].items():
+        step = max(1, len(a["curve"]) // 10)
+        lines.append(f"- {label} curve (mean reward per block of {p['smooth']} slices, every "
+                     f"{step * p['smooth']}): " + ", ".join(f"{v:.1f}" for v in a["curve"][::step]))
+    return "\n".join(lines)
+
+
+__all__ = ["TABLES", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
+           "sweep_plot", "write_sweep"]
