@@ -256,7 +256,7 @@ def _write_json(path: Path, value: Any) -> None:
     """Write ``value`` whole to a temporary file, then rename it to ``path``: a reader
     (or a rerun after Ctrl-C) sees the old file or the new, never part of one."""
     partial = path.with_name(path.name + ".partial")
-    partial.write_text(json.dumps(value, sort_keys=True, indent=1) + "\n", encoding="utf-8")
+    partial.write_text(json.dumps(value, indent=1) + "\n", encoding="utf-8")   # keys in order made
     os.replace(partial, path)
 
 
