@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -134,7 +135,8 @@ def _context():
 
 def _process_map(function, jobs: list, workers: int, done: Callable[[int, Any], None]) -> list:
     results: list[Any] = [None] * len(jobs)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=_context()) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_context(),
+                             initializer=_worker_started) as pool:
         pending = {pool.submit(function, job): i for i, job in enumerate(jobs)}
         try:
             while pending:
@@ -147,6 +149,19 @@ def _process_map(function, jobs: list, workers: int, done: Callable[[int, Any], 
             pool.shutdown(wait=True, cancel_futures=True)
             raise
     return results
+
+
+def _worker_started() -> None:
+    """Ctrl-C, which the terminal sends to the workers too, ends a worker at once and
+    quietly (no traceback of the job it was in); this process reports the interrupt.
+    Where SIGINT is ignored (a job started with ``&`` by a shell script) it stays so,
+    as in this process."""
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _interrupted)
+
+
+def _interrupted(signum, frame) -> None:
+    os._exit(130)
 
 
 def _ray_map(function, jobs: list, address: str | None, done: Callable[[int, Any], None]) -> list:
