@@ -906,10 +906,10 @@ def cmd_sweep(args) -> int:
 
     from pcbl.experiments import parallel, report, sweep
 
-    try:
-        grid = sweep.make(args.experiment, args.param, args.set, args.seeds)
-    except KeyError as exc:
-        raise UsageError(exc.args[0]) from None
+    grid = sweep.make(args.experiment, args.param, args.set, args.seeds)
+    runner = parallel.runner(args.workers, args.ray)
+    if not args.no_plot:
+        plots.require_matplotlib("a sweep's plot (or --no-plot)")
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -917,9 +917,6 @@ def cmd_sweep(args) -> int:
         raise cannot_write(args.out, exc) from None
     if not os.access(out, os.W_OK):
         raise UsageError(f"cannot write into {printable(args.out)}: permission denied")
-    if not args.no_plot:
-        plots.require_matplotlib("a sweep's plot (or --no-plot)")
-    runner = parallel.runner(args.workers, args.ray)
     with Progress(quiet=args.quiet) as progress:
         done = sweep.run(grid, out, runner, progress.text if progress.enabled else None)
     print(f"{grid.experiment}: {done['points']} points x {len(grid.seeds)} seeds, "

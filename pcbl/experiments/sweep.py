@@ -134,7 +134,10 @@ def make(name: str, params: list[str], sets: list[str], seeds: str) -> Sweep:
     every point too, by the experiment's own check); OptionError otherwise."""
     from pcbl import experiments
 
-    experiment = experiments.get(name)
+    try:
+        experiment = experiments.get(name)
+    except KeyError as exc:                  # an unknown name: the known ones in its message
+        raise OptionError(exc.args[0]) from None
     if experiment.headline is None:
         raise OptionError(f"{name} cannot be swept: it has no headline numbers to tabulate")
     grid = [parse_param(experiment, p) for p in params]
