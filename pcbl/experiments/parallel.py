@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 from pcbl.core.limits import MAX_WORKERS
-from sim2d.options import OptionError, Range
+from sim2d.options import OptionError, Range, shown
 
 WORKERS = Range(int, 1, MAX_WORKERS)
 """The valid ``--workers``."""
@@ -105,6 +105,9 @@ def runner(workers: int | None = None, ray: str | None = None) -> Runner:
         if workers is not None:
             raise OptionError("--workers and --ray exclude each other: Ray runs as many "
                               "jobs at a time as its cluster has CPUs")
+        if not ray.strip():
+            raise OptionError("--ray ADDRESS: the address is empty (give none, or auto, for "
+                              "the cluster ray.init() finds or starts)")
         require_ray()
         return Runner("ray", address=None if ray == "auto" else ray)
     if workers is None:
@@ -169,8 +172,11 @@ def _ray_map(function, jobs: list, address: str | None, done: Callable[[int, Any
 
     started = not ray.is_initialized()
     if started:
-        ray.init(address=address, include_dashboard=False, logging_level="warning",
-                 log_to_driver=False)
+        try:
+            ray.init(address=address, include_dashboard=False, logging_level="warning",
+                     log_to_driver=False)
+        except ConnectionError as exc:          # no cluster at that address
+            raise OptionError(f"--ray {shown(address)}: cannot join the cluster: {exc}") from None
     try:
         task = ray.remote(num_cpus=1)(function)
         refs = [task.remote(job) for job in jobs]
