@@ -70,11 +70,35 @@ def test_report_of_a_sweep_and_of_files(tmp_path, capsys):
     assert f"wrote {tmp_path / 't.md'}" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("content, message", [(None, "cannot read"), ("{", "is not JSON"),
-                                              ('{"experiment": "gait-speed"}', "neither a sweep")])
-def test_bad_inputs_are_usage_errors(content, message, tmp_path, capsys):
-    path = tmp_path / "r.json"
+@pytest.mark.parametrize("name, content, message", [
+    ("r.json", None, "cannot read"), ("r.json", "{", "is not JSON"),
+    ("r.json", '{"experiment": "gait-speed"}', "neither a sweep"),
+    ("sweep.json", '{"experiment": "x", "points": [1]}', "not the manifest of a sweep")])
+def test_bad_inputs_are_usage_errors(name, content, message, tmp_path, capsys):
+    path = tmp_path / name
     if content is not None:
         path.write_text(content)
-    assert cli.main(["report", str(path)]) == 2
+    assert cli.main(["report", str(tmp_path if name == "sweep.json" else path)]) == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("line", [line for line, _ in _blocks() if "pcbl sweep" in line])
+def test_the_stored_sweep_has_the_commands_grid(line):
+    """The grid, fixed parameters and seeds of the `pcbl sweep` command above a table
+    are those of the stored sweep."""
+    from pcbl import experiments
+    from pcbl.experiments import sweep
+
+    argv = _commands(line)[0]
+    flags = iter(argv[2:])
+    given: dict[str, list[str]] = {}
+    for flag in flags:
+        if flag not in ("--quiet", "--no-plot"):
+            given.setdefault(flag, []).append(next(flags))
+    manifest = json.loads((ROOT / given["--out"][0] / sweep.MANIFEST).read_text(encoding="utf-8"))
+    experiment = experiments.get(argv[1])
+    assert manifest["experiment"] == argv[1]
+    assert manifest["grid"] == {k: list(v) for k, v in
+                                (sweep.parse_param(experiment, p) for p in given.get("--param", []))}
+    assert manifest["fixed"] == dict(sweep.parse_set(experiment, s) for s in given.get("--set", []))
+    assert manifest["seeds"] == list(sweep.parse_seeds(given["--seeds"][0]))

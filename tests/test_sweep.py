@@ -56,6 +56,9 @@ def test_a_sweep_writes_a_result_per_point_and_resumes(tmp_path, capsys):
     assert _sweep(tmp_path, "--workers", "1") == 0
     assert "1 points already in" in capsys.readouterr().err and \
         json.loads((tmp_path / "out" / "gamma=0.1.json").read_text())["point"] == {"gamma": 0.1}
+    (tmp_path / "out" / "gamma=0.5.json").unlink()                 # a point not run yet
+    assert cli.main(["report", str(tmp_path / "out")]) == 0
+    assert "| 0.5 | (not run yet) | (not run yet) |" in capsys.readouterr().out
 
 
 def test_the_same_results_inline_and_over_processes(tmp_path, capsys):

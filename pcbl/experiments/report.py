@@ -32,9 +32,11 @@ def load(path: str | Path) -> tuple[str, Any]:
     path = Path(path)
     if path.is_dir():
         manifest = _json(path / MANIFEST)
+        if not _is_manifest(manifest):
+            raise OptionError(f"{shown(str(path / MANIFEST))} is not the manifest of a sweep")
         points = []
-        for name in manifest.get("points", []):
-            point = path / name
+        for entry in manifest.get("points", []):
+            point = path / entry["file"]
             points.append(_json(point) if point.is_file() else None)
         return "sweep", (manifest, points)
     report = _json(path)
@@ -42,6 +44,15 @@ def load(path: str | Path) -> tuple[str, Any]:
         raise OptionError(f"{shown(str(path))} is neither a sweep directory nor the --json "
                           "report of a gait-learning experiment")
     return "experiment", report
+
+
+def _is_manifest(manifest: Any) -> bool:
+    return (isinstance(manifest, dict)
+            and all(isinstance(manifest.get(k), t) for k, t in
+                    (("experiment", str), ("grid", dict), ("fixed", dict), ("seeds", list),
+                     ("points", list)))
+            and all(isinstance(e, dict) and isinstance(e.get("file"), str)
+                    and isinstance(e.get("point"), dict) for e in manifest["points"]))
 
 
 def _json(path: Path) -> Any:
@@ -100,10 +111,8 @@ def sweep_markdown(manifest: dict[str, Any], points: list) -> str:
              f"{seeds_text(manifest['seeds'])}" + (f" ({fixed})" if fixed else ""))
     head = [*grid, *keys] if grid else ["point", *keys]
     lines = [title, "", "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
-    for name, point in zip(manifest["points"], points):
-        values = [_setting(v) for v in point["point"].values()] if point else [name]
-        if not grid:
-            values = ["defaults"]
+    for entry, point in zip(manifest["points"], points):
+        values = [_setting(v) for v in entry["point"].values()] if grid else ["defaults"]
         cells = [(f"{_number(h['mean'])} ± {_number(h['std'])} ({_number(h['min'])} .. "
                   f"{_number(h['max'])})") for h in (point["headline"][k] for k in keys)] \
             if point else ["(not run yet)"] * len(keys)

@@ -220,7 +220,7 @@ def run(sweep: Sweep, out: Path, runner=None, progress=None) -> dict[str, int]:
 def _manifest(sweep: Sweep) -> dict[str, Any]:
     return {"experiment": sweep.experiment, "grid": {n: list(v) for n, v in sweep.grid},
             "fixed": dict(sweep.fixed), "seeds": list(sweep.seeds),
-            "points": [point_file(p) for p in sweep.points()]}
+            "points": [{"file": point_file(p), "point": p} for p in sweep.points()]}
 
 
 def _without_seed(params) -> dict[str, Any]:
