@@ -161,7 +161,7 @@ def sweep_plot(manifest: dict[str, Any], points: list, path: str | Path) -> Path
     x_name = grid[0] if grid else None
     xs = manifest["grid"][x_name] if x_name else ["defaults"]
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs)
-    figure = new_figure(5.0 * min(len(keys), 3) or 5.0, 3.8 * ((len(keys) + 2) // 3 or 1))
+    figure = new_figure(max(5.0 * min(len(keys), 3), 7.0), 3.8 * ((len(keys) + 2) // 3 or 1) + 0.4)
     for n, key in enumerate(keys):
         axes = figure.add_subplot((len(keys) + 2) // 3, min(len(keys), 3), n + 1)
         lines: dict[str, list] = {}
@@ -184,8 +184,8 @@ def sweep_plot(manifest: dict[str, Any], points: list, path: str | Path) -> Path
         axes.grid(color="0.92", linewidth=0.6)
         if any(lines):
             axes.legend(fontsize="x-small", frameon=False)
-    figure.suptitle(f"{manifest['experiment']}: mean over seeds {seeds_text(manifest['seeds'])}, "
-                    "band one standard deviation", fontsize=10)
+    figure.suptitle(f"{manifest['experiment']}: the mean over seeds {seeds_text(manifest['seeds'])}\n"
+                    "band: one standard deviation of the seeds either side", fontsize=10)
     return save_figure(figure, path)
 
 
