@@ -34,17 +34,27 @@ def test_processes_give_the_inline_report(argv, capsys):
     assert not TIMINGS & set(json.dumps(untimed(inline)).split('"'))
 
 
+SWEEP = ["sweep", "gait-incompatible", "--param", "gamma=0.1,0.5", "--set", "runs=1",
+         "--set", "slices=120", "--set", "mu=2000", "--seeds", "0..1", "--no-plot", "--quiet"]
+
+
 @pytest.mark.slow
-def test_a_local_ray_cluster_gives_the_inline_report(capsys):
+def test_a_local_ray_cluster_gives_the_inline_results(capsys, tmp_path):
     ray = pytest.importorskip("ray")
     inline = _report(capsys, [*GAIT, "--workers", "1"])
+    assert cli.main([*SWEEP, "--out", str(tmp_path / "inline"), "--workers", "1"]) == 0
+    capsys.readouterr()
     ray.init(num_cpus=2, include_dashboard=False, logging_level="warning", log_to_driver=False)
     try:
         on_ray = _report(capsys, [*GAIT, "--ray"])
+        assert cli.main([*SWEEP, "--out", str(tmp_path / "ray"), "--ray"]) == 0
         assert ray.is_initialized()                   # a cluster it did not start is left up
     finally:
         ray.shutdown()
     assert _same(inline, on_ray)
+    for point in ("gamma=0.1.json", "gamma=0.5.json"):
+        a, b = (json.loads((tmp_path / d / point).read_text()) for d in ("inline", "ray"))
+        assert untimed(a) == untimed(b)
 
 
 def test_results_in_job_order_and_progress_over_workers():
