@@ -65,9 +65,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pcbl.learning import confidence as eq
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import (Evaluation, Tree, first_accordant, per_combination, rank,
-                                      rank_prefix)
+from pcbl.learning.evaluation import (Evaluation, RuleEvaluation, Tree, first_accordant, per_combination,
+                                      rank, rank_prefix)
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
@@ -144,6 +145,9 @@ class PartialRuleLearner:
             else:
                 self.table.q[slot], self.table.e[slot], self.table.i[slot] = rule.q, rule.e, rule.i
         self._tree = Tree(space)
+        # the compiled loops (pcbl.learning.kernels) or None: numpy; the same results
+        self._kernels = kernels.compiled() if len(features) else None
+        self._best_rho, self._best_slot = np.zeros(0), np.zeros(0, dtype=np.int64)   # their scratch
         self._prefix = 64                         # ranking prefix length that sufficed last
         # one motor: the motor value of each valid combination (winners without acc)
         self._values = space.combinations[:, 0].copy() if space.n_motors == 1 else None
@@ -170,10 +174,10 @@ class PartialRuleLearner:
     # -- the Learner protocol ---------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=bool)
-        if self._pending is not None and np.array_equal(self._pending[0], obs):
+        if self._pending is not None and _same_observation(self._pending[0], obs):
             k = self._pending[1]                  # Algorithm 6.5: chosen while learning
         else:
-            if self._ac_obs is None or not np.array_equal(self._ac_obs, obs):
+            if self._ac_obs is None or not _same_observation(self._ac_obs, obs):
                 self._set_active(obs)             # first slice of an episode
             elif self._ac_version != self.table.removals:
                 keep = self.table.ids[self._ac] == self._ac_ids   # drop eliminated rules
@@ -211,6 +215,14 @@ class PartialRuleLearner:
         if a is None:
             raise RuntimeError("learn() before act()")
         ant, ant_ids, version = self._ac, self._ac_ids, self._ac_version
+        if self._kernels is not None:             # the same in one compiled call
+            t = self.table
+            if obs.shape != (len(self.features),):
+                self.features.pack(obs)           # raises the error of a bad observation
+            self._ac, self._ac_ids, ant = self._kernels.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
+                                                                t.ids, t.acc, a)
+            self._ac_version = t.removals
+            return ant, self._evaluate(self._ac) if evaluate else None
         self._set_active(obs)
         ev = self._evaluate(self._ac) if evaluate else None
         if version != self.table.removals:
@@ -221,14 +233,19 @@ class PartialRuleLearner:
         """Statistics Update (Algorithm 6.3) and Partial Rule Management (Algorithm 6.4)
         with q = r_a + gamma v."""
         q = float(reward) + self.config.gamma * v
-        self._statistics_update(ant, q)
-        self._rule_management(ant, q)
+        w = self._statistics_update(ant, q)
+        self._rule_management(ant, q, w)
         self.last_action = None
         self.steps += 1
 
     # -- helpers ------------------------------------------------------------------------
     def _set_active(self, obs: np.ndarray) -> None:
-        self._ac = self.table.active(self.features.pack(obs), self._full)
+        packed = self.features.pack(obs)
+        if self._kernels is not None:
+            t = self.table
+            self._ac = self._kernels.active(t.pos, t.neg, t.top, packed, self._full & ~packed)
+        else:
+            self._ac = self.table.active(packed, self._full)
         self._ac_ids = self.table.ids[self._ac]
         self._ac_version = self.table.removals
 
@@ -309,6 +326,37 @@ class PartialRuleLearner:
         rank_of[r] = np.arange(len(r))
         return ac[uniq[r]], rank_of[winners]
 
+    def _commands(self) -> tuple[np.ndarray, np.ndarray]:
+        """The table's command index and scratch of one entry per command, for the kernels."""
+        ptr, idx = self.table.command_index()
+        if len(self._best_slot) < len(ptr) - 1:
+            self._best_rho = np.zeros(2 * len(ptr))
+            self._best_slot = np.zeros(2 * len(ptr), dtype=np.int64)
+        return ptr, idx
+
+    def _compiled_evaluation(self, ac: np.ndarray) -> tuple[Evaluation, np.ndarray]:
+        """The evaluation and ``order`` by the compiled kernels: the winner of a
+        combination is the best active rule of the best of the commands in accordance
+        with it, so AC is not ranked; ``order`` holds only the distinct winners, ranked
+        (as the one-motor numpy path has it).  The random draws are the numpy path's:
+        one per combination (brute) or per active rule, the j-th ranked getting the
+        j-th (tree)."""
+        t, nc = self.table, self.space.n_combinations
+        ptr, idx = self._commands()
+        args = (ac, t.rho, t.cmd_id, ptr, idx, nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
+        if self.config.evaluation == "tree":      # Algorithms 6.6-6.7's outcome, from the winners
+            u = self.rng.uniform(-1.0, 1.0, len(ac))
+            order, winners, qo, ga, value, guess, best, cand = self._kernels.evaluate_tree(*args, u)
+            ev = RuleEvaluation(float(value), float(guess), int(best), cand, qo, ga, winners)
+        else:                                     # Algorithm 6.2: one guess per combination
+            u = self.rng.uniform(-1.0, 1.0, nc)
+            order, winners, values, guesses, value, guess, cand = self._kernels.evaluate_brute(*args, u)
+            if len(order):
+                ev = Evaluation(float(value), float(guess), int(winners[cand[0]]), cand, winners, values, guesses)
+        if not len(order):
+            raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+        return ev, order
+
     def _evaluate(self, ac: np.ndarray) -> Evaluation:
         """Action Evaluation: rank AC by relevance, winner-takes-all, and the guesses of
         Algorithm 6.2 (brute: one per combination, from its winner's interval I_w) or
@@ -320,7 +368,9 @@ class PartialRuleLearner:
         the prefix, the j-th ranked rule getting the j-th, so the random stream and the
         decisions do not depend on it."""
         t = self.table
-        if self.config.evaluation == "tree":
+        if self._kernels is not None:
+            ev, order = self._compiled_evaluation(ac)
+        elif self.config.evaluation == "tree":
             u = self.rng.uniform(-1.0, 1.0, len(ac))
             rho, k = t.rho[ac], self._prefix
             while True:                           # Algorithm 6.6 on a prefix of the ranking
@@ -341,6 +391,13 @@ class PartialRuleLearner:
 
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
+        if self._kernels is not None:
+            t = self.table
+            v = self._kernels.goodness(ac, t.rho, t.cmd_id, *self._commands(), self.space.n_combinations,
+                                       self._best_rho, self._best_slot, t.q)
+            if np.isnan(v):
+                raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+            return float(v)
         order, winners = self._winners(ac)
         return float(self.table.q[order][winners].max())
 
@@ -356,8 +413,22 @@ class PartialRuleLearner:
         changed = (combos[cand] != combos[self.last_action]).sum(axis=1)
         return int(cand[np.argmin(changed)])
 
-    def _statistics_update(self, ant: np.ndarray, q: float) -> None:
-        """Algorithm 6.3, vectorised over AC_ant(a), in the order the pseudocode writes it."""
+    def _statistics_update(self, ant: np.ndarray, q: float) -> int | None:
+        """Algorithm 6.3, vectorised over AC_ant(a), in the order the pseudocode writes it.
+        The compiled kernel also returns winner(AC_ant, a) (-1: none), the numpy code None."""
+        t, cfg = self.table, self.config
+        w = None
+        if self._kernels is not None:
+            w = self._kernels.statistics_update(ant, q, t.q, t.e, t.i, t.c, t.rho, self._conf, cfg.alpha, cfg.eta,
+                                                self.e_bar)
+        else:
+            self._statistics_update_numpy(ant, q)
+        self.q_min, self.q_max = min(self.q_min, q), max(self.q_max, q)
+        c0 = float(self._conf[min(int(t.i[0]), cfg.eta)])
+        self.e_bar = float(t.e[0] * c0 + ((self.q_max - self.q_min) / 2.0) * (1.0 - c0))
+        return w
+
+    def _statistics_update_numpy(self, ant: np.ndarray, q: float) -> None:
         t, cfg = self.table, self.config
         i = t.i[ant]
         m = np.maximum(cfg.alpha, 1.0 / (i + 1.0))            # MAM learning rate
@@ -371,16 +442,14 @@ class PartialRuleLearner:
         t.q[ant], t.e[ant] = qw, ew
         t.c[ant] = c = self._c(i)
         t.rho[ant] = eq.relevance(ew, c)
-        self.q_min, self.q_max = min(self.q_min, q), max(self.q_max, q)
-        c0 = float(self._conf[min(int(t.i[0]), cfg.eta)])
-        self.e_bar = float(t.e[0] * c0 + ((self.q_max - self.q_min) / 2.0) * (1.0 - c0))
 
-    def _rule_management(self, ant: np.ndarray, q: float) -> None:
-        """Algorithm 6.4."""
+    def _rule_management(self, ant: np.ndarray, q: float, w: int | None = None) -> None:
+        """Algorithm 6.4; ``w``: winner(AC_ant, a) if known."""
         if len(ant) == 0 or not self.config.generation:
             return
         t, cfg = self.table, self.config
-        w = ant[int(np.argmax(t.rho[ant]))]                   # winner(AC_ant, a); ant is sorted by slot
+        if w is None:
+            w = ant[int(np.argmax(t.rho[ant]))]               # winner(AC_ant, a); ant is sorted by slot
         err = abs(float(t.q[w]) - q)
         if not err > self.e_bar:
             return
@@ -414,17 +483,26 @@ class PartialRuleLearner:
         return live[(live != 0) & (t.children[live] == 0)]   # w∅ and parents protected
 
     def _eliminate_redundant(self) -> None:
-        cand = self._removable()
-        drop = cand[self.redundancy(cand) > self.config.lam]
+        t, cfg = self.table, self.config
+        if self._kernels is not None:
+            drop = self._kernels.redundant(t.top, t.ids, t.children, t.parent1, t.parent2, t.i, t.q, t.e, t.c,
+                                           cfg.eta, self.e_bar, cfg.lam)
+        else:
+            cand = self._removable()
+            drop = cand[self.redundancy(cand) > cfg.lam]
         self.table.remove(drop)
         self.rules_removed += len(drop)
         self.removed_redundant += len(drop)
 
     def _eliminate_by_creation_error(self, err: float) -> None:
         t = self.table
-        cand = self._removable()
-        ce = t.creation_error[cand]
-        cand, ce = cand[ce < err], ce[ce < err]
+        if self._kernels is not None:
+            cand = self._kernels.low_creation_error(t.top, t.ids, t.children, t.creation_error, err)
+            ce = t.creation_error[cand]
+        else:
+            cand = self._removable()
+            ce = t.creation_error[cand]
+            cand, ce = cand[ce < err], ce[ce < err]
         tau = self.config.tau
         if len(cand) > tau:                       # only the tau lowest need sorting
             kth = np.partition(ce, tau - 1)[tau - 1]
@@ -516,6 +594,13 @@ class PartialRuleLearner:
                         "q": float(t.q[s]), "e": float(t.e[s]), "relevance": float(rho[r][pos]),
                         "epsilon": float(eps[r][pos])})
         return out
+
+
+def _same_observation(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.array_equal`` of two observations, by their bytes when both are boolean."""
+    if a.dtype == b.dtype == np.bool_:
+        return a.shape == b.shape and a.tobytes() == b.tobytes()
+    return bool(np.array_equal(a, b))
 
 
 def initial_controller(features: FeatureDetectors, space: ActionSpace, kind: str) -> list[PartialRule]:

@@ -348,8 +348,7 @@ def partial_rule_from_doc(doc: dict[str, Any]) -> PartialRuleLearner:
             getattr(t, name)[:n] = floats[name]
     t.next_id, t.free, t.removals = next_id, free, removals
     for slot in np.flatnonzero(t.ids[:n] >= 0):
-        c = t.cmd[slot]
-        t.acc[slot] = np.all((c < 0) | (space.combinations == c), axis=1)
+        t.index_command(int(slot))
         t.keys[t._key_at(int(slot))] = int(slot)
     t.size = len(t.keys)
     L.table = t

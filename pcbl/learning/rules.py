@@ -12,6 +12,10 @@ storage, so that the set of active rules is one vectorised expression over all r
 * ``cmd[s, m]``: the value the partial command gives motor ``m``, or -1;
 * ``acc[s, k]``: whether the partial command is in accordance with valid combination
   ``k`` (precomputed when the rule is inserted);
+* ``cmd_id[s]``: the number of the rule's distinct command (commands are numbered as
+  they first appear and never forgotten); :meth:`RuleTable.command_index` lists the
+  combinations in accordance with each (the compiled evaluation finds the winners per
+  command, :mod:`pcbl.learning.kernels`);
 * ``q``, ``e``, ``i``: the statistics, with ``c`` (confidence) and ``rho`` (relevance)
   cached from them by the learner; ``creation_error`` (inf for initial rules);
   ``parent1``/``parent2`` (slots, -1 for initial rules); ``children`` (how many live
@@ -152,6 +156,10 @@ class RuleTable:
         self.parent2 = np.full(n, -1, dtype=np.int64)
         self.children = np.zeros(n, dtype=np.int64)
         self.ids = np.full(n, -1, dtype=np.int64)
+        self.cmd_id = np.full(n, -1, dtype=np.int64)
+        self._commands: dict[bytes, int] = {}
+        self._command_combos: list[np.ndarray] = []
+        self._command_index: tuple[np.ndarray, np.ndarray] | None = None
         self.next_id = 0
         self.size = 0                     # number of live rules, ‖C‖
         self.top = 0                      # slots [0, top) have been used
@@ -234,8 +242,7 @@ class RuleTable:
             slot = self.top
             self.top += 1
         self.pos[slot], self.neg[slot], self.cmd[slot] = pos, neg, cmd
-        c = self.cmd[slot]
-        self.acc[slot] = np.all((c < 0) | (self.space.combinations == c), axis=1)
+        self.index_command(slot)
         self.q[slot], self.e[slot], self.i[slot] = q, e, i
         self.c[slot] = self.rho[slot] = 0.0
         self.creation_error[slot] = creation_error
@@ -249,6 +256,28 @@ class RuleTable:
         self.keys[key] = slot
         self.size += 1
         return slot
+
+    def index_command(self, slot: int) -> None:
+        """Set ``acc`` and ``cmd_id`` of ``slot`` from its command row."""
+        c = self.cmd[slot]
+        self.acc[slot] = acc = np.all((c < 0) | (self.space.combinations == c), axis=1)
+        key = c.tobytes()
+        number = self._commands.get(key)
+        if number is None:
+            number = self._commands[key] = len(self._commands)
+            self._command_combos.append(np.flatnonzero(acc))
+        self.cmd_id[slot] = number
+
+    def command_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ptr, idx): the combinations in accordance with command ``c`` are
+        ``idx[ptr[c]:ptr[c + 1]]`` (extended when new commands have appeared)."""
+        ptr, idx = self._command_index or (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+        new = self._command_combos[len(ptr) - 1:]
+        if new:
+            sizes = np.cumsum([len(x) for x in new]) + ptr[-1]
+            ptr, idx = np.concatenate([ptr, sizes]), np.concatenate([idx, *new])
+            self._command_index = ptr, idx
+        return ptr, idx
 
     def remove(self, slots: Iterable[int]) -> None:
         """Remove rules; w∅ (slot 0) and parents of live rules are protected."""
@@ -271,9 +300,10 @@ class RuleTable:
     def _grow(self) -> None:
         extra = max(16, self.capacity)
         for name in ("pos", "neg", "cmd", "acc", "q", "e", "i", "c", "rho", "creation_error",
-                     "parent1", "parent2", "children", "ids"):
+                     "parent1", "parent2", "children", "ids", "cmd_id"):
             arr = getattr(self, name)
-            fill = {"cmd": -1, "parent1": -1, "parent2": -1, "ids": -1, "creation_error": np.inf}.get(name, 0)
+            fill = {"cmd": -1, "parent1": -1, "parent2": -1, "ids": -1, "cmd_id": -1,
+                    "creation_error": np.inf}.get(name, 0)
             pad = np.full((extra,) + arr.shape[1:], fill, dtype=arr.dtype)
             setattr(self, name, np.concatenate([arr, pad]))
 

@@ -1,0 +1,260 @@
+"""The partial rule learner's hot loops compiled with numba (see :mod:`pcbl.learning.kernels`).
+
+Every kernel does, element by element and in the same order of floating-point
+operations, what the numpy code of :mod:`pcbl.learning.partial_rule` does over arrays,
+so both give bit-identical rules, statistics and choices (``tests/test_learning_golden.py``).
+No ``fastmath``: it would let LLVM reorder or fuse the arithmetic.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def active(pos, neg, top, packed, notobs):
+    """Slots below ``top`` whose view is observed: pos & ~o == 0 and neg & o == 0."""
+    out = np.empty(top, np.int64)
+    n = 0
+    words = pos.shape[1]
+    if words == 1:                                # one word: no inner loop
+        o, no = packed[0], notobs[0]
+        for s in range(top):
+            if (pos[s, 0] & no) | (neg[s, 0] & o) == 0:
+                out[n] = s
+                n += 1
+        return out[:n].copy()
+    for s in range(top):
+        ok = True
+        for w in range(words):
+            if (pos[s, w] & notobs[w]) | (neg[s, w] & packed[w]) != 0:
+                ok = False
+                break
+        if ok:
+            out[n] = s
+            n += 1
+    return out[:n].copy()
+
+
+@njit(cache=True)
+def _better(r1, s1, r2, s2):
+    """Rule (r1, s1) ranks before (r2, s2): more relevant, ties to the lower slot."""
+    return r1 > r2 or (r1 == r2 and s1 < s2)
+
+
+@njit(cache=True)
+def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
+    """The ranked distinct winners of the valid combinations and each combination's
+    position among them, and the rank of each winner in the whole ranking of ``ac``.
+
+    The most relevant active rule of each distinct command (ties: lower slot) is found
+    in one pass; a combination's winner is the best of those whose command is in
+    accordance with it (``idx[ptr[c]:ptr[c+1]]``: the combinations of command ``c``).
+    That is the first rule in accordance in the ranking (relevance down, slot up).
+    ``ranks`` is computed only ``with_ranks`` (the tree's guesses need it).  ``order`` is empty when some combination has no rule in accordance."""
+    n_cmd = len(ptr) - 1
+    for c in range(n_cmd):
+        best_slot[c] = -1
+    for j in range(len(ac)):
+        s = ac[j]
+        c = cmd_id[s]
+        if best_slot[c] < 0 or _better(rho[s], s, best_rho[c], best_slot[c]):
+            best_slot[c], best_rho[c] = s, rho[s]
+    win = np.full(n_comb, -1, np.int64)
+    wr = np.zeros(n_comb)
+    for c in range(n_cmd):
+        s = best_slot[c]
+        if s < 0:
+            continue
+        r = best_rho[c]
+        for p in range(ptr[c], ptr[c + 1]):
+            k = idx[p]
+            if win[k] < 0 or _better(r, s, wr[k], win[k]):
+                win[k], wr[k] = s, r
+    empty = np.zeros(0, np.int64)
+    for k in range(n_comb):
+        if win[k] < 0:
+            return empty, empty, empty
+    uniq = np.unique(win)                         # by slot; the stable sort keeps that on ties
+    order = uniq[np.argsort(-rho[uniq], kind="mergesort")]
+    m = len(order)
+    position = np.empty(n_comb, np.int64)
+    for k in range(n_comb):
+        for j in range(m):
+            if order[j] == win[k]:
+                position[k] = j
+                break
+    if not with_ranks:
+        return order, position, empty
+    # rank of order[j] among all of ac: the active rules that rank before it
+    before = np.zeros(m + 1, np.int64)
+    for j in range(len(ac)):
+        s = ac[j]
+        lo, hi = 0, m                             # first winner that s ranks before
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if _better(rho[s], s, rho[order[mid]], order[mid]):
+                hi = mid
+            else:
+                lo = mid + 1
+        before[lo] += 1
+    ranks = np.empty(m, np.int64)
+    total = 0
+    for j in range(m):
+        total += before[j]
+        ranks[j] = total
+    return order, position, ranks
+
+
+@njit(cache=True)
+def statistics_update(ant, q, t_q, t_e, t_i, t_c, t_rho, conf, alpha, eta, e_bar):
+    """Algorithm 6.3 for the rules of ``ant``, in the order the pseudocode writes it
+    (the arithmetic of ``PartialRuleLearner._statistics_update``).  Returns
+    winner(AC_ant, a) after the update (the first of the largest relevance), -1 if
+    ``ant`` is empty."""
+    w, top = -1, -np.inf
+    for j in range(len(ant)):
+        s = ant[j]
+        i = t_i[s]
+        m = max(alpha, 1.0 / (i + 1.0))
+        qw = t_q[s] * (1.0 - m) + q * m
+        ew = t_e[s] * (1.0 - m) + abs(qw - q) * m
+        c = t_c[s]
+        eps = ew * c + e_bar * (1.0 - c)
+        if abs(q - qw) <= 2.0 * eps:
+            i = i + 1
+        else:
+            i = min(eta - 1, i - 1)
+        t_i[s] = i
+        t_q[s], t_e[s] = qw, ew
+        k = min(i, eta)
+        c = conf[k if k >= 0 else k + len(conf)]  # numpy's indexing of the lookup table
+        t_c[s] = c
+        t_rho[s] = r = c / (1.0 + ew)
+        if w < 0 or r > top:
+            w, top = s, r
+    return w
+
+
+@njit(cache=True)
+def _similarity(q1, eps1, q2, eps2):
+    """|I_w ∩ I_w'| / max{|I_w|, |I_w'|} (``confidence.similarity_of_intervals``)."""
+    lo1, hi1 = q1 - 2.0 * eps1, q1 + 2.0 * eps1
+    lo2, hi2 = q2 - 2.0 * eps2, q2 + 2.0 * eps2
+    inter = max(0.0, min(hi1, hi2) - max(lo1, lo2))
+    width = max(hi1 - lo1, hi2 - lo2)
+    if width > 0:
+        return inter / width
+    return 1.0 if q1 == q2 else 0.0
+
+
+@njit(cache=True)
+def redundant(top, ids, children, parent1, parent2, t_i, t_q, t_e, t_c, eta, e_bar, lam):
+    """The removable rules (live, not w∅, no live children) whose redundancy exceeds
+    ``lam`` (section 6.2.3; ``PartialRuleLearner.redundancy``), by slot."""
+    out = np.empty(top, np.int64)
+    n = 0
+    for s in range(1, top):
+        if ids[s] < 0 or children[s] != 0:
+            continue
+        a, b = parent1[s], parent2[s]
+        if a < 0 or t_i[s] < eta:
+            continue
+        es = t_e[s] * t_c[s] + e_bar * (1.0 - t_c[s])
+        ea = t_e[a] * t_c[a] + e_bar * (1.0 - t_c[a])
+        eb = t_e[b] * t_c[b] + e_bar * (1.0 - t_c[b])
+        red = max(_similarity(t_q[s], es, t_q[a], ea), _similarity(t_q[s], es, t_q[b], eb))
+        if red > lam:
+            out[n] = s
+            n += 1
+    return out[:n].copy()
+
+
+@njit(cache=True)
+def low_creation_error(top, ids, children, creation_error, err):
+    """The removable rules created with an error below ``err``, by slot."""
+    out = np.empty(top, np.int64)
+    n = 0
+    for s in range(1, top):
+        if ids[s] >= 0 and children[s] == 0 and creation_error[s] < err:
+            out[n] = s
+            n += 1
+    return out[:n].copy()
+
+
+@njit(cache=True)
+def observe(obs, full, pos, neg, top, ant, ant_ids, ids, acc, a):
+    """AC of the boolean observation ``obs`` (packed here), its ids, and AC_ant(a): the
+    rules of ``ant`` still in the table (same id) whose command is in accordance with
+    ``a`` (``PartialRuleLearner.observe``)."""
+    packed = np.zeros(len(full), np.uint64)
+    for k in range(len(obs)):
+        if obs[k]:
+            packed[k // 64] |= np.uint64(1) << np.uint64(k % 64)
+    ac = active(pos, neg, top, packed, full & ~packed)
+    out = np.empty(len(ant), np.int64)
+    n = 0
+    for j in range(len(ant)):
+        s = ant[j]
+        if ids[s] == ant_ids[j] and acc[s, a]:
+            out[n] = s
+            n += 1
+    return ac, ids[ac], out[:n].copy()
+
+
+@njit(cache=True)
+def _epsilon(t_e, t_c, s, e_bar):
+    return t_e[s] * t_c[s] + e_bar * (1.0 - t_c[s])
+
+
+@njit(cache=True)
+def evaluate_brute(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
+    """Algorithm 6.2: the winners, one guess q_w + 2 u_k ε_w per combination k, and the
+    combinations of the largest guess (``per_combination``).  ``order`` is empty when
+    some combination has no rule in accordance."""
+    order, position, _ = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, False)
+    values = np.empty(n_comb)
+    guesses = np.empty(n_comb)
+    if len(order) == 0:
+        return order, position, values, guesses, 0.0, 0.0, position
+    value, top = -np.inf, -np.inf
+    for k in range(n_comb):
+        s = order[position[k]]
+        values[k] = qk = t_q[s]
+        guesses[k] = g = qk + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[k]
+        value, top = max(value, qk), max(top, g)
+    cand = np.flatnonzero(guesses == top)
+    return order, position, values, guesses, value, top, cand
+
+
+@njit(cache=True)
+def evaluate_tree(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
+    """The outcome of Algorithms 6.6-6.7 from the winners: the j-th ranked active rule's
+    guess from ``u[j]``; v, the largest guess (the first winner in the ranking on ties:
+    the strict > of Algorithm 6.7) and the combinations of that winner."""
+    order, position, ranks = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, True)
+    m = len(order)
+    qo = np.empty(m)
+    ga = np.empty(m)
+    best, value, top = 0, -np.inf, -np.inf
+    for j in range(m):
+        s = order[j]
+        qo[j] = t_q[s]
+        ga[j] = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[ranks[j]]
+        value = max(value, qo[j])
+        if ga[j] > top:
+            best, top = j, ga[j]
+    return order, position, qo, ga, value, top, best, np.flatnonzero(position == best)
+
+
+@njit(cache=True)
+def goodness(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q):
+    """v = max over combinations of q_winner (Algorithm 6.3); NaN when some
+    combination has no rule in accordance."""
+    order, _, _ = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, False)
+    if len(order) == 0:
+        return np.nan
+    v = -np.inf
+    for s in order:
+        v = max(v, t_q[s])
+    return v

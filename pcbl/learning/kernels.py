@@ -1,0 +1,58 @@
+"""Which implementation of the partial rule learner's hot loops runs.
+
+With numba installed (optional extra ``pcbl[fast]``) the learner's rule activation,
+winner search, Statistics Update (Algorithm 6.3) and elimination candidates
+(Algorithm 6.4) are compiled loops (:mod:`pcbl.learning._numba_kernels`, cached on
+disk after the first compilation); without it the learner runs its numpy code.  Both
+give bit-identical results: the loops keep the numpy code's order of floating-point
+operations, and the winner of a combination is the same rule however it is found.
+
+Why numba: at mu = 10,000 a learning step is some thirty numpy calls on arrays of
+a few thousand rules, each paying microseconds of call overhead, and the ranking
+of the active rules (a partition and a sort) that the winners need; a compiled loop
+finds each distinct command's best rule in one pass and the combinations' winners
+from those, without ranking (docs/performance.md, "Learning speed").
+
+``PCBL_NUMBA=0`` in the environment, or :func:`use` (tests), selects the numpy code.
+"""
+from __future__ import annotations
+
+import os
+from types import ModuleType
+
+_enabled = os.environ.get("PCBL_NUMBA", "1") != "0"
+_module: ModuleType | None = None
+_tried = False
+
+
+def compiled() -> ModuleType | None:
+    """The compiled kernels, or None when numba is missing or switched off."""
+    global _module, _tried
+    if not _enabled:
+        return None
+    if not _tried:
+        _tried = True
+        try:
+            from pcbl.learning import _numba_kernels
+        except ImportError:
+            _module = None
+        else:
+            _module = _numba_kernels
+    return _module
+
+
+def use(enabled: bool) -> bool:
+    """Switch the compiled kernels on or off for learners created from now on;
+    returns the previous setting."""
+    global _enabled
+    old, _enabled = _enabled, enabled
+    return old
+
+
+def available() -> bool:
+    """Whether numba can be imported (whatever the switch)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
