@@ -210,41 +210,46 @@ def _epsilon(t_e, t_c, s, e_bar):
 @njit(cache=True)
 def evaluate_brute(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
     """Algorithm 6.2: the winners, one guess q_w + 2 u_k ε_w per combination k, and the
-    combinations of the largest guess (``per_combination``).  ``order`` is empty when
-    some combination has no rule in accordance."""
-    order, position, _ = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, False)
+    combinations of the largest guess (``per_combination``).  ``winners``: each
+    combination's winner as its rank in AC; ``order`` is empty when some combination
+    has no rule in accordance."""
+    order, position, ranks = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, True)
     values = np.empty(n_comb)
     guesses = np.empty(n_comb)
+    ranked = np.empty(n_comb, np.int64)
     if len(order) == 0:
-        return order, position, values, guesses, 0.0, 0.0, position
+        return order, ranked, values, guesses, 0.0, 0.0, ranked
     value, top = -np.inf, -np.inf
     for k in range(n_comb):
         s = order[position[k]]
+        ranked[k] = ranks[position[k]]
         values[k] = qk = t_q[s]
         guesses[k] = g = qk + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[k]
         value, top = max(value, qk), max(top, g)
-    cand = np.flatnonzero(guesses == top)
-    return order, position, values, guesses, value, top, cand
+    return order, ranked, values, guesses, value, top, np.flatnonzero(guesses == top)
 
 
 @njit(cache=True)
 def evaluate_tree(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
-    """The outcome of Algorithms 6.6-6.7 from the winners: the j-th ranked active rule's
-    guess from ``u[j]``; v, the largest guess (the first winner in the ranking on ties:
-    the strict > of Algorithm 6.7) and the combinations of that winner."""
+    """The outcome of Algorithms 6.6-6.7 from the winners: the rule of rank j guesses
+    from ``u[j]``; v, the largest guess (the first winner in the ranking on ties: the
+    strict > of Algorithm 6.7) and the combinations of that winner.  Positions are
+    ranks in AC; ``q`` and ``ga`` (by rank) are NaN for the rules that won nothing."""
     order, position, ranks = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, True)
-    m = len(order)
-    qo = np.empty(m)
-    ga = np.empty(m)
+    q = np.full(len(ac), np.nan)
+    ga = np.full(len(ac), np.nan)
     best, value, top = 0, -np.inf, -np.inf
-    for j in range(m):
-        s = order[j]
-        qo[j] = t_q[s]
-        ga[j] = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[ranks[j]]
-        value = max(value, qo[j])
-        if ga[j] > top:
-            best, top = j, ga[j]
-    return order, position, qo, ga, value, top, best, np.flatnonzero(position == best)
+    for j in range(len(order)):
+        s, r = order[j], ranks[j]
+        q[r] = t_q[s]
+        ga[r] = g = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[r]
+        value = max(value, t_q[s])
+        if g > top:
+            best, top = r, g
+    ranked = np.empty(len(position), np.int64)
+    for k in range(len(position)):
+        ranked[k] = ranks[position[k]]
+    return order, ranked, q, ga, value, top, best, np.flatnonzero(ranked == best)
 
 
 @njit(cache=True)

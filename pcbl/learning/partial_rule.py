@@ -163,8 +163,8 @@ class PartialRuleLearner:
         self._ac_obs: np.ndarray | None = None
         self._pending: tuple[np.ndarray, int] | None = None
         self.last_action: int | None = None
-        self.last_evaluation: Evaluation | None = None
-        self.last_order: np.ndarray | None = None
+        self._last: tuple[Evaluation | None, np.ndarray | None] = (None, None)
+        self._compact: tuple | None = None        # the compiled path's last evaluation, not yet ranked
         self.steps = 0
         self.rules_created = 0
         self.rules_removed = 0
@@ -334,20 +334,21 @@ class PartialRuleLearner:
             self._best_slot = np.zeros(2 * len(ptr), dtype=np.int64)
         return ptr, idx
 
-    def _compiled_evaluation(self, ac: np.ndarray) -> tuple[Evaluation, np.ndarray]:
-        """The evaluation and ``order`` by the compiled kernels: the winner of a
-        combination is the best active rule of the best of the commands in accordance
-        with it, so AC is not ranked; ``order`` holds only the distinct winners, ranked
-        (as the one-motor numpy path has it).  The random draws are the numpy path's:
-        one per combination (brute) or per active rule, the j-th ranked getting the
-        j-th (tree)."""
+    def _compiled_evaluation(self, ac: np.ndarray) -> Evaluation:
+        """The evaluation by the compiled kernels: the winner of a combination is the
+        best active rule of the best of the commands in accordance with it, so AC is
+        not ranked (the ranking, :attr:`last_order`, is made only when read); positions
+        are ranks in AC.  The random draws are the numpy path's: one per combination
+        (brute) or per active rule, the j-th ranked getting the j-th (tree)."""
         t, nc = self.table, self.space.n_combinations
         ptr, idx = self._commands()
         args = (ac, t.rho, t.cmd_id, ptr, idx, nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
         if self.config.evaluation == "tree":      # Algorithms 6.6-6.7's outcome, from the winners
             u = self.rng.uniform(-1.0, 1.0, len(ac))
-            order, winners, qo, ga, value, guess, best, cand = self._kernels.evaluate_tree(*args, u)
-            ev = RuleEvaluation(float(value), float(guess), int(best), cand, qo, ga, winners)
+            order, winners, q, ga, value, guess, best, cand = self._kernels.evaluate_tree(*args, u)
+            if len(order):
+                ev = RuleEvaluation(float(value), float(guess), int(best), cand, q, ga, winners)
+                self._adapt_prefix(self._widened(len(ac), int(winners.max()) + 1), int(winners.max()) + 1)
         else:                                     # Algorithm 6.2: one guess per combination
             u = self.rng.uniform(-1.0, 1.0, nc)
             order, winners, values, guesses, value, guess, cand = self._kernels.evaluate_brute(*args, u)
@@ -355,7 +356,15 @@ class PartialRuleLearner:
                 ev = Evaluation(float(value), float(guess), int(winners[cand[0]]), cand, winners, values, guesses)
         if not len(order):
             raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
-        return ev, order
+        self._last, self._compact = (ev, None), (ac, t.rho[ac])
+        return ev
+
+    def _widened(self, n: int, used: int) -> int:
+        """The prefix the numpy tree would have widened to, to hold ``used`` rules."""
+        k = self._prefix
+        while k < min(used, n):
+            k *= 4
+        return k
 
     def _evaluate(self, ac: np.ndarray) -> Evaluation:
         """Action Evaluation: rank AC by relevance, winner-takes-all, and the guesses of
@@ -369,8 +378,8 @@ class PartialRuleLearner:
         decisions do not depend on it."""
         t = self.table
         if self._kernels is not None:
-            ev, order = self._compiled_evaluation(ac)
-        elif self.config.evaluation == "tree":
+            return self._compiled_evaluation(ac)
+        if self.config.evaluation == "tree":
             u = self.rng.uniform(-1.0, 1.0, len(ac))
             rho, k = t.rho[ac], self._prefix
             while True:                           # Algorithm 6.6 on a prefix of the ranking
@@ -388,6 +397,33 @@ class PartialRuleLearner:
             ev = per_combination(winners, *self._guesses(order[winners], u))
         self.last_evaluation, self.last_order = ev, order
         return ev
+
+    # the last evaluation and the ranking it used, for introspection (Table 6.1 traces)
+    @property
+    def last_evaluation(self) -> Evaluation | None:
+        return self._ranked_last()[0]
+
+    @last_evaluation.setter
+    def last_evaluation(self, ev: Evaluation | None) -> None:
+        self._last, self._compact = (ev, self._last[1]), None
+
+    @property
+    def last_order(self) -> np.ndarray | None:
+        """The active rules of the last evaluation ranked by relevance (a prefix that
+        holds the winners); the evaluation's ``best`` and ``winners`` are positions in it."""
+        return self._ranked_last()[1]
+
+    @last_order.setter
+    def last_order(self, order: np.ndarray | None) -> None:
+        self._last, self._compact = (self._last[0], order), None
+
+    def _ranked_last(self) -> tuple[Evaluation | None, np.ndarray | None]:
+        """The compiled path ranks AC only when the ranking is read, from the
+        relevances its evaluation saw."""
+        if self._compact is not None:
+            ac, rho = self._compact
+            self._last, self._compact = (self._last[0], ac[rank(ac, rho)]), None
+        return self._last
 
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
