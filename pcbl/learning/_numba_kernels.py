@@ -263,3 +263,35 @@ def goodness(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q):
     for s in order:
         v = max(v, t_q[s])
     return v
+
+
+# -- Q-learning (Algorithm 4.1) -------------------------------------------------------
+@njit(cache=True)
+def q_greedy(q, s, u):
+    """The combination of largest Q(s, .), ties broken by ``u`` in [0, 1) as
+    ``QLearner._greedy`` does: the int(u n)-th of the n tied ones."""
+    top = q[s, 0]
+    for a in range(1, q.shape[1]):
+        top = max(top, q[s, a])
+    n = 0
+    for a in range(q.shape[1]):
+        n += q[s, a] == top
+    k = int(u * n)
+    for a in range(q.shape[1]):
+        if q[s, a] == top:
+            if k == 0:
+                return a
+            k -= 1
+    return -1
+
+
+@njit(cache=True)
+def q_update(q, s, a, s2, reward, alpha, gamma):
+    """Q(s, a) <- (1 - alpha) Q(s, a) + alpha (r + gamma max Q(s2, .)); s2 < 0: terminal."""
+    target = reward
+    if s2 >= 0:
+        top = q[s2, 0]
+        for b in range(1, q.shape[1]):
+            top = max(top, q[s2, b])
+        target = reward + gamma * top
+    q[s, a] = (1.0 - alpha) * q[s, a] + alpha * target

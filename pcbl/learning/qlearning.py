@@ -12,7 +12,9 @@ one row per observed state (rows are added when a state is first seen, initialis
     # Q(s, a) <- (1 - alpha) Q(s, a) + alpha (r + gamma max_a' Q(s', a'))   (0 if terminal)
 
 Speed: states are looked up by the bytes of the observation in a dict, and the
-exploration coin and random actions are drawn from the generator in blocks.
+exploration coin and random actions are drawn from the generator in blocks; with numba
+(:mod:`pcbl.learning.kernels`) the greedy choice and the update are compiled loops
+with the same arithmetic.
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.features import FeatureDetectors
 
@@ -59,6 +62,7 @@ class QLearner:
         self._s: int | None = None
         self._a: int | None = None
         self.steps = 0
+        self._kernels = kernels.compiled()
 
     def state(self, observation: np.ndarray) -> int:
         """Row of ``observation`` in the Q-table (added on first sight)."""
@@ -86,6 +90,8 @@ class QLearner:
         eps = self.config.epsilon
         if coin < eps:
             a = int(pick)
+        elif self._kernels is not None:
+            a = self._kernels.q_greedy(self.q, s, (coin - eps) / (1.0 - eps))
         else:
             a = self._greedy(self.q[s], (coin - eps) / (1.0 - eps))
         self._s, self._a = s, a
@@ -105,6 +111,12 @@ class QLearner:
         if self._s is None:
             raise RuntimeError("learn() before act()")
         cfg = self.config
+        if self._kernels is not None:
+            s2 = -1 if terminated else self.state(next_observation)
+            self._kernels.q_update(self.q, self._s, self._a, s2, float(reward), cfg.alpha, cfg.gamma)
+            self._s = None
+            self.steps += 1
+            return
         if terminated:
             target = reward
         else:
