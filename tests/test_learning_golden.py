@@ -1,19 +1,31 @@
 """The learners give, step by step, the choices, rules, q/e/i and eliminations recorded
 in ``tests/golden/learning_steps.json`` from the learner before its speed-up (issue 13,
-deliverable 5): the vectorised and compiled paths must not change a result."""
+deliverable 5), with the compiled kernels (numba) and with the numpy code: neither
+path may change a result."""
 from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 import golden_learning as golden
+from pcbl.learning import kernels
 
 GOLD = json.loads(golden.GOLDEN.read_text())
+PATHS = [pytest.param(True, id="compiled", marks=pytest.mark.skipif(not kernels.available(), reason="no numba")),
+         pytest.param(False, id="numpy")]
+
+
+@pytest.fixture(params=PATHS)
+def compiled(request):
+    old = kernels.use(request.param)
+    yield request.param
+    kernels.use(old)
 
 
 @pytest.mark.parametrize("name", sorted(golden.CASES))
-def test_partial_rule_learner_matches_the_golden_steps(name):
+def test_partial_rule_learner_matches_the_golden_steps(name, compiled):
     got, want = golden.partial_rule_case(name), GOLD["partial_rule"][name]
     assert got["actions"] == want["actions"]
     first = next((k for k, (a, b) in enumerate(zip(got["digests"], want["digests"])) if a != b), None)
@@ -21,5 +33,58 @@ def test_partial_rule_learner_matches_the_golden_steps(name):
     assert got == want
 
 
-def test_qlearning_matches_the_golden_steps():
+def test_qlearning_matches_the_golden_steps(compiled):
     assert golden.qlearning_case() == GOLD["qlearning"]
+
+
+def _landmark_run(compiled: bool, evaluation: str):
+    from pcbl.learning import ActionSpace, FeatureDetectors, PartialRuleConfig, PartialRuleLearner
+    from sim2d.landmarks import DETECTORS, MOTORS, LandmarkNavigation, run_trials
+
+    old = kernels.use(compiled)
+    try:
+        L = PartialRuleLearner(FeatureDetectors(DETECTORS), ActionSpace.of(MOTORS),
+                               PartialRuleConfig(evaluation=evaluation), rng=np.random.default_rng(3))
+    finally:
+        kernels.use(old)
+    assert (L._kernels is not None) == compiled
+    steps = run_trials(LandmarkNavigation(), L, 8, seed=1003)
+    t = L.table
+    live = t.live_slots()
+    return steps, [t.rule(int(s)).describe(L.features, L.space) for s in live], t.q[live], t.e[live], t.i[live]
+
+
+@pytest.mark.skipif(not kernels.available(), reason="no numba")
+@pytest.mark.parametrize("evaluation", ["brute", "tree"])
+def test_compiled_and_numpy_paths_agree_on_the_landmark_task(evaluation):
+    """One motor (the numpy path has its own winner search there) and whole trials."""
+    by_kernels, by_numpy = _landmark_run(True, evaluation), _landmark_run(False, evaluation)
+    assert by_kernels[:2] == by_numpy[:2]
+    for a, b in zip(by_kernels[2:], by_numpy[2:]):
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.skipif(not kernels.available(), reason="no numba")
+def test_the_ranking_is_made_when_read():
+    """The compiled path ranks AC only for ``last_order``; its evaluation's positions
+    are positions in that ranking, as on the numpy path."""
+    from pcbl.experiments.learning_bench import reference_task
+    from pcbl.learning import PartialRuleConfig, PartialRuleLearner
+
+    features, space = reference_task()
+    runs = []
+    for compiled in (True, False):
+        old = kernels.use(compiled)
+        try:
+            L = PartialRuleLearner(features, space, PartialRuleConfig(evaluation="tree"), rng=np.random.default_rng(0))
+        finally:
+            kernels.use(old)
+        obs = np.random.default_rng(1).random((60, len(features))) < 0.5
+        a = L.act(obs[0])
+        for k in range(59):
+            L.learn(float(a[0] == obs[k, 0]), obs[k + 1], False)
+            a = L.act(obs[k + 1])
+        ev = L.last_evaluation
+        runs.append((L.last_order[ev.winners], ev.value, ev.guess, ev.candidates, L.last_order[ev.best]))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)

@@ -134,19 +134,24 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="measure the scheduler against py_trees, the "
                            "Genghis simulator alone, the Genghis controller on it, the "
-                           "Argos controller on its simulator, or how long checking and "
-                           "compiling take")
-    bench.add_argument("what", choices=("scheduler", "sim", "genghis", "argos", "compile"),
+                           "Argos controller on its simulator, how long checking and "
+                           "compiling take, or the learners' steps per second")
+    bench.add_argument("what", choices=("scheduler", "sim", "genghis", "argos", "compile", "learning"),
                        help="scheduler: 51 instances vs py_trees; sim: the Genghis "
                             "simulator alone; genghis: the full controller on it; "
                             "argos: the Argos controller on the Argos simulator; "
-                            "compile: pcbl check of it and of a generated learner")
+                            "compile: pcbl check of it and of a generated learner; "
+                            "learning: the partial rule learner at mu = 10,000, "
+                            "Q-learning and XCS on the reference task")
     bench.add_argument("--slices", type=_typed(SLICES), default=None, metavar="N",
                        help=f"slices per run, {SLICES.describe()} (default: scheduler "
-                            "2000, sim 20000, genghis 2000, argos 1000)")
+                            "2000, sim 20000, genghis 2000, argos 1000; learning 3000 "
+                            "steps of the partial rule learner and XCS, 50 times as many "
+                            "of Q-learning, at least 1)")
     bench.add_argument("--repeat", type=_typed(REPEAT), default=None, metavar="R",
                        help=f"runs, {REPEAT.describe()}, the best one reported, for "
-                            "compile the median (default: scheduler and compile 5, others 3)")
+                            "compile the median (default: scheduler and compile 5, "
+                            "learning 1, others 3)")
     bench.add_argument("--terrain", default="flat", metavar="NAME",
                        help="sim, genghis, argos: the terrain (default flat)")
     bench.add_argument("--controller", metavar="FILE",
@@ -797,6 +802,13 @@ def cmd_bench(args) -> int:
                                              rules=_given(args.rules, compile_bench.RULES),
                                              controller=controller)
         text = compile_bench.format_report
+    elif args.what == "learning":
+        from pcbl.experiments import learning_bench
+
+        if args.slices == 0:
+            raise UsageError("--slices must be at least 1 for learning")
+        report = learning_bench.learning_speed(steps=_given(args.slices, 3000), repeat=_given(args.repeat, 1))
+        text = learning_bench.format_report
     elif args.what == "argos":
         controller = _readable(args.controller) if args.controller else None
         report = _bench_genghis(bench.argos, args, slices=_given(args.slices, 1000),

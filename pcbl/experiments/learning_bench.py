@@ -1,27 +1,53 @@
-"""Speed measurements (learning steps per second); no test asserts on them.  The
-landmark task's learning curve and the tree-vs-brute-force timing of Figure 6.18 are
-experiments: ``pcbl experiment landmarks`` and ``pcbl experiment tree-vs-brute``.
+"""Learning speed, ``pcbl bench learning``: steps per second of the learners on the
+reference task; no test asserts on them.  The landmark task's learning curve and the
+tree-vs-brute-force timing of the whole learning (Figure 6.18) are experiments:
+``pcbl experiment landmarks`` and ``pcbl experiment tree-vs-brute``.
 
-The reference task of the issue: 12 binary features, 6 motors of 2 actions each (64
-combinations), up to mu = 10,000 rules.  :class:`SyntheticTask` is a small categorizable
-task of that shape: detectors are random bits; the reward is the number of motors
-1..3 whose value equals detector 1..3 (reward depends on few features and actions).
-Observations and rewards are precomputed so that only the learner is timed.
+The reference task: 12 binary detectors, 6 motors of 2 actions each (64 combinations),
+up to mu = 10,000 rules.  Detectors are random bits; the reward is the number of
+motors 1..3 whose value equals detector 1..3 (it depends on few features and
+actions, a categorizable task).  Observations are drawn before the clock starts, so
+only the learner (``act`` + ``learn``) and the reward are timed.  Measured:
 
-    PYTHONPATH=. python -m pcbl.experiments.learning_bench
+* the partial rule learner (Algorithms 6.5 and 6.1, brute-force and tree evaluation)
+  on a controller filled to mu - tau random rules first, so every step works at about
+  mu = 10,000 rules, after a warm-up (the compiled kernels load on first use);
+* Q-learning (Algorithm 4.1) on the same task;
+* the ``xcs`` package's XCS (when installed) on the same 12 bits and 64 actions;
+* the two action evaluators of :mod:`pcbl.learning.evaluation` alone on identical
+  inputs at 4,096 combinations (12 motors of 2 values), as Figure 6.18 compares them.
+
+Steps per second are of wall time (``perf_counter``) and of this process's CPU time
+(``process_time``: less sensitive to other jobs on the machine), the best of
+``repeat`` runs; the machine's load average is reported with them.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace, ElementaryAction
+from pcbl.learning.evaluation import Tree, brute_force, rank
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.partial_rule import PartialRuleConfig, PartialRuleLearner
 from pcbl.learning.qlearning import QLearner, QLearningConfig
 from pcbl.learning.rules import PartialCommand, PartialRule, PartialView
+
+
+MU = 10_000
+"""The rule-table size limit of the reference task."""
+GOAL_PARTIAL_RULE = 10_000
+GOAL_QLEARNING = 300_000
+GOAL_TREE_RATIO = 10.0
+"""The goals (issue 13): steps/s of the partial rule learner at mu = 10,000 and of
+Q-learning; how many times faster than brute force the tree evaluates 4,096 combinations."""
+WARMUP = 200
+"""Steps run before the clock starts."""
 
 
 def reference_task(n_features: int = 12, n_motors: int = 6, values: int = 2):
@@ -53,61 +79,220 @@ def prefill(learner: PartialRuleLearner, rng: np.random.Generator, size: int) ->
             t.insert(rule, creation_error=float(rng.random()))
 
 
-def partial_rule_steps_per_second(steps: int = 2000, mu: int = 10_000, evaluation: str = "brute",
-                                  seed: int = 0, full: bool = True, restructured: bool = True) -> dict:
-    """Learning steps/s of the partial rule learner on the reference task.
+def _timed(step, steps: int) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of ``step(k)`` for k in range(steps)."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    for k in range(steps):
+        step(k)
+    return time.perf_counter() - w0, time.process_time() - c0
 
-    ``full``: prefill the controller to mu - tau rules first, so every step works on a
-    controller of (about) mu rules."""
+
+def _rates(steps: int, runs: list[tuple[float, float]]) -> dict[str, float]:
+    return {"steps": steps, "steps_per_second": steps / min(w for w, _ in runs),
+            "cpu_steps_per_second": steps / min(c for _, c in runs)}
+
+
+def partial_rule_steps_per_second(steps: int = 3000, mu: int = MU, evaluation: str = "brute",
+                                  seed: int = 0, restructured: bool = True, repeat: int = 1) -> dict:
+    """Learning steps/s of the partial rule learner on the reference task, the
+    controller first filled to mu - tau rules (each run starts from the same one)."""
     features, space = reference_task()
     config = replace(PartialRuleConfig(), mu=mu, evaluation=evaluation, restructured=restructured)
-    L = PartialRuleLearner(features, space, config, rng=np.random.default_rng(seed))
-    if full:
+    obs = _observations(features, WARMUP + steps, seed + 2)
+    runs, L = [], None
+    for _ in range(repeat):
+        L = PartialRuleLearner(features, space, config, rng=np.random.default_rng(seed))
         prefill(L, np.random.default_rng(seed + 1), mu - config.tau)
-    obs = _observations(features, steps, seed + 2)
-    rewards = []
-    a = L.act(obs[0])
-    chunk, chunks, active = 250, [], []
-    t0 = t1 = time.perf_counter()
-    for k in range(steps):
-        r = _reward(obs[k], a)
-        L.learn(r, obs[k + 1], False)
-        a = L.act(obs[k + 1])
-        rewards.append(r)
-        active.append(len(L._ac))
-        if (k + 1) % chunk == 0:
-            t2 = time.perf_counter()
-            chunks.append(chunk / (t2 - t1))
-            t1 = t2
-    dt = time.perf_counter() - t0
-    return {"learner": "partial_rule", "evaluation": evaluation, "restructured": restructured,
-            "steps": steps, "seconds": dt, "steps_per_second": steps / dt,
-            "best_chunk_steps_per_second": max(chunks, default=steps / dt),
-            "rules": L.table.size, "mean_active_rules": float(np.mean(active)),
-            "rules_created": L.rules_created, "rules_removed": L.rules_removed,
-            "mean_reward": float(np.mean(rewards))}
+        state = {"a": L.act(obs[0])}
+
+        def step(k: int, L=L, state=state) -> None:
+            a = state["a"]
+            L.learn(_reward(obs[k], a), obs[k + 1], False)
+            state["a"] = L.act(obs[k + 1])
+
+        for k in range(WARMUP):
+            step(k)
+        runs.append(_timed(lambda k: step(WARMUP + k), steps))
+    return {"learner": "partial_rule", "evaluation": evaluation,
+            "algorithm": "6.5" if restructured else "6.1", "mu": mu, **_rates(steps, runs),
+            "rules": L.table.size, "rules_created": L.rules_created, "rules_removed": L.rules_removed}
 
 
-def qlearning_steps_per_second(steps: int = 200_000, seed: int = 0) -> dict:
+def qlearning_steps_per_second(steps: int = 200_000, seed: int = 0, repeat: int = 1) -> dict:
     """Learning steps/s of Q-learning (act + learn) on the reference task."""
     features, space = reference_task()
-    L = QLearner(features, space, QLearningConfig(), rng=np.random.default_rng(seed))
     obs = _observations(features, steps, seed + 2)
-    rng = np.random.default_rng(seed + 3)
-    rewards = rng.random(steps)
-    L.act(obs[0])
-    chunk, chunks = 20_000, []
-    t0 = t1 = time.perf_counter()
-    for k in range(steps):
-        L.learn(rewards[k], obs[k + 1], False)
-        L.act(obs[k + 1])
-        if (k + 1) % chunk == 0:
+    runs, L = [], None
+    for _ in range(repeat):
+        L = QLearner(features, space, QLearningConfig(), rng=np.random.default_rng(seed))
+        state = {"a": L.act(obs[0])}
+
+        def step(k: int, L=L, state=state) -> None:
+            L.learn(_reward(obs[k], state["a"]), obs[k + 1], False)
+            state["a"] = L.act(obs[k + 1])
+
+        runs.append(_timed(step, steps))
+    return {"learner": "qlearning", **_rates(steps, runs), "states": len(L.states)}
+
+
+def xcs_steps_per_second(steps: int = 3000, seed: int = 0, repeat: int = 1) -> dict | None:
+    """Steps/s of the ``xcs`` package's XCS (default parameters: at most 200 rules) on
+    the reference task's 12 bits and 64 actions and reward; None when it is not
+    installed.  It draws from Python's ``random``, seeded here."""
+    try:
+        import xcs
+        from xcs.bitstrings import BitString
+        from xcs.scenarios import Scenario
+    except ImportError:
+        return None
+    import random
+
+    features, space = reference_task()
+    obs = _observations(features, steps, seed + 2)
+    situations = [BitString(tuple(bool(b) for b in row)) for row in obs]
+    combos = space.combinations
+
+    class ReferenceTask(Scenario):
+        def __init__(self):
+            self.k = 0
+
+        @property
+        def is_dynamic(self):
+            return False
+
+        def get_possible_actions(self):
+            return range(len(combos))
+
+        def reset(self):
+            self.k = 0
+
+        def sense(self):
+            return situations[self.k]
+
+        def execute(self, action):
+            r = _reward(obs[self.k], combos[action])
+            self.k += 1
+            return r
+
+        def more(self):
+            return self.k < steps
+
+    runs, model = [], None
+    for _ in range(repeat):
+        random.seed(seed)
+        scenario = ReferenceTask()
+        model = xcs.XCSAlgorithm().new_model(scenario)
+        w0, c0 = time.perf_counter(), time.process_time()
+        model.run(scenario, learn=True)
+        runs.append((time.perf_counter() - w0, time.process_time() - c0))
+    return {"learner": "xcs", "version": getattr(xcs, "__version__", "?"), **_rates(steps, runs),
+            "rules": len(model)}
+
+
+def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, repeat: int = 3) -> dict:
+    """The two evaluators of :mod:`pcbl.learning.evaluation` alone, on identical inputs:
+    brute force (the first rule in accordance with each combination, over the ranked
+    active rules) and the tree (Algorithms 6.6-6.7), at 2^motors combinations, on a
+    controller of mu - tau random rules with random statistics; the fastest of
+    ``repeat`` calls each, summed over the evaluations.  Also the compiled kernel's
+    evaluation (:mod:`pcbl.learning.kernels`, when numba is there) on the same states."""
+    features, space = reference_task(n_motors=motors)
+    config = replace(PartialRuleConfig(), mu=MU, evaluation="tree")
+    L = PartialRuleLearner(features, space, config, rng=np.random.default_rng(seed))
+    rng = np.random.default_rng(seed + 1)
+    prefill(L, rng, MU - config.tau)
+    t = L.table
+    live = t.live_slots()
+    t.i[live] = rng.integers(0, 7, len(live))
+    t.e[live] = rng.random(len(live))
+    t.q[live] = rng.random(len(live)) * 3.0
+    L.refresh(live)
+    L.e_bar = 0.5
+    tree = Tree(space)
+    brute_s = tree_s = compiled_s = 0.0
+    mismatches = 0
+    for obs in _observations(features, evaluations - 1, seed + 2):
+        ac = t.active(features.pack(obs), L._full)
+        order = ac[rank(ac, t.rho[ac])]
+        q, ga = L._guesses(order, rng.uniform(-1.0, 1.0, len(order)))
+        best = [np.inf, np.inf]
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            by_brute = brute_force(t.acc[order], q, ga)
+            t1 = time.perf_counter()
+            by_tree = tree.evaluate(t.cmd[order], q, ga)
             t2 = time.perf_counter()
-            chunks.append(chunk / (t2 - t1))
-            t1 = t2
-    dt = time.perf_counter() - t0
-    return {"learner": "qlearning", "steps": steps, "seconds": dt, "steps_per_second": steps / dt,
-            "best_chunk_steps_per_second": max(chunks, default=steps / dt), "states": len(L.states)}
+            best = [min(best[0], t1 - t0), min(best[1], t2 - t1)]
+        brute_s, tree_s = brute_s + best[0], tree_s + best[1]
+        mismatches += not (by_brute.value == by_tree.value and by_brute.best == by_tree.best
+                           and np.array_equal(by_brute.candidates, by_tree.candidates))
+        if L._kernels is not None:
+            state = L.rng.bit_generator.state
+            compiled = np.inf
+            for _ in range(repeat):
+                L.rng.bit_generator.state = state
+                t0 = time.perf_counter()
+                L._evaluate(ac)
+                compiled = min(compiled, time.perf_counter() - t0)
+            compiled_s += compiled
+    n = evaluations
+    return {"combinations": space.n_combinations, "evaluations": n, "rules": t.size,
+            "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6,
+            "compiled_us": compiled_s / n * 1e6 if L._kernels is not None else None,
+            "tree_speedup": brute_s / tree_s, "mismatches": mismatches}
+
+
+def learning_speed(steps: int = 3000, repeat: int = 1) -> dict[str, Any]:
+    """Everything ``pcbl bench learning`` reports (see the module docstring)."""
+    partial = [partial_rule_steps_per_second(steps, evaluation=ev, restructured=rs, repeat=repeat)
+               for rs in (True, False) for ev in ("brute", "tree")]
+    return {"partial_rule": partial,
+            "qlearning": qlearning_steps_per_second(50 * steps, repeat=repeat),
+            "xcs": xcs_steps_per_second(steps, repeat=repeat),
+            "evaluation": evaluation_speed(repeat=3),
+            "compiled": kernels.compiled() is not None, "numba_installed": kernels.available(),
+            "repeat": repeat, "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+            "cores": os.cpu_count(),
+            "goals": {"partial_rule_steps_per_second": GOAL_PARTIAL_RULE,
+                      "qlearning_steps_per_second": GOAL_QLEARNING, "tree_speedup": GOAL_TREE_RATIO}}
+
+
+def format_report(report: dict[str, Any]) -> str:
+    def verdict(value: float, goal: float) -> str:
+        return f"goal >= {goal:,.0f}: {'met' if value >= goal else 'NOT met'}"
+
+    runs = report["repeat"]
+    path = "compiled (numba)" if report["compiled"] else \
+        "numpy (numba " + ("switched off" if report["numba_installed"] else "not installed") + ")"
+    lines = [f"learning speed on the reference task (12 detectors, 64 combinations), the best of {runs} "
+             f"run{'s' * (runs != 1)}; partial rule learner: {path}",
+             f"  {'learner':<34} {'steps/s':>9} {'CPU steps/s':>12} {'rules':>7}"]
+    for r in report["partial_rule"]:
+        label = f"partial rule, mu={r['mu']:,}, {r['algorithm']}, {r['evaluation']}"
+        lines.append(f"  {label:<34} {r['steps_per_second']:9,.0f} {r['cpu_steps_per_second']:12,.0f} "
+                     f"{r['rules']:7,}   ({verdict(r['steps_per_second'], GOAL_PARTIAL_RULE)})")
+    q = report["qlearning"]
+    lines.append(f"  {'Q-learning':<34} {q['steps_per_second']:9,.0f} {q['cpu_steps_per_second']:12,.0f} "
+                 f"{q['states']:7,}   (states; {verdict(q['steps_per_second'], GOAL_QLEARNING)})")
+    x = report["xcs"]
+    if x is None:
+        lines.append("  XCS: the xcs package is not installed")
+    else:
+        lines.append(f"  {'XCS (xcs ' + x['version'] + ')':<34} {x['steps_per_second']:9,.0f} "
+                     f"{x['cpu_steps_per_second']:12,.0f} {x['rules']:7,}")
+    e = report["evaluation"]
+    speedup = e["tree_speedup"]
+    lines.append(f"  evaluation alone at {e['combinations']:,} combinations ({e['rules']:,} rules, "
+                 f"{e['evaluations']} evaluations): brute force {e['brute_us']:,.0f} us, tree "
+                 f"{e['tree_us']:,.0f} us: tree {speedup:.1f}x faster (goal >= {GOAL_TREE_RATIO:.0f}x: "
+                 f"{'met' if speedup >= GOAL_TREE_RATIO else 'NOT met'})"
+                 + ("" if e["compiled_us"] is None else f"; compiled learner evaluation {e['compiled_us']:,.0f} us"))
+    if e["mismatches"]:
+        lines.append(f"  the evaluators disagreed on {e['mismatches']} evaluations")
+    if report["load_average"] is not None:
+        lines.append(f"  machine load average {report['load_average']:.2f} on {report['cores']} cores "
+                     "(the bench itself counts about 1)")
+    return "\n".join(lines)
 
 
 def landmarks_steps_per_second(trials: int = 50, seed: int = 0, evaluation: str = "tree") -> dict:
@@ -123,11 +308,7 @@ def landmarks_steps_per_second(trials: int = 50, seed: int = 0, evaluation: str 
 
 
 def main() -> None:
-    for ev in ("brute", "tree"):
-        for restructured in (True, False):
-            print(partial_rule_steps_per_second(evaluation=ev, restructured=restructured))
-    print(partial_rule_steps_per_second(full=False))
-    print(qlearning_steps_per_second())
+    print(format_report(learning_speed()))
     for ev in ("brute", "tree"):
         print(landmarks_steps_per_second(evaluation=ev))
 

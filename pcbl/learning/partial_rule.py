@@ -147,6 +147,9 @@ class PartialRuleLearner:
         self._tree = Tree(space)
         # the compiled loops (pcbl.learning.kernels) or None: numpy; the same results
         self._kernels = kernels.compiled() if len(features) else None
+        # the compiled winner search visits every combination of every active command:
+        # faster than ranking a prefix only for small spaces (measured: up to 128)
+        self._compiled_winners = self._kernels is not None and space.n_combinations <= _COMPILED_WINNERS
         self._best_rho, self._best_slot = np.zeros(0), np.zeros(0, dtype=np.int64)   # their scratch
         self._prefix = 64                         # ranking prefix length that sufficed last
         # one motor: the motor value of each valid combination (winners without acc)
@@ -377,7 +380,7 @@ class PartialRuleLearner:
         the prefix, the j-th ranked rule getting the j-th, so the random stream and the
         decisions do not depend on it."""
         t = self.table
-        if self._kernels is not None:
+        if self._compiled_winners:
             return self._compiled_evaluation(ac)
         if self.config.evaluation == "tree":
             u = self.rng.uniform(-1.0, 1.0, len(ac))
@@ -427,7 +430,7 @@ class PartialRuleLearner:
 
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
-        if self._kernels is not None:
+        if self._compiled_winners:
             t = self.table
             v = self._kernels.goodness(ac, t.rho, t.cmd_id, *self._commands(), self.space.n_combinations,
                                        self._best_rho, self._best_slot, t.q)
@@ -630,6 +633,12 @@ class PartialRuleLearner:
                         "q": float(t.q[s]), "e": float(t.e[s]), "relevance": float(rho[r][pos]),
                         "epsilon": float(eps[r][pos])})
         return out
+
+
+_COMPILED_WINNERS = 128
+"""The most combinations for which the compiled winner search is used (the time of an
+evaluation at mu = 10,000 on the reference task with 6 to 12 motors: the compiled
+search is faster up to 128 combinations, slower from 256 on, 9x at 4,096)."""
 
 
 def _same_observation(a: np.ndarray, b: np.ndarray) -> bool:
