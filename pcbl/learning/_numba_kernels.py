@@ -88,9 +88,12 @@ def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
         return order, position, empty
     # rank of order[j] among all of ac: the active rules that rank before it
     before = np.zeros(m + 1, np.int64)
+    last = order[m - 1]
     for j in range(len(ac)):
         s = ac[j]
-        lo, hi = 0, m                             # first winner that s ranks before
+        if not _better(rho[s], s, rho[last], last):
+            continue                              # after every winner (most rules)
+        lo, hi = 0, m - 1                         # first winner that s ranks before
         while lo < hi:
             mid = (lo + hi) // 2
             if _better(rho[s], s, rho[order[mid]], order[mid]):
