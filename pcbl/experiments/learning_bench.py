@@ -194,8 +194,8 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
     brute force (the first rule in accordance with each combination, over the ranked
     active rules) and the tree (Algorithms 6.6-6.7), at 2^motors combinations, on a
     controller of mu - tau random rules with random statistics; the fastest of
-    ``repeat`` calls each, summed over the evaluations.  Also the compiled kernel's
-    evaluation (:mod:`pcbl.learning.kernels`, when numba is there) on the same states."""
+    ``repeat`` calls each, summed over the evaluations.  Also the learner's own tree
+    evaluation on the same states (AC ranked on a prefix, then the tree)."""
     features, space = reference_task(n_motors=motors)
     config = replace(PartialRuleConfig(), mu=MU, evaluation="tree")
     L = PartialRuleLearner(features, space, config, rng=np.random.default_rng(seed))
@@ -209,7 +209,7 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
     L.refresh(live)
     L.e_bar = 0.5
     tree = Tree(space)
-    brute_s = tree_s = compiled_s = 0.0
+    brute_s = tree_s = learner_s = 0.0
     mismatches = 0
     for obs in _observations(features, evaluations - 1, seed + 2):
         ac = t.active(features.pack(obs), L._full)
@@ -226,19 +226,17 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
         brute_s, tree_s = brute_s + best[0], tree_s + best[1]
         mismatches += not (by_brute.value == by_tree.value and by_brute.best == by_tree.best
                            and np.array_equal(by_brute.candidates, by_tree.candidates))
-        if L._kernels is not None:
-            state = L.rng.bit_generator.state
-            compiled = np.inf
-            for _ in range(repeat):
-                L.rng.bit_generator.state = state
-                t0 = time.perf_counter()
-                L._evaluate(ac)
-                compiled = min(compiled, time.perf_counter() - t0)
-            compiled_s += compiled
+        state, own = L.rng.bit_generator.state, np.inf
+        for _ in range(repeat):
+            L.rng.bit_generator.state = state
+            t0 = time.perf_counter()
+            L._evaluate(ac)
+            own = min(own, time.perf_counter() - t0)
+        learner_s += own
     n = evaluations
     return {"combinations": space.n_combinations, "evaluations": n, "rules": t.size,
             "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6,
-            "compiled_us": compiled_s / n * 1e6 if L._kernels is not None else None,
+            "learner_us": learner_s / n * 1e6,
             "tree_speedup": brute_s / tree_s, "mismatches": mismatches}
 
 
@@ -286,7 +284,7 @@ def format_report(report: dict[str, Any]) -> str:
                  f"{e['evaluations']} evaluations): brute force {e['brute_us']:,.0f} us, tree "
                  f"{e['tree_us']:,.0f} us: tree {speedup:.1f}x faster (goal >= {GOAL_TREE_RATIO:.0f}x: "
                  f"{'met' if speedup >= GOAL_TREE_RATIO else 'NOT met'})"
-                 + ("" if e["compiled_us"] is None else f"; compiled learner evaluation {e['compiled_us']:,.0f} us"))
+                 + f"; the learner's own (ranked prefix, tree) {e['learner_us']:,.0f} us")
     if e["mismatches"]:
         lines.append(f"  the evaluators disagreed on {e['mismatches']} evaluations")
     if report["load_average"] is not None:
