@@ -88,3 +88,30 @@ def test_the_ranking_is_made_when_read():
         runs.append((L.last_order[ev.winners], ev.value, ev.guess, ev.candidates, L.last_order[ev.best]))
     for a, b in zip(*runs):
         assert np.array_equal(a, b)
+
+
+def test_a_learner_with_compiled_kernels_pickles_and_goes_on_alike():
+    """The kernels' module is not kept on a learner: it copies and pickles."""
+    import pickle
+
+    from pcbl.experiments.learning_bench import reference_task
+    from pcbl.learning import PartialRuleConfig, PartialRuleLearner, QLearner
+
+    features, space = reference_task()
+    obs = np.random.default_rng(1).random((80, len(features))) < 0.5
+
+    def run(learner, a, start):
+        actions = []
+        for k in range(start, start + 39):
+            learner.learn(float(a[0] == obs[k, 0]), obs[k + 1], False)
+            a = learner.act(obs[k + 1])
+            actions.append(int(space.index_of(a)))
+        return actions, a
+
+    for L in (PartialRuleLearner(features, space, PartialRuleConfig(), rng=np.random.default_rng(0)),
+              QLearner(features, space, rng=np.random.default_rng(0))):
+        _, a = run(L, L.act(obs[0]), 0)
+        twin = pickle.loads(pickle.dumps(L))
+        assert run(L, a, 39)[0] == run(twin, a, 39)[0]
+        values = (L.table.q, twin.table.q) if hasattr(L, "table") else (L.q, twin.q)
+        assert np.array_equal(*values)

@@ -13,6 +13,9 @@ One concept per module:
 * :mod:`~pcbl.learning.evaluation` -- winner-takes-all action evaluation: brute force and
   the tree of Algorithms 6.6-6.7;
 * :mod:`~pcbl.learning.partial_rule` -- the learner (Algorithms 6.1/6.5, 6.3, 6.4);
+* :mod:`~pcbl.learning.kernels` -- whether the learners' hot loops run compiled
+  (numba, optional extra ``fast``; :mod:`~pcbl.learning.numba_kernels`) or as numpy code,
+  with the same results;
 * :mod:`~pcbl.learning.qlearning` -- Q-learning with epsilon-greedy exploration;
 * :mod:`~pcbl.learning.rewards` -- several reward signals (section 6.5.2);
 * :mod:`~pcbl.learning.persistence` -- JSON save/load with an exact round trip;
@@ -26,7 +29,7 @@ Measurements (:mod:`pcbl.experiments.learning_bench`) and the Gymnasium wrappers
 The tasks are environments in :mod:`sim2d.landmarks` and :mod:`pcbl.genghis.gait_task`;
 the experiments of chapter 6 are in :mod:`pcbl.experiments`.
 
-May use: numpy, :mod:`pcbl.core`, and :mod:`pcbl.lang` for learner blocks
+May use: numpy, numba (optional), :mod:`pcbl.core`, and :mod:`pcbl.lang` for learner blocks
 (:mod:`~pcbl.learning.blocks`) and for writing learned rules back as PCBL
 (:mod:`~pcbl.learning.export`); never the compiler, the runtime or anything above.
 

@@ -2,7 +2,7 @@
 
 With numba installed (optional extra ``pcbl[fast]``) the learner's rule activation,
 winner search, Statistics Update (Algorithm 6.3) and elimination candidates
-(Algorithm 6.4) are compiled loops (:mod:`pcbl.learning._numba_kernels`, cached on
+(Algorithm 6.4) are compiled loops (:mod:`pcbl.learning.numba_kernels`, cached on
 disk after the first compilation); without it the learner runs its numpy code.  Both
 give bit-identical results: the loops keep the numpy code's order of floating-point
 operations, and the winner of a combination is the same rule however it is found.
@@ -26,18 +26,22 @@ _tried = False
 
 
 def compiled() -> ModuleType | None:
-    """The compiled kernels, or None when numba is missing or switched off."""
+    """The compiled kernels, or None when numba is missing or switched off (learners
+    ask once, when they are made, and keep the answer)."""
+    return loaded() if _enabled else None
+
+
+def loaded() -> ModuleType | None:
+    """The compiled kernels whatever the switch, or None when numba is missing."""
     global _module, _tried
-    if not _enabled:
-        return None
     if not _tried:
         _tried = True
         try:
-            from pcbl.learning import _numba_kernels
+            from pcbl.learning import numba_kernels
         except ImportError:
             _module = None
         else:
-            _module = _numba_kernels
+            _module = numba_kernels
     return _module
 
 

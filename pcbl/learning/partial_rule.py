@@ -3,8 +3,11 @@
 :class:`PartialRuleLearner` is Algorithm 6.1 or, with ``restructured=True``, its
 re-structured form Algorithm 6.5 (one action evaluation per time slice gives both the
 next action and the goodness v of the new situation), with the Statistics Update of
-Algorithm 6.3 and the Partial Rule Management of Algorithm 6.4.  Rule activation, ranking, evaluation and statistics update are numpy
-operations over the rows of a :class:`~pcbl.learning.rules.RuleTable`.
+Algorithm 6.3 and the Partial Rule Management of Algorithm 6.4.  Rule activation, ranking,
+evaluation and statistics update are numpy operations over the rows of a
+:class:`~pcbl.learning.rules.RuleTable` or, with numba, compiled loops that give the same
+results bit for bit (:mod:`pcbl.learning.kernels`; up to 128 combinations they find the
+winners without ranking AC).
 
 Call pattern (see :mod:`pcbl.learning.protocol`)::
 
@@ -145,11 +148,8 @@ class PartialRuleLearner:
             else:
                 self.table.q[slot], self.table.e[slot], self.table.i[slot] = rule.q, rule.e, rule.i
         self._tree = Tree(space)
-        # the compiled loops (pcbl.learning.kernels) or None: numpy; the same results
-        self._kernels = kernels.compiled() if len(features) else None
-        # the compiled winner search visits every combination of every active command:
-        # faster than ranking a prefix only for small spaces (measured: up to 128)
-        self._compiled_winners = self._kernels is not None and space.n_combinations <= _COMPILED_WINNERS
+        # the compiled loops (pcbl.learning.kernels) or numpy: the same results
+        self._compiled = kernels.compiled() is not None and len(features) > 0
         self._best_rho, self._best_slot = np.zeros(0), np.zeros(0, dtype=np.int64)   # their scratch
         self._prefix = 64                         # ranking prefix length that sufficed last
         # one motor: the motor value of each valid combination (winners without acc)
@@ -173,6 +173,19 @@ class PartialRuleLearner:
         self.rules_removed = 0
         self.removed_redundant = 0
         self.removed_creation_error = 0
+
+    @property
+    def _kernels(self):
+        """The compiled kernels' module, or None: the numpy code (also when a learner
+        made with them is loaded where numba is missing).  Not kept on the learner, so
+        that it copies and pickles."""
+        return kernels.loaded() if self._compiled else None
+
+    @property
+    def _compiled_winners(self) -> bool:
+        """The compiled winner search visits every combination of every active command:
+        faster than ranking a prefix only for small spaces."""
+        return self.space.n_combinations <= _COMPILED_WINNERS and self._kernels is not None
 
     # -- the Learner protocol ---------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -62,7 +62,12 @@ class QLearner:
         self._s: int | None = None
         self._a: int | None = None
         self.steps = 0
-        self._kernels = kernels.compiled()
+        self._compiled = kernels.compiled() is not None
+
+    @property
+    def _kernels(self):
+        """The compiled kernels' module or None (not kept: the learner copies and pickles)."""
+        return kernels.loaded() if self._compiled else None
 
     def state(self, observation: np.ndarray) -> int:
         """Row of ``observation`` in the Q-table (added on first sight)."""
