@@ -231,11 +231,12 @@ class PartialRuleLearner:
         if a is None:
             raise RuntimeError("learn() before act()")
         ant, ant_ids, version = self._ac, self._ac_ids, self._ac_version
-        if self._kernels is not None:             # the same in one compiled call
+        compiled = self._kernels
+        if compiled is not None:                  # the same in one compiled call
             t = self.table
             if obs.shape != (len(self.features),):
                 self.features.pack(obs)           # raises the error of a bad observation
-            self._ac, self._ac_ids, ant = self._kernels.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
+            self._ac, self._ac_ids, ant = compiled.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
                                                                 t.ids, t.acc, a)
             self._ac_version = t.removals
             return ant, self._evaluate(self._ac) if evaluate else None
@@ -469,9 +470,9 @@ class PartialRuleLearner:
         """Algorithm 6.3, vectorised over AC_ant(a), in the order the pseudocode writes it.
         The compiled kernel also returns winner(AC_ant, a) (-1: none), the numpy code None."""
         t, cfg = self.table, self.config
-        w = None
-        if self._kernels is not None:
-            w = self._kernels.statistics_update(ant, q, t.q, t.e, t.i, t.c, t.rho, self._conf, cfg.alpha, cfg.eta,
+        w, compiled = None, self._kernels
+        if compiled is not None:
+            w = compiled.statistics_update(ant, q, t.q, t.e, t.i, t.c, t.rho, self._conf, cfg.alpha, cfg.eta,
                                                 self.e_bar)
         else:
             self._statistics_update_numpy(ant, q)

@@ -95,8 +95,8 @@ class QLearner:
         eps = self.config.epsilon
         if coin < eps:
             a = int(pick)
-        elif self._kernels is not None:
-            a = self._kernels.q_greedy(self.q, s, (coin - eps) / (1.0 - eps))
+        elif (compiled := self._kernels) is not None:
+            a = compiled.q_greedy(self.q, s, (coin - eps) / (1.0 - eps))
         else:
             a = self._greedy(self.q[s], (coin - eps) / (1.0 - eps))
         self._s, self._a = s, a
@@ -116,9 +116,10 @@ class QLearner:
         if self._s is None:
             raise RuntimeError("learn() before act()")
         cfg = self.config
-        if self._kernels is not None:
+        compiled = self._kernels
+        if compiled is not None:
             s2 = -1 if terminated else self.state(next_observation)
-            self._kernels.q_update(self.q, self._s, self._a, s2, float(reward), cfg.alpha, cfg.gamma)
+            compiled.q_update(self.q, self._s, self._a, s2, float(reward), cfg.alpha, cfg.gamma)
             self._s = None
             self.steps += 1
             return
