@@ -147,7 +147,7 @@ def build_parser(with_experiments: bool = True) -> argparse.ArgumentParser:
                        help=f"slices per run, {SLICES.describe()} (default: scheduler "
                             "2000, sim 20000, genghis 2000, argos 1000; learning 3000 "
                             "steps of the partial rule learner and XCS, 50 times as many "
-                            "of Q-learning, at least 1)")
+                            "of Q-learning up to 1000000, at least 1)")
     bench.add_argument("--repeat", type=_typed(REPEAT), default=None, metavar="R",
                        help=f"runs, {REPEAT.describe()}, the best one reported, for "
                             "compile the median (default: scheduler and compile 5, "

@@ -245,7 +245,7 @@ def learning_speed(steps: int = 3000, repeat: int = 1) -> dict[str, Any]:
     partial = [partial_rule_steps_per_second(steps, evaluation=ev, restructured=rs, repeat=repeat)
                for rs in (True, False) for ev in ("brute", "tree")]
     return {"partial_rule": partial,
-            "qlearning": qlearning_steps_per_second(50 * steps, repeat=repeat),
+            "qlearning": qlearning_steps_per_second(min(50 * steps, 1_000_000), repeat=repeat),
             "xcs": xcs_steps_per_second(steps, repeat=repeat),
             "evaluation": evaluation_speed(repeat=3),
             "compiled": kernels.compiled() is not None, "numba_installed": kernels.available(),
