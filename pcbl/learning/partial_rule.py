@@ -3,8 +3,11 @@
 :class:`PartialRuleLearner` is Algorithm 6.1 or, with ``restructured=True``, its
 re-structured form Algorithm 6.5 (one action evaluation per time slice gives both the
 next action and the goodness v of the new situation), with the Statistics Update of
-Algorithm 6.3 and the Partial Rule Management of Algorithm 6.4.  Rule activation, ranking, evaluation and statistics update are numpy
-operations over the rows of a :class:`~pcbl.learning.rules.RuleTable`.
+Algorithm 6.3 and the Partial Rule Management of Algorithm 6.4.  Rule activation, ranking,
+evaluation and statistics update are numpy operations over the rows of a
+:class:`~pcbl.learning.rules.RuleTable` or, with numba, compiled loops that give the same
+results bit for bit (:mod:`pcbl.learning.kernels`; up to 128 combinations they find the
+winners without ranking AC).
 
 Call pattern (see :mod:`pcbl.learning.protocol`)::
 
@@ -65,9 +68,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pcbl.learning import confidence as eq
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import (Evaluation, Tree, first_accordant, per_combination, rank,
-                                      rank_prefix)
+from pcbl.learning.evaluation import (Evaluation, RuleEvaluation, Tree, first_accordant, per_combination,
+                                      rank, rank_prefix)
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
@@ -144,6 +148,9 @@ class PartialRuleLearner:
             else:
                 self.table.q[slot], self.table.e[slot], self.table.i[slot] = rule.q, rule.e, rule.i
         self._tree = Tree(space)
+        # the compiled loops (pcbl.learning.kernels) or numpy: the same results
+        self._compiled = kernels.compiled() is not None and len(features) > 0
+        self._best_rho, self._best_slot = np.zeros(0), np.zeros(0, dtype=np.int64)   # their scratch
         self._prefix = 64                         # ranking prefix length that sufficed last
         # one motor: the motor value of each valid combination (winners without acc)
         self._values = space.combinations[:, 0].copy() if space.n_motors == 1 else None
@@ -159,21 +166,34 @@ class PartialRuleLearner:
         self._ac_obs: np.ndarray | None = None
         self._pending: tuple[np.ndarray, int] | None = None
         self.last_action: int | None = None
-        self.last_evaluation: Evaluation | None = None
-        self.last_order: np.ndarray | None = None
+        self._last: tuple[Evaluation | None, np.ndarray | None] = (None, None)
+        self._compact: tuple | None = None        # the compiled path's last evaluation, not yet ranked
         self.steps = 0
         self.rules_created = 0
         self.rules_removed = 0
         self.removed_redundant = 0
         self.removed_creation_error = 0
 
+    @property
+    def _kernels(self):
+        """The compiled kernels' module, or None: the numpy code (also when a learner
+        made with them is loaded where numba is missing).  Not kept on the learner, so
+        that it copies and pickles."""
+        return kernels.loaded() if self._compiled else None
+
+    @property
+    def _compiled_winners(self) -> bool:
+        """The compiled winner search visits every combination of every active command:
+        faster than ranking a prefix only for small spaces."""
+        return self.space.n_combinations <= _COMPILED_WINNERS and self._kernels is not None
+
     # -- the Learner protocol ---------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=bool)
-        if self._pending is not None and np.array_equal(self._pending[0], obs):
+        if self._pending is not None and _same_observation(self._pending[0], obs):
             k = self._pending[1]                  # Algorithm 6.5: chosen while learning
         else:
-            if self._ac_obs is None or not np.array_equal(self._ac_obs, obs):
+            if self._ac_obs is None or not _same_observation(self._ac_obs, obs):
                 self._set_active(obs)             # first slice of an episode
             elif self._ac_version != self.table.removals:
                 keep = self.table.ids[self._ac] == self._ac_ids   # drop eliminated rules
@@ -211,6 +231,15 @@ class PartialRuleLearner:
         if a is None:
             raise RuntimeError("learn() before act()")
         ant, ant_ids, version = self._ac, self._ac_ids, self._ac_version
+        compiled = self._kernels
+        if compiled is not None:                  # the same in one compiled call
+            t = self.table
+            if obs.shape != (len(self.features),):
+                self.features.pack(obs)           # raises the error of a bad observation
+            self._ac, self._ac_ids, ant = compiled.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
+                                                                t.ids, t.acc, a)
+            self._ac_version = t.removals
+            return ant, self._evaluate(self._ac) if evaluate else None
         self._set_active(obs)
         ev = self._evaluate(self._ac) if evaluate else None
         if version != self.table.removals:
@@ -221,14 +250,19 @@ class PartialRuleLearner:
         """Statistics Update (Algorithm 6.3) and Partial Rule Management (Algorithm 6.4)
         with q = r_a + gamma v."""
         q = float(reward) + self.config.gamma * v
-        self._statistics_update(ant, q)
-        self._rule_management(ant, q)
+        w = self._statistics_update(ant, q)
+        self._rule_management(ant, q, w)
         self.last_action = None
         self.steps += 1
 
     # -- helpers ------------------------------------------------------------------------
     def _set_active(self, obs: np.ndarray) -> None:
-        self._ac = self.table.active(self.features.pack(obs), self._full)
+        packed = self.features.pack(obs)
+        if self._kernels is not None:
+            t = self.table
+            self._ac = self._kernels.active(t.pos, t.neg, t.top, packed, self._full & ~packed)
+        else:
+            self._ac = self.table.active(packed, self._full)
         self._ac_ids = self.table.ids[self._ac]
         self._ac_version = self.table.removals
 
@@ -309,6 +343,46 @@ class PartialRuleLearner:
         rank_of[r] = np.arange(len(r))
         return ac[uniq[r]], rank_of[winners]
 
+    def _commands(self) -> tuple[np.ndarray, np.ndarray]:
+        """The table's command index and scratch of one entry per command, for the kernels."""
+        ptr, idx = self.table.command_index()
+        if len(self._best_slot) < len(ptr) - 1:
+            self._best_rho = np.zeros(2 * len(ptr))
+            self._best_slot = np.zeros(2 * len(ptr), dtype=np.int64)
+        return ptr, idx
+
+    def _compiled_evaluation(self, ac: np.ndarray) -> Evaluation:
+        """The evaluation by the compiled kernels: the winner of a combination is the
+        best active rule of the best of the commands in accordance with it, so AC is
+        not ranked (the ranking, :attr:`last_order`, is made only when read); positions
+        are ranks in AC.  The random draws are the numpy path's: one per combination
+        (brute) or per active rule, the j-th ranked getting the j-th (tree)."""
+        t, nc = self.table, self.space.n_combinations
+        ptr, idx = self._commands()
+        args = (ac, t.rho, t.cmd_id, ptr, idx, nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
+        if self.config.evaluation == "tree":      # Algorithms 6.6-6.7's outcome, from the winners
+            u = self.rng.uniform(-1.0, 1.0, len(ac))
+            order, winners, q, ga, value, guess, best, cand = self._kernels.evaluate_tree(*args, u)
+            if len(order):
+                ev = RuleEvaluation(float(value), float(guess), int(best), cand, q, ga, winners)
+                self._adapt_prefix(self._widened(len(ac), int(winners.max()) + 1), int(winners.max()) + 1)
+        else:                                     # Algorithm 6.2: one guess per combination
+            u = self.rng.uniform(-1.0, 1.0, nc)
+            order, winners, values, guesses, value, guess, cand = self._kernels.evaluate_brute(*args, u)
+            if len(order):
+                ev = Evaluation(float(value), float(guess), int(winners[cand[0]]), cand, winners, values, guesses)
+        if not len(order):
+            raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+        self._last, self._compact = (ev, None), (ac, t.rho[ac])
+        return ev
+
+    def _widened(self, n: int, used: int) -> int:
+        """The prefix the numpy tree would have widened to, to hold ``used`` rules."""
+        k = self._prefix
+        while k < min(used, n):
+            k *= 4
+        return k
+
     def _evaluate(self, ac: np.ndarray) -> Evaluation:
         """Action Evaluation: rank AC by relevance, winner-takes-all, and the guesses of
         Algorithm 6.2 (brute: one per combination, from its winner's interval I_w) or
@@ -320,6 +394,8 @@ class PartialRuleLearner:
         the prefix, the j-th ranked rule getting the j-th, so the random stream and the
         decisions do not depend on it."""
         t = self.table
+        if self._compiled_winners:
+            return self._compiled_evaluation(ac)
         if self.config.evaluation == "tree":
             u = self.rng.uniform(-1.0, 1.0, len(ac))
             rho, k = t.rho[ac], self._prefix
@@ -339,8 +415,42 @@ class PartialRuleLearner:
         self.last_evaluation, self.last_order = ev, order
         return ev
 
+    # the last evaluation and the ranking it used, for introspection (Table 6.1 traces)
+    @property
+    def last_evaluation(self) -> Evaluation | None:
+        return self._ranked_last()[0]
+
+    @last_evaluation.setter
+    def last_evaluation(self, ev: Evaluation | None) -> None:
+        self._last, self._compact = (ev, self._last[1]), None
+
+    @property
+    def last_order(self) -> np.ndarray | None:
+        """The active rules of the last evaluation ranked by relevance (a prefix that
+        holds the winners); the evaluation's ``best`` and ``winners`` are positions in it."""
+        return self._ranked_last()[1]
+
+    @last_order.setter
+    def last_order(self, order: np.ndarray | None) -> None:
+        self._last, self._compact = (self._last[0], order), None
+
+    def _ranked_last(self) -> tuple[Evaluation | None, np.ndarray | None]:
+        """The compiled path ranks AC only when the ranking is read, from the
+        relevances its evaluation saw."""
+        if self._compact is not None:
+            ac, rho = self._compact
+            self._last, self._compact = (self._last[0], ac[rank(ac, rho)]), None
+        return self._last
+
     def goodness(self, ac: np.ndarray) -> float:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
+        if self._compiled_winners:
+            t = self.table
+            v = self._kernels.goodness(ac, t.rho, t.cmd_id, *self._commands(), self.space.n_combinations,
+                                       self._best_rho, self._best_slot, t.q)
+            if np.isnan(v):
+                raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+            return float(v)
         order, winners = self._winners(ac)
         return float(self.table.q[order][winners].max())
 
@@ -356,8 +466,22 @@ class PartialRuleLearner:
         changed = (combos[cand] != combos[self.last_action]).sum(axis=1)
         return int(cand[np.argmin(changed)])
 
-    def _statistics_update(self, ant: np.ndarray, q: float) -> None:
-        """Algorithm 6.3, vectorised over AC_ant(a), in the order the pseudocode writes it."""
+    def _statistics_update(self, ant: np.ndarray, q: float) -> int | None:
+        """Algorithm 6.3, vectorised over AC_ant(a), in the order the pseudocode writes it.
+        The compiled kernel also returns winner(AC_ant, a) (-1: none), the numpy code None."""
+        t, cfg = self.table, self.config
+        w, compiled = None, self._kernels
+        if compiled is not None:
+            w = compiled.statistics_update(ant, q, t.q, t.e, t.i, t.c, t.rho, self._conf, cfg.alpha, cfg.eta,
+                                                self.e_bar)
+        else:
+            self._statistics_update_numpy(ant, q)
+        self.q_min, self.q_max = min(self.q_min, q), max(self.q_max, q)
+        c0 = float(self._conf[min(int(t.i[0]), cfg.eta)])
+        self.e_bar = float(t.e[0] * c0 + ((self.q_max - self.q_min) / 2.0) * (1.0 - c0))
+        return w
+
+    def _statistics_update_numpy(self, ant: np.ndarray, q: float) -> None:
         t, cfg = self.table, self.config
         i = t.i[ant]
         m = np.maximum(cfg.alpha, 1.0 / (i + 1.0))            # MAM learning rate
@@ -371,16 +495,14 @@ class PartialRuleLearner:
         t.q[ant], t.e[ant] = qw, ew
         t.c[ant] = c = self._c(i)
         t.rho[ant] = eq.relevance(ew, c)
-        self.q_min, self.q_max = min(self.q_min, q), max(self.q_max, q)
-        c0 = float(self._conf[min(int(t.i[0]), cfg.eta)])
-        self.e_bar = float(t.e[0] * c0 + ((self.q_max - self.q_min) / 2.0) * (1.0 - c0))
 
-    def _rule_management(self, ant: np.ndarray, q: float) -> None:
-        """Algorithm 6.4."""
+    def _rule_management(self, ant: np.ndarray, q: float, w: int | None = None) -> None:
+        """Algorithm 6.4; ``w``: winner(AC_ant, a) if known."""
         if len(ant) == 0 or not self.config.generation:
             return
         t, cfg = self.table, self.config
-        w = ant[int(np.argmax(t.rho[ant]))]                   # winner(AC_ant, a); ant is sorted by slot
+        if w is None:
+            w = ant[int(np.argmax(t.rho[ant]))]               # winner(AC_ant, a); ant is sorted by slot
         err = abs(float(t.q[w]) - q)
         if not err > self.e_bar:
             return
@@ -414,17 +536,26 @@ class PartialRuleLearner:
         return live[(live != 0) & (t.children[live] == 0)]   # w∅ and parents protected
 
     def _eliminate_redundant(self) -> None:
-        cand = self._removable()
-        drop = cand[self.redundancy(cand) > self.config.lam]
+        t, cfg = self.table, self.config
+        if self._kernels is not None:
+            drop = self._kernels.redundant(t.top, t.ids, t.children, t.parent1, t.parent2, t.i, t.q, t.e, t.c,
+                                           cfg.eta, self.e_bar, cfg.lam)
+        else:
+            cand = self._removable()
+            drop = cand[self.redundancy(cand) > cfg.lam]
         self.table.remove(drop)
         self.rules_removed += len(drop)
         self.removed_redundant += len(drop)
 
     def _eliminate_by_creation_error(self, err: float) -> None:
         t = self.table
-        cand = self._removable()
-        ce = t.creation_error[cand]
-        cand, ce = cand[ce < err], ce[ce < err]
+        if self._kernels is not None:
+            cand = self._kernels.low_creation_error(t.top, t.ids, t.children, t.creation_error, err)
+            ce = t.creation_error[cand]
+        else:
+            cand = self._removable()
+            ce = t.creation_error[cand]
+            cand, ce = cand[ce < err], ce[ce < err]
         tau = self.config.tau
         if len(cand) > tau:                       # only the tau lowest need sorting
             kth = np.partition(ce, tau - 1)[tau - 1]
@@ -516,6 +647,19 @@ class PartialRuleLearner:
                         "q": float(t.q[s]), "e": float(t.e[s]), "relevance": float(rho[r][pos]),
                         "epsilon": float(eps[r][pos])})
         return out
+
+
+_COMPILED_WINNERS = 128
+"""The most combinations for which the compiled winner search is used (the time of an
+evaluation at mu = 10,000 on the reference task with 6 to 12 motors: the compiled
+search is faster up to 128 combinations, slower from 256 on, 9x at 4,096)."""
+
+
+def _same_observation(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.array_equal`` of two observations, by their bytes when both are boolean."""
+    if a.dtype == b.dtype == np.bool_:
+        return a.shape == b.shape and a.tobytes() == b.tobytes()
+    return bool(np.array_equal(a, b))
 
 
 def initial_controller(features: FeatureDetectors, space: ActionSpace, kind: str) -> list[PartialRule]:
