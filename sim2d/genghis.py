@@ -80,6 +80,9 @@ _SENSOR_KEYS += ["pitch", "roll", "whisker[1]", "whisker[2]", "odometry", "headi
                  "belly", "fallen", "stability_margin"]
 _BACKOFF = 0.5
 """How far short of an obstacle a colliding foot stops (units)."""
+_POSTURE_DRAWS = 100
+"""Most draws of a random initial posture until every foot stands on the ground
+(:meth:`Genghis.reset`)."""
 _REACH = 10_000.0
 """Bound of the sizes, speeds and positions among the options (units): 25 body
 lengths, far past any meaningful robot, and no overflow in the geometry."""
@@ -279,6 +282,14 @@ class Genghis:
         self.collisions = 0
         self.slip = 0.0
         self._set_down(o.posture == "released")
+        # "initialized with all legs in contact with the ground but in a random advance
+        # position" (section 3.7.2): a foot over a hole of abrupt terrain draws the
+        # posture anew (a robot set down with a foot in the air may tip over at once)
+        for _ in range(_POSTURE_DRAWS if o.posture == "random" else 0):
+            if all(self.contact):
+                break
+            self.x = [float(v) for v in rng.uniform(o.x_min, o.x_max, size=6)]
+            self._set_down()
         self.tx = self.x[:]
         self.tz = self.z[:]
         self._last = [None] * 6
