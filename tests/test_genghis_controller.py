@@ -231,6 +231,33 @@ def test_upto_terrain_accommodates_a_foot_over_a_hole(run):
     assert abs(s.summary()["distance"]) < 30
 
 
+def test_a_foothold_search_widens_to_the_end_of_the_workspace(run):
+    """Leg 1 starts over a hole 90 long, out of its reach, whose near edge is 40
+    behind it: the search steps progressively wider until it finds the ground there
+    (section 3.5.1), beyond the 36 of the offsets that once stopped there."""
+    s = run("genghis.pcbl", 200, 0, upto="terrain", terrain="hole", posture="neutral",
+            feature_at=110.0, hole_length=90.0)
+    assert all(contacts(s.sensors).values()) and s.summary()["falls"] == 0
+    assert s.sensors["leg[1].x"] < -36.0 + 10.0     # (the body lowered, and moved a little)
+    assert s.register("FootholdSearch[1]", "searches") >= 6
+
+
+def test_one_legs_advance_moves_the_body(program):
+    """A single leg stepping to the front of its workspace moves the mean of the feet
+    by 7.5, under the x balance's activation threshold; the step forces the balance,
+    so the body advances while the leg is in the air ("the reaction of the balance
+    behavior to the advance movements of the leg makes the robot advance", section
+    3.7.2)."""
+    s = program("genghis.pcbl", "terrain").bind(seed=0, log=None, posture="neutral")
+    s.run(5)
+    s.inject("Step[2]", "aep", 45.0)
+    s.inject("Step[2]", "trigger", True)
+    s.run(15)
+    assert s.summary()["distance"] > 10.0 and s.summary()["falls"] == 0
+    assert s.sensors["leg[2].contact"] and s.sensors["leg[2].x"] == 45.0
+    assert all(s.sensors[f"leg[{leg}].x"] < -10.0 for leg in (1, 3, 4, 5, 6))
+
+
 def test_a_foot_without_ground_descends_at_one_speed_the_servos(program):
     """Released over a hole, leg 1's foot descends to the bottom of its workspace
     at the servo's descent speed, one speed all the way (the dissertation's

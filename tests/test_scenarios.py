@@ -83,12 +83,13 @@ def test_released_over_a_hole_one_foot_hangs_and_ends_at_its_bottom(program):
 
 
 @pytest.mark.parametrize("length", [150.0, 175.0, 200.0])
-@pytest.mark.parametrize("at", [80.0, 90.0, 100.0, 110.0])
+@pytest.mark.parametrize("at", [50.0, 60.0, 70.0, 80.0])
 def test_over_any_hole_too_wide_to_step_out_of_the_foot_ends_at_its_bottom(at, length, program):
     """Leg 1's foot (world x 150) over holes from ``at`` to ``at + length``: its
-    foothold searches (36 at most either way) cannot step out of them, and the
-    settling works wherever the hole's edges lie, not in the scenario's geometry
-    alone.  (With the hole from 120 the searches find its near edge: another case.)"""
+    foothold searches (to the end of its workspace, 45 behind) cannot step out of
+    them, and the settling works wherever the hole's edges lie, not in the scenario's
+    geometry alone.  (With the hole from 90 the searches find its near edge: another
+    case.)"""
     report = scenarios.run(program(), scenarios.get("settle-hole"),
                            options={"feature_at": at, "hole_length": length})
     assert report.passed, failed(report)

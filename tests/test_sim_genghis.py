@@ -92,6 +92,22 @@ def test_reset_puts_every_foot_on_the_ground(terrain, posture):
         assert len(set(legs(sensors, "x"))) == 6
 
 
+def test_a_random_posture_on_ground_with_holes_stands_on_every_foot():
+    """"Initialized with all legs in contact with the ground but in a random advance
+    position" (section 3.7.2): where a foot of the first draw is over a hole (a
+    quarter of the seeds with 5 % holes), the posture is drawn anew, from the same
+    seed; where none is, the first draw stays."""
+    holes = genghis.create(terrain="abrupt", hole_fraction=0.05)
+    heights = genghis.create(terrain="abrupt", hole_fraction=0.0)
+    redrawn = 0
+    for seed in range(40):
+        sensors = holes.reset(seed)
+        assert all(legs(sensors, "contact")) and sensors["stability_margin"] > 0
+        assert legs(holes.reset(seed), "x") == legs(sensors, "x")
+        redrawn += legs(sensors, "x") != legs(heights.reset(seed), "x")
+    assert 0 < redrawn < 20
+
+
 def test_random_postures_differ_by_seed():
     robot = genghis.create()
     assert legs(robot.reset(1), "x") != legs(robot.reset(2), "x")

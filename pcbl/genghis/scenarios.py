@@ -377,7 +377,9 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     _genghis("settle-hole", f"released with one foot over a hole {STEP:g} deep, too wide to "
              "step out of, no walking (layers up to terrain): the body descends until the "
              "foot is down (extreme situations, foothold search, section 3.5)",
-             {**_SETTLE, "terrain": "hole", "hole_depth": STEP, "feature_at": 100.0,
+             # (leg 1's foot at world x 150: the hole's near edge 80 behind it, beyond
+             # the foothold search, which reaches the end of the workspace, 45)
+             {**_SETTLE, "terrain": "hole", "hole_depth": STEP, "feature_at": 70.0,
               "hole_length": 150.0}, 300,
              (no_falls(), all_feet_down(), foot_on(1, -STEP), level(), room(10.0), at_rest()),
              upto="terrain"),
