@@ -333,13 +333,27 @@ def test_a_foothold_search_that_found_the_ground_does_not_lift_three_legs(run):
     search or a retract) in a slice its foot is on the ground; the re-step is
     dropped.  (Before re-steps were dropped, posture 97, with the leg descent at 4
     a slice then, re-stepped leg 2 as its neighbours 1 and 4 stepped, and the robot
-    fell at slice 355; with one descent speed posture 34 meets the situation.)"""
+    fell at slice 355; with one descent speed posture 34 met the situation, and with
+    the x balance forced at every step of the gait posture 29 does.)"""
     from pcbl.experiments.gait_speed import posture_seed
 
-    seed = posture_seed(2, 34)
+    seed = posture_seed(2, 29)
     s = run("genghis.pcbl", 360, seed, terrain="abrupt", hole_fraction=0.0)
     assert s.register("Step[2]", "dropped") >= 1
     assert s.summary()["falls"] == 0
+
+
+def test_a_gait_step_of_an_unloaded_foot_waits_for_its_neighbours(run):
+    """Abrupt ground of gait-speed seed 7, posture 19: at slice 186 leg 1's foot, on
+    the ground, unloads as leg 3 lands (its contact reads false) while its neighbour
+    2 is up; the token manager had triggered its step.  A gait step lifts a leg only
+    with both neighbours down (Rule 3.1); the clause "a leg in the air steps at once"
+    is for re-steps.  Before, leg 1 lifted at 187 and the robot fell at 188."""
+    from pcbl.experiments.gait_speed import posture_seed
+
+    s = run("genghis.pcbl", 200, posture_seed(7, 19), terrain="abrupt")
+    assert s.summary()["falls"] == 0
+    assert s.register("Step[1]", "held") >= 1
 
 
 # -- heading control and scenarios --------------------------------------------------------
