@@ -97,8 +97,9 @@ class GenghisOptions:
     seed: int = 0
     """Seed used when :meth:`Genghis.reset` gets none (terrain and posture)."""
     posture: str = "random"
-    """Initial posture: random advance positions of the feet, neutral (all x = 0), or
-    released (x = 0, put down as if the ground were flat: see ``_set_down``)."""
+    """Initial posture: random advance positions of the feet (every foot on the ground:
+    drawn again where one is over a hole), neutral (all x = 0), or released (x = 0,
+    put down as if the ground were flat: see ``_set_down``)."""
     x_min: float = -50.0
     """Rearmost foot advance relative to the hip."""
     x_max: float = 50.0

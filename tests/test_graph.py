@@ -180,7 +180,7 @@ def test_a_behavior_with_its_neighbours(net):
     n = net(GENGHIS).around(behavior="Step")
     context = {b.id for b in kinds(n, BEHAVIOR).values() if b.context}
     assert context == {"TokenManager", "Retract", "FootholdSearch", "LegDescent",
-                       "ReferenceModification", "LegPosition"}
+                       "ReferenceModification", "LegPosition", "Balance"}   # it forces the x balance
     assert set(kinds(n, MOTOR)) == {"motor.leg"}
     assert not kinds(n, INHIBITOR)               # it sits on LegDescent's wires, not Step's
 
