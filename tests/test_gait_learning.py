@@ -214,3 +214,59 @@ def test_the_learning_curve_figure_shades_one_standard_deviation_of_the_runs(tmp
     assert axes.get_title() == ("Gait learning, 64 incompatible actions (Figure 6.10): "
                                 "3 runs x 120 slices")                # words, not the slug
     assert axes.get_xlabel() == "time (slice)"
+
+
+def _tripod_rewards(timing: str) -> tuple[list[float], dict[int, float]]:
+    """A scripted tripod from the posture of seed 3: Step(1,4,5), Step(), Step(2,3,6), Step(), ..."""
+    env = GaitLearning(GaitLearningConfig(reward_timing=timing))
+    env.reset(seed=3)
+    rewards = []
+    for legs in [frozenset({1, 4, 5}), frozenset(), frozenset({2, 3, 6}), frozenset()] * 4:
+        _, r, _, _, info = env.step_legs(legs)
+        rewards.append(r)
+    assert env.falls == 0
+    return rewards, info["x"]
+
+
+def test_the_tripod_is_paid_0_then_50_by_the_text_and_50_then_0_with_same_slice_timing():
+    nxt, x_next = _tripod_rewards("next")
+    same, x_same = _tripod_rewards("same")
+    # section 6.4.1: "a reward of 0 (when one group of three legs are lifted and advanced)
+    # followed by a reward of 50 (when the legs in contact with the ground move backward)"
+    assert nxt[:4] == pytest.approx([-5.082252, 18.139949, 15.960588, 34.039412], abs=1e-6)
+    assert nxt[4:] == pytest.approx([0.0, 50.0] * 6, abs=1e-9)
+    # the same advance, paid with the step that caused it
+    assert same[:2] == pytest.approx([13.057697, 0.0], abs=1e-6)
+    assert same[2:] == pytest.approx([50.0, 0.0] * 7, abs=1e-9)
+    assert sum(same) == pytest.approx(sum(nxt)) and x_same == pytest.approx(x_next)
+    assert x_next == pytest.approx({1: -25.0, 2: 25.0, 3: 25.0, 4: -25.0, 5: -25.0, 6: 25.0})
+
+
+def test_reward_timing_is_validated_and_reported_and_next_is_the_default():
+    with pytest.raises(ValueError, match="reward_timing"):
+        GaitLearning(GaitLearningConfig(reward_timing="later"))
+    exp = experiments.get("gait-incompatible")
+    with pytest.raises(ValueError, match="reward_timing"):
+        exp.check(exp.parameters(reward_timing="later"))
+    assert exp.parameters().reward_timing == GaitLearningConfig().reward_timing == "next"
+    params = exp.parameters(runs=2, slices=200, smooth=50, mu=2000, reward_timing="same")
+    report = exp.run(params)
+    assert report["parameters"]["reward_timing"] == report["task"]["reward_timing"] == "same"
+    assert "reward timing same" in exp.format(report)
+    assert report["algorithms"]["partial_rule"]["final_per_run"] != [-6.231, -4.622]   # learns otherwise
+
+
+def test_the_default_reward_timing_gives_the_results_of_before_it_was_an_option():
+    # recorded with the code before the option existed: the same parameters, the same numbers
+    exp = experiments.get("gait-incompatible")
+    for params in (exp.parameters(runs=2, slices=200, smooth=50, mu=2000),
+                   exp.parameters(runs=2, slices=200, smooth=50, mu=2000, reward_timing="next")):
+        algos = exp.run(params)["algorithms"]
+        assert algos["partial_rule"]["curve"] == [-23.057, -16.201, -9.837, -5.426]
+        assert algos["partial_rule"]["final_per_run"] == [-6.231, -4.622]
+        assert (algos["partial_rule"]["falls_total"], algos["partial_rule"]["rules"]) == (150, 1637.0)
+        assert algos["qlearning"]["curve"] == [-32.449, -22.287, -15.102, -7.517]
+        assert algos["tokens_no_ccn"]["final_per_run"] == [5.0, 10.714]
+    q = experiments.get("q-exploration")
+    report = q.run(q.parameters(runs=1, slices=200, smooth=50, explorations="0.1"))
+    assert report["algorithms"]["qlearning_epsilon_0.1"]["curve"] == [-31.929, -20.279, -15.673, -12.034]

@@ -70,12 +70,17 @@ class GaitLearningParameters:
     falls: str = "rule"
     """rule: two neighbouring legs in the air is a fall at once (rule 3.1, section 3.6.1);
     physics: only the simulator's centre-of-gravity test (see pcbl.genghis.gait_task)."""
+    reward_timing: str = "next"
+    """next: a step's advance is paid in the slice after it, the tripod earning 0 then 50
+    (section 6.4.1); same: in the slice of the step, 50 then 0 (see pcbl.genghis.gait_task,
+    option reward_timing)."""
 
     RANGES: ClassVar[dict[str, Range]] = {
         "runs": Range(int, 1, MAX_RUNS), "slices": Range(int, 1, MAX_SLICES), "seed": SEED,
         "smooth": Range(int, 1, MAX_SLICES), "final": Range(int, 0, MAX_SLICES),
         "falls_after": Range(int, -1, MAX_SLICES - 1),
-        "falls": Range(str, choices=("rule", "physics"))}
+        "falls": Range(str, choices=("rule", "physics")),
+        "reward_timing": Range(str, choices=("next", "same"))}
     """The valid values of each parameter (:mod:`sim2d.options`); :func:`check`
     relates them to ``slices``."""
 
@@ -355,7 +360,8 @@ def _learning_run(name: str, actions: str):
         from pcbl.genghis.gait_task import GaitLearningConfig
 
         config = GaitLearningConfig(actions=actions, irrelevant=params.irrelevant, restep=params.restep,
-                                    falls=params.falls, heading_every=getattr(params, "heading_every", 0))
+                                    falls=params.falls, heading_every=getattr(params, "heading_every", 0),
+                                    reward_timing=params.reward_timing)
         algorithms = [(a, a, None) for a in _algorithms(params.algorithms)]
         return _run(name, params, config, algorithms, progress)
     return run
@@ -366,8 +372,8 @@ def run_q_exploration(params: QExplorationParameters, progress: Progress | None 
     from pcbl.genghis.gait_task import GaitLearningConfig
 
     algorithms = [(f"qlearning_epsilon_{e:g}", "qlearning", e) for e in _explorations(params.explorations)]
-    return _run("q-exploration", params, GaitLearningConfig(restep=params.restep, falls=params.falls),
-                algorithms, progress)
+    config = GaitLearningConfig(restep=params.restep, falls=params.falls, reward_timing=params.reward_timing)
+    return _run("q-exploration", params, config, algorithms, progress)
 
 
 # -- reporting ---------------------------------------------------------------------------
@@ -375,8 +381,8 @@ def run_q_exploration(params: QExplorationParameters, progress: Progress | None 
 def format_report(report: dict[str, Any]) -> str:
     p = report["parameters"]
     head = (f"{report['experiment']}: {p['runs']} runs x {p['slices']} slices, seed {p['seed']}, "
-            f"actions {report['task']['actions']}, {report['task']['irrelevant']} irrelevant detectors "
-            f"(optimum {report['optimum']:g}; {report['wall_s']:.0f} s)")
+            f"actions {report['task']['actions']}, {report['task']['irrelevant']} irrelevant detectors, "
+            f"reward timing {report['task'].get('reward_timing', 'next')} (optimum {report['optimum']:g}; {report['wall_s']:.0f} s)")
     columns = (f"  {'algorithm':<24} {'final':>7} {'std':>6} {'min':>7} {'max':>7} {'falls>':>7}"
                f" {'rules':>7} {'values':>8} {'steps/s':>8} {'learner/s':>9}")
     lines = [head, columns]

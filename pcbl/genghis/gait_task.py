@@ -41,6 +41,17 @@ Detectors:
 Reward: -50 when the robot falls in the slice, else the distance the body advanced
 (odometry along its heading).
 
+Reward timing (option ``reward_timing``).  The text pays a tripod step "0 (when one
+group of three legs are lifted and advanced) followed by 50 (when the legs in contact
+with the ground move backward as a reaction to the advance of legs moved in the
+previous time slice)" (section 6.4.1): the x balance answers a step one slice late, so
+the advance a step causes is paid to the action of the next slice (``"next"``, the
+default).  With ``"same"`` the x balance answers the step in the slice of the step --
+the grounded legs move back while the stepping legs swing, balancing the six feet with
+the stepping ones at their AEP -- so the advance is paid with the command that caused
+it: the tripod earns 50, then 0.  Everything else (falls, descent, detectors) is the
+same under both.
+
 Falls.  The learning simulator "is able to detect when the robot is in an unstable
 position" (section 6.4.1), and the text takes rule 3.1 as "a necessary and sufficient
 condition for stability" for a six-legged robot with its lower layers active (section 3.6.1): two neighbouring legs stepping together make the robot fall "independent of
@@ -130,6 +141,8 @@ NEXT = {a: b for a, b in zip(CIRCUIT, CIRCUIT[1:] + CIRCUIT[:1])}
 
 ACTION_SETS = ("incompatible", "compatible", "safe")
 """The three action sets of sections 6.4.2, 6.4.3 and 6.4.4."""
+REWARD_TIMINGS = ("next", "same")
+"""When a step's advance is paid: the slice after the step (the text) or the step's own."""
 FALL_REWARD = -50.0
 OPTIMUM = 25.0
 """The tripod gait's average reward (section 6.4.1)."""
@@ -234,13 +247,18 @@ class GaitLearningConfig:
     -- so a step command to a leg in the air is ignored and the leg goes on descending.
     True: it lifts the leg again (what the Step behavior does for Retract and foothold
     search), so a learner can keep legs hovering."""
+    reward_timing: str = "next"
+    """next: the x balance answers a step in the next slice, so the tripod earns 0 then 50
+    (section 6.4.1, the text); same: in the slice of the step, so the advance is paid
+    with the command that caused it (50 then 0; see the module docstring)."""
 
     RANGES: ClassVar[dict[str, Range]] = {
         "actions": Range(str, choices=tuple(ACTION_SETS)),
         "irrelevant": Range(int, 0, MAX_IRRELEVANT_DETECTORS),
         "random_probability": Range(float, 0.0, 1.0), "heading_every": Range(int, 0, MAX_SLICES),
         "heading_min": Range(float, 0.0, 1.0), "terrain": Range(str, choices=TERRAINS),
-        "falls": Range(str, choices=("rule", "physics"))}
+        "falls": Range(str, choices=("rule", "physics")),
+        "reward_timing": Range(str, choices=REWARD_TIMINGS)}
     """The valid values of each option (:mod:`sim2d.options`)."""
 
 
@@ -343,6 +361,7 @@ class GaitLearning:
     def _commands(self, legs: frozenset[int]) -> dict[str, Vec]:
         xs, zs, down = self._feet()
         left, right = self.heading
+        aep = [AEP * (left if leg in LEFT else right) for leg in LEGS]
         commands = {}
         support = [i for i in range(6) if down[i] and LEGS[i] not in legs]
         dx = dy = 0.0
@@ -350,13 +369,16 @@ class GaitLearning:
         if support:
             lo = min(xs[i] for i in support)
             hi = max(xs[i] for i in support)
-            wanted = -sum(xs) / len(support)               # mean of all six back to 0
+            if self.config.reward_timing == "same":      # the stepping feet counted at their AEP
+                xs_balanced = [aep[i] if leg in legs else xs[i] for i, leg in enumerate(LEGS)]
+            else:
+                xs_balanced = xs
+            wanted = -sum(xs_balanced) / len(support)      # mean of all six back to 0
             dx = min(max(wanted, min(0.0, -X_LIMIT - lo)), max(0.0, X_LIMIT - hi))
             dy = -TURN * (left - right) / 2.0
         for i, leg in enumerate(LEGS):
-            side = left if leg in LEFT else right
             if leg in legs:                               # Step: lift and swing to the AEP
-                target = (AEP * side, min(zs[i] + STEP_HEIGHT, Z_TOP))
+                target = (aep[i], min(zs[i] + STEP_HEIGHT, Z_TOP))
             elif not down[i]:                             # leg descent: to the expected ground
                 target = (xs[i], ground)
             else:                                         # x balance (and heading yaw)
@@ -420,6 +442,6 @@ class TokenGait:
         return ready
 
 
-__all__ = ["ACTION_SETS", "ADVANCED", "FALL_REWARD", "FEATURES", "IN_THE_AIR", "NEXT", "OPTIMUM", "GaitLearning",
-           "GaitLearningConfig", "TokenGait", "action_space", "feature_names", "lift_name", "lift_sets", "lifted_by",
-           "safety_rules", "stepping_legs"]
+__all__ = ["ACTION_SETS", "ADVANCED", "FALL_REWARD", "FEATURES", "IN_THE_AIR", "NEXT", "OPTIMUM", "REWARD_TIMINGS",
+           "GaitLearning", "GaitLearningConfig", "TokenGait", "action_space", "feature_names", "lift_name",
+           "lift_sets", "lifted_by", "safety_rules", "stepping_legs"]
