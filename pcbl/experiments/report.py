@@ -212,8 +212,10 @@ def learning_markdown(report: dict[str, Any]) -> str:
     """A gait-learning report (``pcbl experiment NAME --json``) as docs/results.md shows
     it: a row per algorithm, then each algorithm's curve at ten points."""
     p = report["parameters"]
-    lines = [f"#### {report['experiment']}: {p['runs']} runs x {p['slices']} slices (final "
-             f"window: last {p['final']}; wall {report['wall_s']:.0f} s)", "",
+    timing = p.get("reward_timing", "next")       # the text's, unnamed in older reports
+    timing = "" if timing == "next" else f", reward timing {timing}"
+    lines = [f"#### {report['experiment']}: {p['runs']} runs x {p['slices']} slices{timing} "
+             f"(final window: last {p['final']}; wall {report['wall_s']:.0f} s)", "",
              "| algorithm | final mean | std over runs | min .. max | falls after slice "
              f"{p['falls_after']} | rules | values stored | steps/s (with env) | learner steps/s |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
