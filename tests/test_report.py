@@ -42,18 +42,23 @@ def test_each_generated_table_is_what_report_prints(line, table, capsys, monkeyp
 
 @pytest.mark.parametrize("line", [line for line, _ in _blocks() if "pcbl experiment" in line])
 def test_the_stored_report_has_the_commands_parameters(line):
-    """Every option of the `pcbl experiment` command above a table is the stored
-    report's parameter (the command made that file)."""
-    argv = _commands(line)[0]
-    stored = json.loads((ROOT / argv[argv.index(">") + 1]).read_text(encoding="utf-8"))
-    argv = argv[:argv.index(">")]
-    assert stored["experiment"] == argv[1]
-    flags = iter(argv[2:])
-    options = {flag: next(flags) for flag in flags if flag not in ("--json", "--quiet")}
-    for flag, value in options.items():
-        if flag != "--workers":                       # how it ran, not what
-            assert str(stored["parameters"][flag[2:].replace("-", "_")]) == value, flag
-    assert "--json" in argv
+    """Every option of each `pcbl experiment` command above a table is the stored
+    report's parameter (the command made that file), and the report reads those files."""
+    commands = _commands(line)
+    made = []
+    for argv in commands[:-1]:
+        assert argv[0] == "experiment" and ">" in argv
+        made.append(argv[argv.index(">") + 1])
+        stored = json.loads((ROOT / made[-1]).read_text(encoding="utf-8"))
+        argv = argv[:argv.index(">")]
+        assert stored["experiment"] == argv[1]
+        flags = iter(argv[2:])
+        options = {flag: next(flags) for flag in flags if flag not in ("--json", "--quiet")}
+        for flag, value in options.items():
+            if flag != "--workers":                       # how it ran, not what
+                assert str(stored["parameters"][flag[2:].replace("-", "_")]) == value, flag
+        assert "--json" in argv
+    assert sorted(made) == sorted(a for a in commands[-1][1:] if not a.startswith("--"))
 
 
 def test_report_of_a_sweep_and_of_files(tmp_path, capsys):
@@ -102,3 +107,35 @@ def test_the_stored_sweep_has_the_commands_grid(line):
                                 (sweep.parse_param(experiment, p) for p in given.get("--param", []))}
     assert manifest["fixed"] == dict(sweep.parse_set(experiment, s) for s in given.get("--set", []))
     assert manifest["seeds"] == list(sweep.parse_seeds(given["--seeds"][0]))
+
+
+def test_compare_puts_reports_of_one_experiment_in_one_table(tmp_path, capsys):
+    """`pcbl report --compare`: a row per algorithm of each report, led by the parameters
+    that differ; reports that differ only in their algorithms are merged."""
+    def report(timing, algorithms, finals):
+        a = {"final_mean": sum(finals) / len(finals), "final_std": 1.0, "final_min": min(finals),
+             "final_max": max(finals), "final_per_run": finals, "falls_fraction_after": 0.5}
+        return {"experiment": "gait-incompatible", "algorithms": {name: a for name in algorithms},
+                "parameters": {"runs": 2, "slices": 4000, "final": 1000, "falls_after": 2000,
+                               "seed": 0, "reward_timing": timing,
+                               "algorithms": ",".join(algorithms)}}
+    paths = []
+    for i, r in enumerate([report("next", ["partial_rule"], [10.0, 23.0]),
+                           report("next", ["qlearning"], [1.0, 2.0]),
+                           report("same", ["partial_rule"], [22.0, 24.0])]):
+        paths.append(tmp_path / f"{i}.json")
+        paths[-1].write_text(json.dumps(r))
+    assert cli.main(["report", "--compare", *map(str, paths)]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        "#### gait-incompatible: 2 runs x 4000 slices, seed 0 (final window: slices 3000-4000)",
+        "",
+        "| reward_timing | algorithm | final mean | std | min .. max | runs >= 22 | falls after "
+        "slice 2000 |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| next | partial_rule | 16.50 | 1.00 | 10.00 .. 23.00 | 1/2 | 0.500 |",
+        "| next | qlearning | 1.50 | 1.00 | 1.00 .. 2.00 | 0/2 | 0.500 |",
+        "| same | partial_rule | 23.00 | 1.00 | 22.00 .. 24.00 | 2/2 | 0.500 |"]
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**report("next", ["tokens"], [1.0]), "experiment": "free-gait"}))
+    assert cli.main(["report", "--compare", str(paths[0]), str(other)]) == 2
+    assert "--compare takes reports of one experiment" in capsys.readouterr().err

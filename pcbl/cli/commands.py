@@ -279,6 +279,9 @@ def _add_sweep_parsers(sub) -> None:
     report.add_argument("paths", nargs="+", metavar="PATH",
                         help="a sweep directory or a gait-learning experiment's --json output")
     report.add_argument("--out", metavar="FILE", help="write the Markdown to FILE, not stdout")
+    report.add_argument("--compare", action="store_true",
+                        help="one table of several reports of one gait-learning experiment, "
+                             "led by the parameters in which they differ")
 
 
 def _plain(text: str) -> str:
@@ -952,7 +955,7 @@ def cmd_report(args) -> int:
 
     if args.out:
         writable(args.out)
-    text = report.markdown(args.paths)
+    text = report.markdown(args.paths, compare=args.compare)
     if args.out:
         with OutputFile(args.out) as f:
             f.write(text)

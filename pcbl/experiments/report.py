@@ -64,8 +64,16 @@ def _json(path: Path) -> Any:
         raise OptionError(f"{shown(str(path))} is not JSON: {exc}") from None
 
 
-def markdown(paths: list[str | Path]) -> str:
-    """The Markdown of every stored result in ``paths``, one block each."""
+def markdown(paths: list[str | Path], compare: bool = False) -> str:
+    """The Markdown of every stored result in ``paths``, one block each; with
+    ``compare``, gait-learning reports of one experiment in one table
+    (:func:`comparison_markdown`)."""
+    if compare:
+        reports = [load(path) for path in paths]
+        if any(kind != "experiment" for kind, _ in reports):
+            raise OptionError("--compare takes gait-learning reports (--json outputs), not "
+                              "sweep directories")
+        return comparison_markdown([report for _, report in reports]) + "\n"
     blocks = []
     for path in paths:
         kind, value = load(path)
@@ -233,5 +241,48 @@ def learning_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["TABLES", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
+REACHED = 22.0
+"""A run counted as having learned the gait (the column ``runs >= 22`` of
+:func:`comparison_markdown`): its final mean reward is at least this, the level the
+reproduction's targets for the gait tasks use (docs/results.md, "The reward timing")."""
+
+
+def comparison_markdown(reports: list[dict[str, Any]]) -> str:
+    """Gait-learning reports of one experiment side by side (``pcbl report --compare``):
+    one table, a row per algorithm of each report, led by the parameters in which the
+    reports differ (the algorithms run aside: reports that differ only in them are
+    merged, as a run of Q-learning alone next to the learners')."""
+    names = {r.get("experiment") for r in reports}
+    if len(names) != 1:
+        raise OptionError("--compare takes reports of one experiment, got "
+                          + ", ".join(sorted(map(str, names))))
+    params = [r["parameters"] for r in reports]
+    keys = sorted({k for p in params for k in p} - {"algorithms"})
+    differ = [k for k in keys if len({repr(p.get(k)) for p in params}) > 1]
+    rows: dict[tuple, dict[str, Any]] = {}
+    for r in reports:
+        rows.setdefault(tuple(r["parameters"].get(k) for k in differ), {}).update(r["algorithms"])
+    p = params[0]
+    same = ", ".join(f"{k} {p[k]}" for k in ("seed",) if k not in differ)
+    head = (f"#### {names.pop()}: {p['runs']} runs x {p['slices']} slices, {same} (final "
+            f"window: slices {p['slices'] - p['final']}-{p['slices']})")
+    lines = [head, "",
+             "| " + " | ".join([*differ, "algorithm", "final mean", "std", "min .. max",
+                                f"runs >= {REACHED:g}", f"falls after slice {p['falls_after']}"])
+             + " |",
+             "| " + " | ".join(["---"] * (len(differ) + 6)) + " |"]
+    for values, algorithms in rows.items():
+        for label in sorted(algorithms):
+            a = algorithms[label]
+            finals = a.get("final_per_run", [])
+            reached = sum(v >= REACHED for v in finals)
+            lines.append("| " + " | ".join([*map(_setting, values), label,
+                                            f"{a['final_mean']:.2f}", f"{a['final_std']:.2f}",
+                                            f"{a['final_min']:.2f} .. {a['final_max']:.2f}",
+                                            f"{reached}/{len(finals)}",
+                                            f"{a['falls_fraction_after']:.3f}"]) + " |")
+    return "\n".join(lines)
+
+
+__all__ = ["REACHED", "TABLES", "comparison_markdown", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
            "sweep_plot", "write_sweep"]
