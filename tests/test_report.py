@@ -56,7 +56,8 @@ def test_the_stored_report_has_the_commands_parameters(line):
         options = {flag: next(flags) for flag in flags if flag not in ("--json", "--quiet")}
         for flag, value in options.items():
             if flag != "--workers":                       # how it ran, not what
-                assert str(stored["parameters"][flag[2:].replace("-", "_")]) == value, flag
+                kept = stored["parameters"][flag[2:].replace("-", "_")]
+                assert (float(value) == kept if isinstance(kept, float) else str(kept) == value), flag
         assert "--json" in argv
     assert sorted(made) == sorted(a for a in commands[-1][1:] if not a.startswith("--"))
 

@@ -10,7 +10,7 @@ Two kinds of stored result are read:
 * the output of ``pcbl experiment NAME --json`` for a gait-learning experiment
   (section 6.4): one row per algorithm (final mean reward and its spread over the
   runs, falls, rules, values stored, steps per second), then each algorithm's
-  smoothed reward curve.
+  smoothed reward curve; or for gait-speed (Figures 3.31, 3.32): one row per strategy.
 """
 from __future__ import annotations
 
@@ -40,9 +40,12 @@ def load(path: str | Path) -> tuple[str, Any]:
             points.append(_json(point) if point.is_file() else None)
         return "sweep", (manifest, points)
     report = _json(path)
+    if isinstance(report, dict) and report.get("experiment") == "gait-speed" \
+            and isinstance(report.get("summary"), dict):
+        return "gait-speed", report
     if not isinstance(report, dict) or not isinstance(report.get("algorithms"), dict):
         raise OptionError(f"{shown(str(path))} is neither a sweep directory nor the --json "
-                          "report of a gait-learning experiment")
+                          "report of a gait-learning or gait-speed experiment")
     return "experiment", report
 
 
@@ -77,7 +80,9 @@ def markdown(paths: list[str | Path], compare: bool = False) -> str:
     blocks = []
     for path in paths:
         kind, value = load(path)
-        blocks.append(sweep_markdown(*value) if kind == "sweep" else learning_markdown(value))
+        blocks.append(sweep_markdown(*value) if kind == "sweep" else
+                      gait_speed_markdown(value) if kind == "gait-speed" else
+                      learning_markdown(value))
     return "\n\n".join(blocks) + "\n"
 
 
@@ -241,6 +246,56 @@ def learning_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+# -- gait-speed reports --------------------------------------------------------------------
+
+def gait_speed_markdown(report: dict[str, Any]) -> str:
+    """A gait-speed report (``pcbl experiment gait-speed --json``; Figures 3.31, 3.32) as
+    docs/results.md shows it: a row per strategy (its speed over the postures, falls,
+    and against the tripod), then the mean speed by the posture's initial CCN."""
+    from pcbl.experiments.gait_speed import STRATEGIES
+
+    p, compared = report["parameters"], report.get("comparison", {})
+    summary = {n: report["summary"][n] for n in STRATEGIES if n in report["summary"]}
+    lines = [f"#### {_ground_title(p)}: {p['postures']} postures x {p['slices']} slices, "
+             f"seed {p['seed']}", "",
+             f"(runs {report['wall_s']:.0f} s after {report['compile_s']:.1f} s of compiling, "
+             f"{report['slices_per_s']:.0f} slices/s)", "",
+             "| strategy | mean | std | min | max | 2nd half mean | falls (postures with falls) "
+             "| mean / tripod | postures below tripod (by > 5 %) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, r in summary.items():
+        c = compared.get(name)
+        versus = ("1 | -" if name == "tripod" else "- | -" if c is None else
+                  f"{c['mean_ratio_to_tripod']:.3f} | {c['postures_below_tripod']} "
+                  f"({c['postures_below_tripod_by_5_percent']})")
+        lines.append(f"| {name} | {r['mean']:.3f} | {r['std']:.3f} | {r['min']:.3f} | "
+                     f"{r['max']:.3f} | {r['second_half_mean']:.3f} | {r['falls']} "
+                     f"({r['postures_with_falls']}) | {versus} |")
+    others = [n for n in summary if n != "tripod"] if "tripod" in summary else []
+    lines += ["", "| initial CCN | postures | " + " | ".join(summary)
+              + "".join(f" | {n} / tripod" for n in others) + " |",
+              "| " + " | ".join(["---"] * (2 + len(summary) + len(others))) + " |"]
+    for ccn, group in report["by_ccn"].items():
+        lines.append(f"| {ccn} | {group['postures']} | "
+                     + " | ".join(f"{group[n]:.3f}" for n in summary)
+                     + "".join(f" | {group[n] / group['tripod']:.3f}" for n in others) + " |")
+    return "\n".join(lines)
+
+
+def _ground_title(p: dict[str, Any]) -> str:
+    from pcbl.experiments.gait_speed import HOLES
+
+    if p["terrain"] != "abrupt":
+        return f"{p['terrain'].capitalize()} terrain"
+    if p["holes"] == HOLES:
+        return f"Abrupt terrain ({p['holes'] * 100:g} % holes, the default)"
+    if p["holes"] == 0:
+        return "Abrupt terrain, heights only (`--holes 0`)"
+    return f"Abrupt terrain, {p['holes'] * 100:g} % holes"
+
+
+# -- comparisons of gait-learning reports --------------------------------------------------
+
 REACHED = 22.0
 """A run counted as having learned the gait (the column ``runs >= 22`` of
 :func:`comparison_markdown`): its final mean reward is at least this, the level the
@@ -284,5 +339,5 @@ def comparison_markdown(reports: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["REACHED", "TABLES", "comparison_markdown", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
+__all__ = ["REACHED", "TABLES", "comparison_markdown", "gait_speed_markdown", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
            "sweep_plot", "write_sweep"]
