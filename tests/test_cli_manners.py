@@ -125,12 +125,14 @@ def ticking(monkeypatch):
     monkeypatch.setattr(progress, "clock", lambda: next(ticks))
 
 
-def test_progress_chunks_add_up_and_are_one_when_off(ticking):
+def test_progress_chunks_add_up_and_are_one_when_off(monkeypatch):
+    ticks = itertools.count(0.0, 0.01)         # quick chunks: each one twice the last
+    monkeypatch.setattr(progress, "clock", lambda: next(ticks))
     on = progress.Progress(1000, stream=Terminal())
     off = progress.Progress(1000, stream=io.StringIO())
     assert off.enabled is False and list(off.chunks(1000)) == [1000] and off.done == 1000
     sizes = list(on.chunks(1000))
-    assert sum(sizes) == 1000 == on.done and len(sizes) > 1
+    assert sum(sizes) == 1000 == on.done and sizes[:5] == [1, 2, 4, 8, 16]
     assert list(on.chunks(0)) == [] and list(progress.Progress(quiet=True).chunks(0)) == []
 
 

@@ -275,7 +275,7 @@ def test_graph_writes_the_format_its_name_says(tmp_path, capsys, fmt):
     pytest.importorskip("matplotlib")
     out = tmp_path / f"net.{fmt}"
     assert cli.main(["graph", str(BUMPER), "--out", str(out)]) == 0
-    assert capsys.readouterr().out == f"wrote {out}\n"
+    assert capsys.readouterr().err == f"wrote {out}\n"
     data = out.read_bytes()
     assert data.startswith(MAGIC[fmt])
     again = tmp_path / f"again.{fmt}"
@@ -287,7 +287,7 @@ def test_graph_draws_next_to_the_program_name_by_default(tmp_path, monkeypatch, 
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)
     assert cli.main(["graph", str(BUMPER)]) == 0
-    assert capsys.readouterr().out == "wrote cart_bumper-network.png\n"
+    assert capsys.readouterr().err == "wrote cart_bumper-network.png\n"
     assert (tmp_path / "cart_bumper-network.png").read_bytes().startswith(MAGIC["png"])
 
 
@@ -334,7 +334,7 @@ def test_every_routed_wire_runs_along_the_grid(net):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--out", "net.gif"], "--out must end in .png, .svg or .pdf, got 'net.gif'"),
+    (["--out", "net.gif"], "--out: unknown figure format '.gif' in net.gif; use .png, .svg or .pdf"),
     (["--layer", "terain", "--out", "x.png"], "did you mean `terrain`?"),
     (["--behavior", "Stpe", "--out", "x.png"], "did you mean `Step`?"),
     (["--layer", "gait", "--behavior", "Step", "--out", "x.png"], "not allowed with argument"),

@@ -242,8 +242,9 @@ async def test_an_included_file_open_in_the_editor_is_checked_with_its_text(clie
     [d] = await diagnostics_of(client, main)
     assert d.message == "unknown name `GAIN`\nhint: did you mean `GAIN2`?"
     assert list(client.diagnostics[lib_uri]) == []      # not "no behaviors": part of uses.pcbl
+    client.diagnostics.pop(main)                   # wait for main's own publication too
     assert await change(client, lib_uri, "const GAIN = 0.8\n", version=2) == []
-    assert list(client.diagnostics[main]) == []
+    assert await diagnostics_of(client, main) == []
 
 
 @on_the_server

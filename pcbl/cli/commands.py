@@ -519,13 +519,13 @@ def cmd_graph(args) -> int:
 
     path = _readable(args.file)
     out = args.out if args.out is not None else graph.default_out(path)
-    graph.picture_format(out)
+    plots.figure_path("--out", out)
     graph.require_drawing()
     writable(out)
     program = api.load(path)
     _print_warnings(program)
     graph.draw(program.linked, out, layer=args.layer, behavior=args.behavior)
-    print(f"wrote {printable(out)}")
+    wrote(out)
     return OK
 
 
@@ -943,9 +943,10 @@ def cmd_sweep(args) -> int:
     print(f"{grid.experiment}: {done['points']} points x {len(grid.seeds)} seeds, "
           f"{done['skipped']} points already in {printable(args.out)}, {done['jobs']} jobs run",
           file=sys.stderr)
-    for path in report.write_sweep(out, plot=not args.no_plot):
+    written = report.write_sweep(out, plot=not args.no_plot)
+    for path in written:
         wrote(str(path))
-    print(report.sweep_markdown(*report.load(out)[1]))
+    print(written[0].read_text(encoding="utf-8"), end="")     # table.md, as just written
     return OK
 
 

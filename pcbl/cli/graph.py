@@ -25,12 +25,12 @@ import textwrap
 from dataclasses import dataclass, field, replace
 
 from pcbl.cli.output import cannot_write
+from pcbl.cli.plots import require_matplotlib
+from pcbl.core.figures import save_figure
 from pcbl.cli.usage import UsageError
 from pcbl.lang import network
 from pcbl.lang.network import (BEHAVIOR, INHIBITOR, MOTOR, SENSOR, SUPPRESSOR, Network,
                                Node, Wire, contested)
-
-FORMATS = ("png", "svg", "pdf")
 
 # Sizes in inches (the axes span the figure, one data unit an inch, so that text
 # in points and boxes in data units keep their proportions at any figure size).
@@ -59,22 +59,13 @@ _LEGEND = ("Boxes: behaviors, inputs on the left, outputs on the right; a stacke
            "output.  Grey wires: sensor readings.")
 
 
-def picture_format(path: str) -> str:
-    """The format ``path``'s suffix names, or a usage error naming the allowed ones."""
-    suffix = os.path.splitext(path)[1].lower().lstrip(".")
-    if suffix not in FORMATS:
-        allowed = ", ".join(f".{f}" for f in FORMATS[:-1]) + f" or .{FORMATS[-1]}"
-        raise UsageError(f"--out must end in {allowed}, got {path!r}")
-    return suffix
-
-
 def require_drawing() -> None:
     """A usage error naming the extra when matplotlib or networkx is missing."""
-    for module in ("matplotlib", "networkx"):
-        try:
-            __import__(module)
-        except ImportError:
-            raise UsageError(f"pcbl graph needs {module}: pip install 'pcbl[plot]'") from None
+    require_matplotlib("pcbl graph")
+    try:
+        import networkx  # noqa: F401
+    except ImportError:
+        raise UsageError("pcbl graph needs networkx: pip install 'pcbl[plot]'") from None
 
 
 def default_out(program_path: str) -> str:
@@ -103,15 +94,10 @@ def write(net: Network, path: str, title: str) -> None:
     """Draw ``net`` into ``path`` in the format its suffix names."""
     import matplotlib
 
-    fmt = picture_format(path)
-    layout = _Layout(net)
-    figure = _draw(net, layout, title)
-    # no dates and fixed ids: the same network gives the same bytes
-    metadata = {"png": {"Software": None}, "svg": {"Date": None},
-                "pdf": {"CreationDate": None, "ModDate": None}}[fmt]
+    figure = _draw(net, _Layout(net), title)
     try:
-        with matplotlib.rc_context({"svg.hashsalt": "pcbl", "svg.fonttype": "none"}):
-            figure.savefig(path, format=fmt, metadata=metadata)
+        with matplotlib.rc_context({"svg.fonttype": "none"}):     # SVG text stays text
+            save_figure(figure, path, layout=False)
     except OSError as exc:
         raise cannot_write(path, exc) from None
 
@@ -267,7 +253,7 @@ class _Layout:
         if ga == gb:
             return _Plan(w, "gap", exit=exit, enter=enter)
         ka, kb = self._box_of(w.source).band, self._box_of(w.target).band
-        gutter = kb + 1 if kb < ka or (kb == ka) else kb      # above the target's band unless it is higher
+        gutter = kb + 1 if kb <= ka else kb      # above the target's band unless it is higher
         return _Plan(w, "gutter", exit=exit, gutter=(gutter, (w.source, w.source_port, gutter)),
                      enter=enter)
 
@@ -541,7 +527,7 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
 
     several = contested(net)
     nodes = {n.id: n for n in net.nodes}
-    fanned = _fanned(layout)
+    fanned = _fanned(layout, several)
     counts: dict[tuple, set[int]] = {}
     for plan in layout.plans:
         if plan.kind != "curve":
@@ -588,7 +574,7 @@ def _draw_wires(axes, net: Network, layout: _Layout, colour: dict) -> None:
             axes.text(points[-2][0] + 0.04, yb + 0.015, " ".join(at_end), ha="left", **mark)
 
 
-def _fanned(layout: _Layout) -> dict[int, tuple[float, int]]:
+def _fanned(layout: _Layout, several: set) -> dict[int, tuple[float, int]]:
     """A vertical offset and a rank for each wire into a port that other wires reach
     too, so that their arrows and priorities do not cover each other."""
     groups: dict[tuple, list[_Plan]] = {}
@@ -596,7 +582,6 @@ def _fanned(layout: _Layout) -> dict[int, tuple[float, int]]:
         w = plan.wire
         if plan.kind != "curve" and not w.side and w.target not in layout.circles:
             groups.setdefault((w.target, w.target_port), []).append(plan)
-    several = contested(layout.net)
     out = {}
     for port, plans in groups.items():
         if len(plans) < 2:

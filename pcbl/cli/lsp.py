@@ -186,13 +186,9 @@ def build_server() -> PcblServer:
     server = PcblServer()
 
     @server.feature(types.TEXT_DOCUMENT_DID_OPEN)
+    @server.feature(types.TEXT_DOCUMENT_DID_CHANGE)   # pygls's feature() returns the function
     @guarded
-    def did_open(ls: PcblServer, params: types.DidOpenTextDocumentParams):
-        ls.check(params.text_document.uri)
-
-    @server.feature(types.TEXT_DOCUMENT_DID_CHANGE)
-    @guarded
-    def did_change(ls: PcblServer, params: types.DidChangeTextDocumentParams):
+    def did_open_or_change(ls: PcblServer, params):
         ls.check(params.text_document.uri)
 
     @server.feature(types.TEXT_DOCUMENT_DID_CLOSE)

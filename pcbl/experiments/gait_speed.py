@@ -30,12 +30,11 @@ from typing import Any, ClassVar
 
 from pcbl.core.limits import MAX_RUNS, MAX_SLICES
 from pcbl.core.resources import controller
-from pcbl.core.values import printable
 from pcbl.experiments import Experiment, Progress, register
 from pcbl.genghis import gait
 from pcbl.genghis.phases import ASSIGNED_BY, initial_advance, token_state
 from sim2d import options
-from sim2d.options import SEED, OptionError, Range
+from sim2d.options import SEED, OptionError, Range, shown
 
 CONTROLLERS = controller("genghis")
 
@@ -111,7 +110,7 @@ def check(params: GaitSpeedParameters) -> None:
     missing = [STRATEGIES[name] for name in _strategies(params)
                if not (Path(params.controllers) / STRATEGIES[name]).is_file()]
     if missing:
-        raise OptionError(f"gait-speed controllers: {printable(repr(params.controllers))} "
+        raise OptionError(f"gait-speed controllers: {shown(params.controllers)} "
                           f"holds no {', '.join(missing)}")
     if params.holes == 1.0:
         raise OptionError("gait-speed holes is a fraction in 0..1, not 1 (no ground at all)")

@@ -149,9 +149,10 @@ def make(name: str, params: list[str], sets: list[str], seeds: str) -> Sweep:
     if clash or len({n for n, _ in fixed}) != len(fixed):
         raise OptionError(f"--set: {clash[0] if clash else 'a parameter'} is given twice")
     sweep = Sweep(name, tuple(grid), tuple(fixed), parse_seeds(seeds))
-    if len(sweep.points()) > MAX_POINTS:
-        raise OptionError(f"the grid has {len(sweep.points())} points, more than {MAX_POINTS}")
-    for point in sweep.points():
+    points = sweep.points()
+    if len(points) > MAX_POINTS:
+        raise OptionError(f"the grid has {len(points)} points, more than {MAX_POINTS}")
+    for point in points:
         experiment.check(sweep.parameters(point, sweep.seeds[0]))
     return sweep
 

@@ -23,7 +23,6 @@ def dot(net: Network, name: str) -> str:
     """The DOT text of ``net``, a digraph called ``name``."""
     lines = [f"digraph {_quote(name)} {{",
              "  rankdir=LR;",
-             "  compound=true;",
              '  node [fontname="Helvetica", fontsize=10];',
              '  edge [fontname="Helvetica", fontsize=9, arrowsize=0.6];']
     for layer in net.layers:

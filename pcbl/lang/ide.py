@@ -454,7 +454,7 @@ def _declaration_text(analysis: Analysis, span: Span) -> str:
     text = line[span.column - 1:end].strip()
     if span.end_line != span.line:
         text = text.rstrip("{").rstrip()
-    return text if len(text) <= HOVER_WIDTH else text[:HOVER_WIDTH] + " ..."
+    return _short(text)
 
 
 def _facts(analysis: Analysis, target: Target) -> list[str]:

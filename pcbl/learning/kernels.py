@@ -55,8 +55,4 @@ def use(enabled: bool) -> bool:
 
 def available() -> bool:
     """Whether numba can be imported (whatever the switch)."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    return loaded() is not None

@@ -288,14 +288,20 @@ class Router:
                 link.delivered = t
         if len(survivors) == 1:
             return survivors[0][1], (survivors[0][0],)
-        values = [v for _, v in survivors]
+        value = self._combine(table, [v for _, v in survivors])
+        if value is NOTHING:
+            return NOTHING, ()
+        return value, tuple(link for link, _ in survivors)
+
+    def _combine(self, table: Table, values: list):
+        """The survivors' ``values`` merged by the input's combine mode, or NOTHING when
+        they cannot be: a fault of the receiver, listed in :attr:`faults`."""
         try:
-            value = sized(COMBINE[table.combine](values))
+            return sized(COMBINE[table.combine](values))
         except Exception as exc:  # the runtime tells a PCBL bug from the program's fault
             self.faults.append((table.instance, table.span, _combine_problem(values, exc),
                                 f"combine {table.combine} at input {table.target}"))
-            return NOTHING, ()
-        return value, tuple(link for link, _ in survivors)
+            return NOTHING
 
 
 def _table_index(table: "Table") -> int:
@@ -514,12 +520,8 @@ class TracedRouter(Router):
                 arrived[i][0].delivered = t
         if len(survivors) == 1:
             return arrived[survivors[0]][1]
-        values = [arrived[i][1] for i in survivors]
-        try:
-            value = sized(COMBINE[table.combine](values))
-        except Exception as exc:  # the runtime tells a PCBL bug from the program's fault
-            self.faults.append((table.instance, table.span, _combine_problem(values, exc),
-                                f"combine {table.combine} at input {table.target}"))
+        value = self._combine(table, [arrived[i][1] for i in survivors])
+        if value is NOTHING:
             for i in survivors:
                 outcome[i] = {"reason": "fault", "combine": table.combine}
             return NOTHING
