@@ -13,26 +13,26 @@ from numba import njit
 
 @njit(cache=True)
 def active(pos, neg, top, packed, notobs):
-    """Slots below ``top`` whose view is observed: pos & ~o == 0 and neg & o == 0."""
+    """Slots below ``top`` whose view is observed: pos & ~o == 0 and neg & o == 0.
+
+    Every slot is written and the count advanced by the test's outcome: no branch to
+    mispredict (which rules are active changes with every observation; the branching
+    loop took three times as long)."""
     out = np.empty(top, np.int64)
     n = 0
     words = pos.shape[1]
     if words == 1:                                # one word: no inner loop
         o, no = packed[0], notobs[0]
         for s in range(top):
-            if (pos[s, 0] & no) | (neg[s, 0] & o) == 0:
-                out[n] = s
-                n += 1
+            out[n] = s
+            n += ((pos[s, 0] & no) | (neg[s, 0] & o)) == 0
         return out[:n].copy()
     for s in range(top):
-        ok = True
+        miss = np.uint64(0)
         for w in range(words):
-            if (pos[s, w] & notobs[w]) | (neg[s, w] & packed[w]) != 0:
-                ok = False
-                break
-        if ok:
-            out[n] = s
-            n += 1
+            miss |= (pos[s, w] & notobs[w]) | (neg[s, w] & packed[w])
+        out[n] = s
+        n += miss == 0
     return out[:n].copy()
 
 
@@ -52,28 +52,32 @@ def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
     accordance with it (``idx[ptr[c]:ptr[c+1]]``: the combinations of command ``c``).
     That is the first rule in accordance in the ranking (relevance down, slot up).
     ``ranks`` is computed only ``with_ranks`` (the tree's guesses need it).  ``order`` is empty when some combination has no rule in accordance."""
+    # Maxima and minima, not compare-and-branch: which rule wins changes with every
+    # observation, and mispredicted branches made these loops twice as long.
     n_cmd = len(ptr) - 1
+    none = len(rho)                               # no rule (larger than every slot)
     for c in range(n_cmd):
-        best_slot[c] = -1
+        best_slot[c], best_rho[c] = none, -1.0    # below every relevance (>= 0)
     for j in range(len(ac)):
         s = ac[j]
+        best_rho[cmd_id[s]] = max(best_rho[cmd_id[s]], rho[s])
+    for j in range(len(ac)):                      # the lowest slot of that relevance
+        s = ac[j]
         c = cmd_id[s]
-        if best_slot[c] < 0 or _better(rho[s], s, best_rho[c], best_slot[c]):
-            best_slot[c], best_rho[c] = s, rho[s]
-    win = np.full(n_comb, -1, np.int64)
-    wr = np.zeros(n_comb)
+        best_slot[c] = min(best_slot[c], s + np.int64(rho[s] != best_rho[c]) * none)
+    wr = np.full(n_comb, -1.0)                    # each combination's winning relevance
     for c in range(n_cmd):
-        s = best_slot[c]
-        if s < 0:
-            continue
-        r = best_rho[c]
+        for p in range(ptr[c], ptr[c + 1]):
+            wr[idx[p]] = max(wr[idx[p]], best_rho[c])
+    win = np.full(n_comb, none, np.int64)         # and the lowest slot among those
+    for c in range(n_cmd):
+        r, s = best_rho[c], best_slot[c]
         for p in range(ptr[c], ptr[c + 1]):
             k = idx[p]
-            if win[k] < 0 or _better(r, s, wr[k], win[k]):
-                win[k], wr[k] = s, r
+            win[k] = min(win[k], s + np.int64(r != wr[k]) * none)
     empty = np.zeros(0, np.int64)
     for k in range(n_comb):
-        if win[k] < 0:
+        if win[k] == none:
             return empty, empty, empty
     uniq = np.unique(win)                         # by slot; the stable sort keeps that on ties
     order = uniq[np.argsort(-rho[uniq], kind="mergesort")]
@@ -197,11 +201,10 @@ def observe(obs, full, pos, neg, top, ant, ant_ids, ids, acc, a):
     ac = active(pos, neg, top, packed, full & ~packed)
     out = np.empty(len(ant), np.int64)
     n = 0
-    for j in range(len(ant)):
+    for j in range(len(ant)):                    # branch-free, as in active
         s = ant[j]
-        if ids[s] == ant_ids[j] and acc[s, a]:
-            out[n] = s
-            n += 1
+        out[n] = s
+        n += (ids[s] == ant_ids[j]) & acc[s, a]
     return ac, ids[ac], out[:n].copy()
 
 
