@@ -190,10 +190,11 @@ def low_creation_error(top, ids, children, creation_error, err):
 
 
 @njit(cache=True)
-def observe(obs, full, pos, neg, top, ant, ant_ids, ids, acc, a):
+def observe(obs, full, pos, neg, top, ant, ant_ids, ids, cmd_id, command_acc, a):
     """AC of the boolean observation ``obs`` (packed here), its ids, and AC_ant(a): the
     rules of ``ant`` still in the table (same id) whose command is in accordance with
-    ``a`` (``PartialRuleLearner.observe``)."""
+    ``a`` (``PartialRuleLearner.observe``), looked up per command (a small table
+    that stays in cache, where the rules' rows do not)."""
     packed = np.zeros(len(full), np.uint64)
     for k in range(len(obs)):
         if obs[k]:
@@ -204,7 +205,7 @@ def observe(obs, full, pos, neg, top, ant, ant_ids, ids, acc, a):
     for j in range(len(ant)):                    # branch-free, as in active
         s = ant[j]
         out[n] = s
-        n += (ids[s] == ant_ids[j]) & acc[s, a]
+        n += (ids[s] == ant_ids[j]) & command_acc[cmd_id[s], a]
     return ac, ids[ac], out[:n].copy()
 
 
@@ -301,3 +302,55 @@ def q_update(q, s, a, s2, reward, alpha, gamma):
             top = max(top, q[s2, b])
         target = reward + gamma * top
     q[s, a] = (1.0 - alpha) * q[s, a] + alpha * target
+
+
+@njit(cache=True)
+def composed_pairs(cand, score, bound, pos, neg, cmd):
+    """The compositions w1 ⊕ w2 of the pairs of ``cand`` whose scores sum below
+    ``bound`` and that could be used (consistent view, compatible commands), in the
+    order of ``PartialRuleLearner._new_pairs``: by summed score, then by the positions
+    of the pair; their members, views, commands and syntactic keys (the bytes
+    ``RuleTable.key`` makes)."""
+    n = len(cand)
+    ia = np.empty(n * (n - 1) // 2, np.int64)
+    ib = np.empty_like(ia)
+    total = np.empty(len(ia))
+    m = 0
+    for x in range(n):                            # pairs by position: the ties' order
+        for y in range(x + 1, n):
+            t = score[x] + score[y]
+            if t < bound:
+                ia[m], ib[m], total[m] = x, y, t
+                m += 1
+    order = np.argsort(total[:m], kind="mergesort")
+    words, motors = pos.shape[1], cmd.shape[1]
+    out_a = np.empty(m, np.int64)
+    out_b = np.empty(m, np.int64)
+    out_pos = np.empty((m, words), np.uint64)
+    out_neg = np.empty((m, words), np.uint64)
+    out_cmd = np.empty((m, motors), np.int64)
+    k = 0
+    for j in order:
+        a, b = cand[ia[j]], cand[ib[j]]
+        ok = True
+        for w in range(words):
+            if (pos[a, w] & neg[b, w]) | (neg[a, w] & pos[b, w]) != 0:
+                ok = False
+        for mo in range(motors):
+            if cmd[a, mo] >= 0 and cmd[b, mo] >= 0 and cmd[a, mo] != cmd[b, mo]:
+                ok = False
+        if not ok:
+            continue
+        out_a[k], out_b[k] = a, b
+        for w in range(words):
+            out_pos[k, w] = pos[a, w] | pos[b, w]
+            out_neg[k, w] = neg[a, w] | neg[b, w]
+        for mo in range(motors):
+            out_cmd[k, mo] = max(cmd[a, mo], cmd[b, mo])
+        k += 1
+    keys = np.empty((k, 16 * words + 2 * motors), np.uint8)
+    for j in range(k):
+        keys[j, :8 * words] = out_pos[j].view(np.uint8)
+        keys[j, 8 * words:16 * words] = out_neg[j].view(np.uint8)
+        keys[j, 16 * words:] = out_cmd[j].astype(np.int16).view(np.uint8)
+    return out_a[:k], out_b[:k], out_pos[:k], out_neg[:k], out_cmd[:k], keys

@@ -237,7 +237,7 @@ class PartialRuleLearner:
             if obs.shape != (len(self.features),):
                 self.features.pack(obs)           # raises the error of a bad observation
             self._ac, self._ac_ids, ant = compiled.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
-                                                                t.ids, t.acc, a)
+                                                           t.ids, t.cmd_id, t.command_acc, a)
             self._ac_version = t.removals
             return ant, self._evaluate(self._ac) if evaluate else None
         self._set_active(obs)
@@ -601,22 +601,12 @@ class PartialRuleLearner:
         """The first ``room`` compositions w1 ⊕ w2 of pairs of ``cand`` scoring below
         ``bound``, by score (then by position), that are consistent and not yet in C."""
         t = self.table
-        ia, ib = np.triu_indices(len(cand), 1)
-        total = score[ia] + score[ib]
-        keep = total < bound
-        ia, ib, total = ia[keep], ib[keep], total[keep]
-        po = np.lexsort((ib, ia, total))
-        a, b = cand[ia[po]], cand[ib[po]]
-        pos, neg = t.pos[a] | t.pos[b], t.neg[a] | t.neg[b]
-        ca, cb = t.cmd[a], t.cmd[b]
-        ok = ~((((t.pos[a] & t.neg[b]) | (t.neg[a] & t.pos[b])) != 0).any(axis=1)
-               | ((ca >= 0) & (cb >= 0) & (ca != cb)).any(axis=1))
-        cmd = np.maximum(ca, cb)
-        # the syntactic keys of all candidates at once (the bytes RuleTable.key makes)
-        keys = np.concatenate([pos.view(np.uint8), neg.view(np.uint8),
-                               cmd.astype(np.int16).view(np.uint8)], axis=1)
+        if self._kernels is not None:
+            a, b, pos, neg, cmd, keys = self._kernels.composed_pairs(cand, score, bound, t.pos, t.neg, t.cmd)
+        else:
+            a, b, pos, neg, cmd, keys = self._composed_pairs(cand, score, bound)
         new, seen = [], set()
-        for j in np.flatnonzero(ok):
+        for j in range(len(a)):
             key = keys[j].tobytes()
             if key in t.keys or key in seen:     # no syntactic duplicates
                 continue
@@ -625,6 +615,27 @@ class PartialRuleLearner:
             if len(new) == room:
                 break
         return new
+
+    def _composed_pairs(self, cand: np.ndarray, score: np.ndarray, bound: float) -> tuple:
+        """The usable compositions of the pairs of ``cand`` scoring below ``bound``, in
+        order: members, views, commands and syntactic keys (the compiled
+        ``composed_pairs`` gives the same)."""
+        t = self.table
+        ia, ib = np.triu_indices(len(cand), 1)
+        total = score[ia] + score[ib]
+        keep = total < bound
+        ia, ib, total = ia[keep], ib[keep], total[keep]
+        po = np.lexsort((ib, ia, total))
+        a, b = cand[ia[po]], cand[ib[po]]
+        ca, cb = t.cmd[a], t.cmd[b]
+        ok = ~((((t.pos[a] & t.neg[b]) | (t.neg[a] & t.pos[b])) != 0).any(axis=1)
+               | ((ca >= 0) & (cb >= 0) & (ca != cb)).any(axis=1))
+        a, b, ca, cb = a[ok], b[ok], ca[ok], cb[ok]
+        pos, neg, cmd = t.pos[a] | t.pos[b], t.neg[a] | t.neg[b], np.maximum(ca, cb)
+        # the syntactic keys of all candidates at once (the bytes RuleTable.key makes)
+        keys = np.concatenate([pos.view(np.uint8), neg.view(np.uint8),
+                               cmd.astype(np.int16).view(np.uint8)], axis=1)
+        return a, b, pos, neg, cmd, keys
 
     # -- introspection ----------------------------------------------------------------
     def rules(self) -> list[PartialRule]:

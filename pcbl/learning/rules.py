@@ -15,7 +15,7 @@ storage, so that the set of active rules is one vectorised expression over all r
 * ``cmd_id[s]``: the number of the rule's distinct command (commands are numbered as
   they first appear and never forgotten); :meth:`RuleTable.command_index` lists the
   combinations in accordance with each (the compiled evaluation finds the winners per
-  command, :mod:`pcbl.learning.kernels`);
+  command, :mod:`pcbl.learning.kernels`), and ``command_acc[cmd_id[s]]`` is ``acc[s]``;
 * ``q``, ``e``, ``i``: the statistics, with ``c`` (confidence) and ``rho`` (relevance)
   cached from them by the learner; ``creation_error`` (inf for initial rules);
   ``parent1``/``parent2`` (slots, -1 for initial rules); ``children`` (how many live
@@ -159,6 +159,7 @@ class RuleTable:
         self.cmd_id = np.full(n, -1, dtype=np.int64)
         self._commands: dict[bytes, int] = {}
         self._command_combos: list[np.ndarray] = []
+        self.command_acc = np.zeros((16, nc), dtype=bool)   # rows: acc of each command number
         self._command_index: tuple[np.ndarray, np.ndarray] | None = None
         self.next_id = 0
         self.size = 0                     # number of live rules, ‖C‖
@@ -258,14 +259,20 @@ class RuleTable:
         return slot
 
     def index_command(self, slot: int) -> None:
-        """Set ``acc`` and ``cmd_id`` of ``slot`` from its command row."""
+        """Set ``acc`` and ``cmd_id`` of ``slot`` from its command row (a known command's
+        accordance is copied: comparing the row with every combination took most of
+        the time of inserting a rule)."""
         c = self.cmd[slot]
-        self.acc[slot] = acc = np.all((c < 0) | (self.space.combinations == c), axis=1)
         key = c.tobytes()
         number = self._commands.get(key)
         if number is None:
             number = self._commands[key] = len(self._commands)
+            acc = np.all((c < 0) | (self.space.combinations == c), axis=1)
+            if number == len(self.command_acc):
+                self.command_acc = np.concatenate([self.command_acc, np.zeros_like(self.command_acc)])
+            self.command_acc[number] = acc
             self._command_combos.append(np.flatnonzero(acc))
+        self.acc[slot] = self.command_acc[number]
         self.cmd_id[slot] = number
 
     def command_index(self) -> tuple[np.ndarray, np.ndarray]:
