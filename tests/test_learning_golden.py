@@ -65,9 +65,11 @@ def test_compiled_and_numpy_paths_agree_on_the_landmark_task(evaluation):
 
 
 @pytest.mark.skipif(not kernels.available(), reason="no numba")
-def test_the_ranking_is_made_when_read():
-    """The compiled path ranks AC only for ``last_order``; its evaluation's positions
-    are positions in that ranking, as on the numpy path."""
+@pytest.mark.parametrize("evaluation", ["brute", "tree"])
+def test_the_ranking_is_made_when_read(evaluation):
+    """The compiled path ranks AC only for ``last_order`` (and brute force counts its
+    winners' positions only when read); its evaluation's positions are positions in
+    that ranking, as on the numpy path."""
     from pcbl.experiments.learning_bench import reference_task
     from pcbl.learning import PartialRuleConfig, PartialRuleLearner
 
@@ -76,7 +78,7 @@ def test_the_ranking_is_made_when_read():
     for compiled in (True, False):
         old = kernels.use(compiled)
         try:
-            L = PartialRuleLearner(features, space, PartialRuleConfig(evaluation="tree"), rng=np.random.default_rng(0))
+            L = PartialRuleLearner(features, space, PartialRuleConfig(evaluation=evaluation), rng=np.random.default_rng(0))
         finally:
             kernels.use(old)
         obs = np.random.default_rng(1).random((60, len(features))) < 0.5
@@ -85,7 +87,8 @@ def test_the_ranking_is_made_when_read():
             L.learn(float(a[0] == obs[k, 0]), obs[k + 1], False)
             a = L.act(obs[k + 1])
         ev = L.last_evaluation
-        runs.append((L.last_order[ev.winners], ev.value, ev.guess, ev.candidates, L.last_order[ev.best]))
+        runs.append((ev.winners, ev.best, L.last_order[ev.winners], ev.values, ev.guesses, ev.value, ev.guess,
+                     ev.candidates, L.last_order[ev.best]))
     for a, b in zip(*runs):
         assert np.array_equal(a, b)
 

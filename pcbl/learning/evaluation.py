@@ -77,6 +77,32 @@ class RuleEvaluation(Evaluation):
         return self._ga[self.winners]
 
 
+class SlotEvaluation(Evaluation):
+    """An :class:`Evaluation` of Algorithm 6.2 (one guess per combination) whose
+    winners are known by slot (``won``, one per combination): their positions in the
+    ranking of the active rules ``ac`` (``winners``, ``best``) are counted only when
+    read, from the relevances ``rho`` the active rules had at the evaluation (the
+    learner reads v, the guess and the candidates)."""
+
+    def __init__(self, value: float, guess: float, candidates: np.ndarray, values: np.ndarray,
+                 guesses: np.ndarray, won: np.ndarray, ac: np.ndarray, rho: np.ndarray):
+        self.value, self.guess, self.candidates = value, guess, candidates
+        self.values, self.guesses = values, guesses
+        self._won, self._ac, self._rho = won, ac, rho
+
+    @cached_property
+    def winners(self) -> np.ndarray:
+        slots, which = np.unique(self._won, return_inverse=True)
+        r = self._rho[np.searchsorted(self._ac, slots)]          # ac is by slot
+        before = ((self._rho[None, :] > r[:, None])
+                  | ((self._rho[None, :] == r[:, None]) & (self._ac[None, :] < slots[:, None]))).sum(axis=1)
+        return before[which]
+
+    @cached_property
+    def best(self) -> int:
+        return int(self.winners[self.candidates[0]])
+
+
 class TreeEvaluation(RuleEvaluation):
     """The tree's evaluation; the winners are unpacked from its leaves only when read:
     Algorithm 6.6 itself yields v, the guess and a (the best leaf), section 6.5.1."""

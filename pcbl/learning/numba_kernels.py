@@ -43,18 +43,21 @@ def _better(r1, s1, r2, s2):
 
 
 @njit(cache=True)
-def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
-    """The ranked distinct winners of the valid combinations and each combination's
-    position among them, and the rank of each winner in the whole ranking of ``ac``.
+def winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot):
+    """The distinct winners of the valid combinations, ranked (relevance down, slot
+    up), and each combination's position among them; ``order`` is empty when some
+    combination has no rule in accordance.  ``ac`` is by slot.
 
     The most relevant active rule of each distinct command (ties: lower slot) is found
-    in one pass; a combination's winner is the best of those whose command is in
-    accordance with it (``idx[ptr[c]:ptr[c+1]]``: the combinations of command ``c``).
-    That is the first rule in accordance in the ranking (relevance down, slot up).
-    ``ranks`` is computed only ``with_ranks`` (the tree's guesses need it).  ``order`` is empty when some combination has no rule in accordance."""
+    in two passes over AC; then the commands are taken best first, each winning the
+    combinations of its accordance mask (``masks[c]``: bit k = combination k) that no
+    better one has won, until every combination has its winner.  That is the first
+    rule in accordance in the ranking, and the winners come out in rank order.  Most
+    commands are never looked at twice: those whose combinations are all won drop
+    out of the search at once."""
     # Maxima and minima, not compare-and-branch: which rule wins changes with every
     # observation, and mispredicted branches made these loops twice as long.
-    n_cmd = len(ptr) - 1
+    n_cmd, words = masks.shape[0], masks.shape[1]
     none = len(rho)                               # no rule (larger than every slot)
     for c in range(n_cmd):
         best_slot[c], best_rho[c] = none, -1.0    # below every relevance (>= 0)
@@ -65,32 +68,60 @@ def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
         s = ac[j]
         c = cmd_id[s]
         best_slot[c] = min(best_slot[c], s + np.int64(rho[s] != best_rho[c]) * none)
-    wr = np.full(n_comb, -1.0)                    # each combination's winning relevance
+    cands = np.empty(n_cmd, np.int64)             # the commands of some active rule
+    m = 0
     for c in range(n_cmd):
-        for p in range(ptr[c], ptr[c + 1]):
-            wr[idx[p]] = max(wr[idx[p]], best_rho[c])
-    win = np.full(n_comb, none, np.int64)         # and the lowest slot among those
-    for c in range(n_cmd):
-        r, s = best_rho[c], best_slot[c]
-        for p in range(ptr[c], ptr[c + 1]):
-            k = idx[p]
-            win[k] = min(win[k], s + np.int64(r != wr[k]) * none)
-    empty = np.zeros(0, np.int64)
+        cands[m] = c
+        m += best_slot[c] != none
+    left = np.zeros(words, np.uint64)             # the combinations not won yet
     for k in range(n_comb):
-        if win[k] == none:
-            return empty, empty, empty
-    uniq = np.unique(win)                         # by slot; the stable sort keeps that on ties
-    order = uniq[np.argsort(-rho[uniq], kind="mergesort")]
-    m = len(order)
+        left[k // 64] |= np.uint64(1) << np.uint64(k % 64)
+    order = np.empty(n_comb, np.int64)
     position = np.empty(n_comb, np.int64)
-    for k in range(n_comb):
-        for j in range(m):
-            if order[j] == win[k]:
-                position[k] = j
-                break
-    if not with_ranks:
-        return order, position, empty
-    # rank of order[j] among all of ac: the active rules that rank before it
+    found, unwon = 0, n_comb
+    while unwon > 0:
+        b, keep = -1, 0
+        for j in range(m):                        # the best command with unwon combinations
+            c = cands[j]
+            hit = np.uint64(0)
+            for w in range(words):
+                hit |= masks[c, w] & left[w]
+            cands[keep] = c
+            keep += hit != 0
+            if hit != 0 and (b < 0 or _better(best_rho[c], best_slot[c], best_rho[b], best_slot[b])):
+                b = c
+        m = keep
+        if b < 0:                                 # no rule in accordance with some combination
+            return np.zeros(0, np.int64), position
+        order[found] = best_slot[b]
+        for w in range(words):
+            won = masks[b, w] & left[w]
+            left[w] ^= won
+            while won:
+                bit = won & (~won + np.uint64(1))   # the lowest set bit
+                k = w * 64 + _bit_index(bit)
+                position[k] = found
+                unwon -= 1
+                won ^= bit
+        found += 1
+    return order[:found].copy(), position
+
+
+@njit(cache=True)
+def _bit_index(bit):
+    """The index of the one set bit of ``bit``."""
+    k = 0
+    while bit > np.uint64(1):
+        bit >>= np.uint64(1)
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def ranks(order, ac, rho):
+    """The rank of each of ``order`` (ranked distinct rules of ``ac``) among all of AC:
+    how many active rules rank before it."""
+    m = len(order)
     before = np.zeros(m + 1, np.int64)
     last = order[m - 1]
     for j in range(len(ac)):
@@ -105,12 +136,12 @@ def winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, with_ranks):
             else:
                 lo = mid + 1
         before[lo] += 1
-    ranks = np.empty(m, np.int64)
+    out = np.empty(m, np.int64)
     total = 0
     for j in range(m):
         total += before[j]
-        ranks[j] = total
-    return order, position, ranks
+        out[j] = total
+    return out
 
 
 @njit(cache=True)
@@ -128,18 +159,17 @@ def statistics_update(ant, q, t_q, t_e, t_i, t_c, t_rho, conf, alpha, eta, e_bar
         ew = t_e[s] * (1.0 - m) + abs(qw - q) * m
         c = t_c[s]
         eps = ew * c + e_bar * (1.0 - c)
-        if abs(q - qw) <= 2.0 * eps:
-            i = i + 1
-        else:
-            i = min(eta - 1, i - 1)
+        inside = abs(q - qw) <= 2.0 * eps         # selects, not branches (see active)
+        i = i + 1 if inside else min(eta - 1, i - 1)
         t_i[s] = i
         t_q[s], t_e[s] = qw, ew
         k = min(i, eta)
         c = conf[k if k >= 0 else k + len(conf)]  # numpy's indexing of the lookup table
         t_c[s] = c
         t_rho[s] = r = c / (1.0 + ew)
-        if w < 0 or r > top:
-            w, top = s, r
+        better = r > top                          # relevance >= 0 > -inf: the first is taken
+        w = s if better else w
+        top = r if better else top
     return w
 
 
@@ -215,55 +245,59 @@ def _epsilon(t_e, t_c, s, e_bar):
 
 
 @njit(cache=True)
-def evaluate_brute(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
+def evaluate_brute(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, d):
     """Algorithm 6.2: the winners, one guess q_w + 2 u_k ε_w per combination k, and the
-    combinations of the largest guess (``per_combination``).  ``winners``: each
-    combination's winner as its rank in AC; ``order`` is empty when some combination
-    has no rule in accordance."""
-    order, position, ranks = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, True)
-    values = np.empty(n_comb)
-    guesses = np.empty(n_comb)
-    ranked = np.empty(n_comb, np.int64)
+    combinations of the largest guess (``per_combination``).  ``d``: uniform draws on
+    [0, 1); u = 2 d - 1 is the value ``Generator.uniform(-1, 1)`` makes of the same
+    draw, bit for bit.  Returns each combination's winner (a slot; empty when some
+    combination has no rule in accordance), the winners' q and guesses (rows 0 and 1),
+    v, the largest guess, its combinations, and AC's relevances (the positions of the
+    winners in the ranking of AC are counted from them when read)."""
+    order, position = winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot)
+    won = np.empty(n_comb, np.int64)
+    vg = np.empty((2, n_comb))
     if len(order) == 0:
-        return order, ranked, values, guesses, 0.0, 0.0, ranked
+        return won[:0], vg, 0.0, 0.0, won[:0], rho[:0]
     value, top = -np.inf, -np.inf
     for k in range(n_comb):
-        s = order[position[k]]
-        ranked[k] = ranks[position[k]]
-        values[k] = qk = t_q[s]
-        guesses[k] = g = qk + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[k]
+        won[k] = s = order[position[k]]
+        vg[0, k] = qk = t_q[s]
+        vg[1, k] = g = qk + 2.0 * _epsilon(t_e, t_c, s, e_bar) * (2.0 * d[k] - 1.0)
         value, top = max(value, qk), max(top, g)
-    return order, ranked, values, guesses, value, top, np.flatnonzero(guesses == top)
+    return won, vg, value, top, np.flatnonzero(vg[1] == top), rho[ac]
 
 
 @njit(cache=True)
-def evaluate_tree(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, u):
+def evaluate_tree(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot, t_q, t_e, t_c, e_bar, d):
     """The outcome of Algorithms 6.6-6.7 from the winners: the rule of rank j guesses
-    from ``u[j]``; v, the largest guess (the first winner in the ranking on ties: the
-    strict > of Algorithm 6.7) and the combinations of that winner.  Positions are
-    ranks in AC; ``q`` and ``ga`` (by rank) are NaN for the rules that won nothing."""
-    order, position, ranks = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, True)
-    q = np.full(len(ac), np.nan)
-    ga = np.full(len(ac), np.nan)
+    from u = 2 ``d[j]`` - 1 (as ``evaluate_brute``); v, the largest guess (the first
+    winner in the ranking on ties: the strict > of Algorithm 6.7) and the combinations
+    of that winner.  Positions are ranks in AC; the q and guess of the rule of each rank
+    (rows 0 and 1) are NaN for the rules that won nothing; AC's relevances too."""
+    order, position = winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot)
+    ranked = np.empty(len(position), np.int64)
+    qg = np.full((2, len(ac)), np.nan)
+    if len(order) == 0:
+        return ranked[:0], qg, 0.0, 0.0, 0, ranked[:0], rho[:0]
+    rank = ranks(order, ac, rho)
     best, value, top = 0, -np.inf, -np.inf
     for j in range(len(order)):
-        s, r = order[j], ranks[j]
-        q[r] = t_q[s]
-        ga[r] = g = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * u[r]
+        s, r = order[j], rank[j]
+        qg[0, r] = t_q[s]
+        qg[1, r] = g = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * (2.0 * d[r] - 1.0)
         value = max(value, t_q[s])
         if g > top:
             best, top = r, g
-    ranked = np.empty(len(position), np.int64)
     for k in range(len(position)):
-        ranked[k] = ranks[position[k]]
-    return order, ranked, q, ga, value, top, best, np.flatnonzero(ranked == best)
+        ranked[k] = rank[position[k]]
+    return ranked, qg, value, top, best, np.flatnonzero(ranked == best), rho[ac]
 
 
 @njit(cache=True)
-def goodness(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, t_q):
+def goodness(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot, t_q):
     """v = max over combinations of q_winner (Algorithm 6.3); NaN when some
     combination has no rule in accordance."""
-    order, _, _ = winners(ac, rho, cmd_id, ptr, idx, n_comb, best_rho, best_slot, False)
+    order, _ = winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot)
     if len(order) == 0:
         return np.nan
     v = -np.inf

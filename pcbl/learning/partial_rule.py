@@ -70,8 +70,8 @@ import numpy as np
 from pcbl.learning import confidence as eq
 from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import (Evaluation, RuleEvaluation, Tree, first_accordant, per_combination,
-                                      rank, rank_prefix)
+from pcbl.learning.evaluation import (Evaluation, RuleEvaluation, SlotEvaluation, Tree, first_accordant,
+                                      per_combination, rank, rank_prefix)
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
 
@@ -343,37 +343,36 @@ class PartialRuleLearner:
         rank_of[r] = np.arange(len(r))
         return ac[uniq[r]], rank_of[winners]
 
-    def _commands(self) -> tuple[np.ndarray, np.ndarray]:
-        """The table's command index and scratch of one entry per command, for the kernels."""
-        ptr, idx = self.table.command_index()
-        if len(self._best_slot) < len(ptr) - 1:
-            self._best_rho = np.zeros(2 * len(ptr))
-            self._best_slot = np.zeros(2 * len(ptr), dtype=np.int64)
-        return ptr, idx
+    def _commands(self) -> np.ndarray:
+        """The table's command masks, with scratch of one entry per command, for the kernels."""
+        masks = self.table.command_masks()
+        if len(self._best_slot) < len(masks):
+            self._best_rho = np.zeros(2 * len(masks))
+            self._best_slot = np.zeros(2 * len(masks), dtype=np.int64)
+        return masks
 
     def _compiled_evaluation(self, ac: np.ndarray) -> Evaluation:
         """The evaluation by the compiled kernels: the winner of a combination is the
         best active rule of the best of the commands in accordance with it, so AC is
-        not ranked (the ranking, :attr:`last_order`, is made only when read); positions
-        are ranks in AC.  The random draws are the numpy path's: one per combination
-        (brute) or per active rule, the j-th ranked getting the j-th (tree)."""
+        not ranked (the ranking, :attr:`last_order`, and for brute force the winners'
+        positions in it, are made only when read).  The random draws are the numpy
+        path's: one per combination (brute) or per active rule, the j-th ranked getting
+        the j-th (tree); the kernels turn them into ``uniform(-1, 1)``'s values."""
         t, nc = self.table, self.space.n_combinations
-        ptr, idx = self._commands()
-        args = (ac, t.rho, t.cmd_id, ptr, idx, nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
+        args = (ac, t.rho, t.cmd_id, self._commands(), nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
         if self.config.evaluation == "tree":      # Algorithms 6.6-6.7's outcome, from the winners
-            u = self.rng.uniform(-1.0, 1.0, len(ac))
-            order, winners, q, ga, value, guess, best, cand = self._kernels.evaluate_tree(*args, u)
-            if len(order):
-                ev = RuleEvaluation(float(value), float(guess), int(best), cand, q, ga, winners)
-                self._adapt_prefix(self._widened(len(ac), int(winners.max()) + 1), int(winners.max()) + 1)
+            winners, qg, value, guess, best, cand, rho = self._kernels.evaluate_tree(*args, self.rng.random(len(ac)))
+            if len(winners):
+                ev = RuleEvaluation(float(value), float(guess), int(best), cand, qg[0], qg[1], winners)
+                used = int(winners.max()) + 1
+                self._adapt_prefix(self._widened(len(ac), used), used)
         else:                                     # Algorithm 6.2: one guess per combination
-            u = self.rng.uniform(-1.0, 1.0, nc)
-            order, winners, values, guesses, value, guess, cand = self._kernels.evaluate_brute(*args, u)
-            if len(order):
-                ev = Evaluation(float(value), float(guess), int(winners[cand[0]]), cand, winners, values, guesses)
-        if not len(order):
+            won, vg, value, guess, cand, rho = self._kernels.evaluate_brute(*args, self.rng.random(nc))
+            if len(won):
+                ev = SlotEvaluation(float(value), float(guess), cand, vg[0], vg[1], won, ac, rho)
+        if not len(rho):
             raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
-        self._last, self._compact = (ev, None), (ac, t.rho[ac])
+        self._last, self._compact = (ev, None), (ac, rho)
         return ev
 
     def _widened(self, n: int, used: int) -> int:
@@ -446,7 +445,7 @@ class PartialRuleLearner:
         """v = max over a' of q_winner(AC, a') (Algorithm 6.3), without random guesses."""
         if self._compiled_winners:
             t = self.table
-            v = self._kernels.goodness(ac, t.rho, t.cmd_id, *self._commands(), self.space.n_combinations,
+            v = self._kernels.goodness(ac, t.rho, t.cmd_id, self._commands(), self.space.n_combinations,
                                        self._best_rho, self._best_slot, t.q)
             if np.isnan(v):
                 raise ValueError("some combination has no active rule in accordance (is w∅ present?)")

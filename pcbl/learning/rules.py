@@ -13,9 +13,9 @@ storage, so that the set of active rules is one vectorised expression over all r
 * ``acc[s, k]``: whether the partial command is in accordance with valid combination
   ``k`` (precomputed when the rule is inserted);
 * ``cmd_id[s]``: the number of the rule's distinct command (commands are numbered as
-  they first appear and never forgotten); :meth:`RuleTable.command_index` lists the
-  combinations in accordance with each (the compiled evaluation finds the winners per
-  command, :mod:`pcbl.learning.kernels`), and ``command_acc[cmd_id[s]]`` is ``acc[s]``;
+  they first appear and never forgotten); ``command_acc[cmd_id[s]]`` is ``acc[s]``, and
+  ``command_mask[c]`` holds the same as bits (bit k of word k // 64: combination k; the
+  compiled evaluation finds the winners per command, :mod:`pcbl.learning.kernels`);
 * ``q``, ``e``, ``i``: the statistics, with ``c`` (confidence) and ``rho`` (relevance)
   cached from them by the learner; ``creation_error`` (inf for initial rules);
   ``parent1``/``parent2`` (slots, -1 for initial rules); ``children`` (how many live
@@ -158,9 +158,8 @@ class RuleTable:
         self.ids = np.full(n, -1, dtype=np.int64)
         self.cmd_id = np.full(n, -1, dtype=np.int64)
         self._commands: dict[bytes, int] = {}
-        self._command_combos: list[np.ndarray] = []
         self.command_acc = np.zeros((16, nc), dtype=bool)   # rows: acc of each command number
-        self._command_index: tuple[np.ndarray, np.ndarray] | None = None
+        self.command_mask = np.zeros((16, (nc + 63) // 64), dtype=np.uint64)
         self.next_id = 0
         self.size = 0                     # number of live rules, ‖C‖
         self.top = 0                      # slots [0, top) have been used
@@ -270,21 +269,17 @@ class RuleTable:
             acc = np.all((c < 0) | (self.space.combinations == c), axis=1)
             if number == len(self.command_acc):
                 self.command_acc = np.concatenate([self.command_acc, np.zeros_like(self.command_acc)])
+                self.command_mask = np.concatenate([self.command_mask, np.zeros_like(self.command_mask)])
             self.command_acc[number] = acc
-            self._command_combos.append(np.flatnonzero(acc))
+            raw = np.zeros(8 * self.command_mask.shape[1], dtype=np.uint8)
+            raw[:(len(acc) + 7) // 8] = np.packbits(acc, bitorder="little")
+            self.command_mask[number] = raw.view("<u8")
         self.acc[slot] = self.command_acc[number]
         self.cmd_id[slot] = number
 
-    def command_index(self) -> tuple[np.ndarray, np.ndarray]:
-        """(ptr, idx): the combinations in accordance with command ``c`` are
-        ``idx[ptr[c]:ptr[c + 1]]`` (extended when new commands have appeared)."""
-        ptr, idx = self._command_index or (np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
-        new = self._command_combos[len(ptr) - 1:]
-        if new:
-            sizes = np.cumsum([len(x) for x in new]) + ptr[-1]
-            ptr, idx = np.concatenate([ptr, sizes]), np.concatenate([idx, *new])
-            self._command_index = ptr, idx
-        return ptr, idx
+    def command_masks(self) -> np.ndarray:
+        """``command_mask`` of the commands numbered so far."""
+        return self.command_mask[:len(self._commands)]
 
     def remove(self, slots: Iterable[int]) -> None:
         """Remove rules; w∅ (slot 0) and parents of live rules are protected."""
