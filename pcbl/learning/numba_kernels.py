@@ -388,3 +388,15 @@ def composed_pairs(cand, score, bound, pos, neg, cmd):
         keys[j, 8 * words:16 * words] = out_neg[j].view(np.uint8)
         keys[j, 16 * words:] = out_cmd[j].astype(np.int16).view(np.uint8)
     return out_a[:k], out_b[:k], out_pos[:k], out_neg[:k], out_cmd[:k], keys
+
+
+@njit(cache=True)
+def q_update_and_choose(q, s, a, s2, reward, alpha, gamma, coin, pick, epsilon):
+    """``q_update``, then the next slice's epsilon-greedy choice in ``s2`` (``QLearner.act``
+    with the exploration draw ``coin``, ``pick``); -1 when ``s2`` is terminal."""
+    q_update(q, s, a, s2, reward, alpha, gamma)
+    if s2 < 0:
+        return -1
+    if coin < epsilon:
+        return pick
+    return q_greedy(q, s2, (coin - epsilon) / (1.0 - epsilon))

@@ -370,6 +370,7 @@ def partial_rule_from_doc(doc: dict[str, Any]) -> PartialRuleLearner:
 # -- Q-learning ---------------------------------------------------------------------------
 def qlearning_doc(L: QLearner) -> dict[str, Any]:
     n = len(L.states)
+    coins, picks = L.undrawn()
     return {
         "format": FORMAT_QLEARNING,
         "config": {k: _f(v) for k, v in dataclasses.asdict(L.config).items()},
@@ -377,7 +378,7 @@ def qlearning_doc(L: QLearner) -> dict[str, Any]:
         "space": _space_doc(L.space),
         "states": [np.frombuffer(k, dtype=bool).astype(int).tolist() for k in L.states],
         "q": [_floats(row) for row in L.q[:n]],
-        "coins": _floats(L._coins[L._k:]), "picks": L._picks[L._k:].tolist(),
+        "coins": _floats(coins), "picks": picks.tolist(),
         "s": L._s, "a": L._a, "steps": L.steps,
         "rng": _rng_doc(L.rng),
     }
@@ -410,8 +411,7 @@ def qlearning_from_doc(doc: dict[str, Any]) -> QLearner:
         L.state(obs)
     if q:
         L.q[:len(q)] = q
-    L._coins = np.array(coins, dtype=np.float64)
-    L._picks = np.array(picks, dtype=np.int64)
+    L._coins, L._picks = [float(c) for c in coins], [int(p) for p in picks]
     L._k = 0
     L._s, L._a, L.steps = s, a, steps
     return L

@@ -14,7 +14,10 @@ one row per observed state (rows are added when a state is first seen, initialis
 Speed: states are looked up by the bytes of the observation in a dict, and the
 exploration coin and random actions are drawn from the generator in blocks; with numba
 (:mod:`pcbl.learning.kernels`) the greedy choice and the update are compiled loops
-with the same arithmetic.
+with the same arithmetic, and ``learn`` makes the next slice's choice in the same
+call, for the observation it was given (``act`` then only checks that it is that one;
+the next exploration draw is taken then rather than in ``act``, which does not change
+the sequence of draws: one per ``act``).
 """
 from __future__ import annotations
 
@@ -56,11 +59,12 @@ class QLearner:
         self.n_actions = space.n_combinations
         self.q = np.full((64, self.n_actions), self.config.q0)
         self.states: dict[bytes, int] = {}
-        self._coins = np.zeros(0)
-        self._picks = np.zeros(0, dtype=np.int64)
+        self._coins: list[float] = []            # a block of draws, as Python numbers (faster to index)
+        self._picks: list[int] = []
         self._k = 0
         self._s: int | None = None
         self._a: int | None = None
+        self._next: tuple[bytes, int, int, float, int] | None = None   # (observation, state, choice, draw)
         self.steps = 0
         self._compiled = kernels.compiled() is not None
 
@@ -71,7 +75,9 @@ class QLearner:
 
     def state(self, observation: np.ndarray) -> int:
         """Row of ``observation`` in the Q-table (added on first sight)."""
-        key = np.asarray(observation, dtype=bool).tobytes()
+        return self._row(_key(observation))
+
+    def _row(self, key: bytes) -> int:
         row = self.states.get(key)
         if row is None:
             row = len(self.states)
@@ -80,18 +86,33 @@ class QLearner:
             self.states[key] = row
         return row
 
+    def undrawn(self) -> tuple[np.ndarray, np.ndarray]:
+        """The exploration draws of the block not yet used by an ``act`` (a draw taken
+        by ``learn`` for the next ``act`` counts as not used: a saved learner makes that
+        choice again when loaded)."""
+        k = self._k - (self._next is not None)
+        return np.array(self._coins[k:], dtype=np.float64), np.array(self._picks[k:], dtype=np.int64)
+
     def _draw(self) -> tuple[float, int]:
         if self._k == len(self._coins):
-            self._coins = self.rng.random(_BLOCK)
-            self._picks = self.rng.integers(self.n_actions, size=_BLOCK)
+            self._coins = self.rng.random(_BLOCK).tolist()
+            self._picks = self.rng.integers(self.n_actions, size=_BLOCK).tolist()
             self._k = 0
         k = self._k
         self._k += 1
         return self._coins[k], self._picks[k]
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        s = self.state(observation)
-        coin, pick = self._draw()
+        if self._next is not None:               # chosen by learn(), with this act's draw
+            key, s, a, coin, pick = self._next
+            self._next = None
+            if _key(observation) == key:
+                self._s, self._a = s, a
+                return self.space.combinations[a]
+            s = self.state(observation)
+        else:
+            s = self.state(observation)
+            coin, pick = self._draw()
         eps = self.config.epsilon
         if coin < eps:
             a = int(pick)
@@ -118,8 +139,15 @@ class QLearner:
         cfg = self.config
         compiled = self._kernels
         if compiled is not None:
-            s2 = -1 if terminated else self.state(next_observation)
-            compiled.q_update(self.q, self._s, self._a, s2, float(reward), cfg.alpha, cfg.gamma)
+            if terminated:
+                compiled.q_update(self.q, self._s, self._a, -1, float(reward), cfg.alpha, cfg.gamma)
+            else:
+                key = _key(next_observation)
+                s2 = self._row(key)
+                coin, pick = self._draw()
+                a2 = compiled.q_update_and_choose(self.q, self._s, self._a, s2, float(reward), cfg.alpha,
+                                                  cfg.gamma, coin, pick, cfg.epsilon)
+                self._next = (key, s2, a2, coin, pick)
             self._s = None
             self.steps += 1
             return
@@ -135,6 +163,15 @@ class QLearner:
 
     def values(self, observation: np.ndarray) -> np.ndarray:
         """Q(s, ·) for every valid combination (a copy)."""
-        key = np.asarray(observation, dtype=bool).tobytes()
-        row = self.states.get(key)
+        row = self.states.get(_key(observation))
         return np.full(self.n_actions, self.config.q0) if row is None else self.q[row].copy()
+
+
+_BOOL = np.dtype(bool)
+
+
+def _key(observation: np.ndarray) -> bytes:
+    """The bytes of an observation as booleans: a state's key."""
+    if type(observation) is np.ndarray and observation.dtype is _BOOL:
+        return observation.tobytes()
+    return np.asarray(observation, dtype=bool).tobytes()
