@@ -207,7 +207,7 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
     brute force (the first rule in accordance with each combination, over the ranked
     active rules) and the tree (Algorithms 6.6-6.7), at 2^motors combinations, on a
     controller of mu - tau random rules with random statistics; the fastest of
-    ``repeat`` calls each, summed over the evaluations.  Also the learner's own tree
+    ``repeat`` calls each (each evaluator's calls in a row), summed over the evaluations.  Also the learner's own tree
     evaluation on the same states (AC ranked on a prefix, then the tree)."""
     features, space = reference_task(n_motors=motors)
     config = replace(PartialRuleConfig(), mu=MU, evaluation="tree")
@@ -229,13 +229,14 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
         order = ac[rank(ac, t.rho[ac])]
         q, ga = L._guesses(order, rng.uniform(-1.0, 1.0, len(order)))
         best = [np.inf, np.inf]
+        for _ in range(repeat):                   # each evaluator's calls in a row: neither
+            t0 = time.perf_counter()              # runs in the caches the other left (as
+            by_brute = brute_force(t.acc[order], q, ga)   # tree-vs-brute times them)
+            best[0] = min(best[0], time.perf_counter() - t0)
         for _ in range(repeat):
             t0 = time.perf_counter()
-            by_brute = brute_force(t.acc[order], q, ga)
-            t1 = time.perf_counter()
-            by_tree = tree.evaluate(t.cmd[order], q, ga)
-            t2 = time.perf_counter()
-            best = [min(best[0], t1 - t0), min(best[1], t2 - t1)]
+            by_tree = tree.evaluate(t.cmd, q, ga, rows=order)
+            best[1] = min(best[1], time.perf_counter() - t0)
         brute_s, tree_s = brute_s + best[0], tree_s + best[1]
         mismatches += not (by_brute.value == by_tree.value and by_brute.best == by_tree.best
                            and np.array_equal(by_brute.candidates, by_tree.candidates))

@@ -132,7 +132,7 @@ class SameDraws(PartialRuleLearner):
             brute_s = min(brute_s, time.perf_counter() - t0)
         for _ in range(self.repeat):
             t0 = time.perf_counter()
-            by_tree = tree.evaluate(t.cmd[order], q, ga)
+            by_tree = tree.evaluate(t.cmd, q, ga, rows=order)
             tree_s = min(tree_s, time.perf_counter() - t0)
         tally["brute_s"] += brute_s
         tally["tree_s"] += tree_s

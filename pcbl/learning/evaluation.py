@@ -250,8 +250,11 @@ class Tree:
         return hit
 
     def evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray,
-                 prefix: bool = False) -> Evaluation | None:
-        """``commands``: the (sorted) active rules' command rows (-1 = motor free).
+                 prefix: bool = False, rows: np.ndarray | None = None) -> Evaluation | None:
+        """``commands``: the (sorted) active rules' command rows (-1 = motor free) or,
+        with ``rows``, a table of command rows and the (sorted) active rules' rows in
+        it: only the rows of the rules the tree reaches are read (Algorithm 6.6 stops
+        once every node is closed, usually within the first few dozen rules).
 
         ``prefix``: the rules are only the first ones of the ranking; None when some
         node is still open after them (the caller takes a longer prefix)."""
@@ -260,18 +263,20 @@ class Tree:
         self.leaves: list[Node] = []
         self.rules_used = 0
         rules, width = self._rules, commands.shape[1] * commands.itemsize
-        for start in range(0, len(commands), _CHUNK):    # Algorithm 6.6
-            raw = commands[start:start + _CHUNK].tobytes()
+        n = len(commands) if rows is None else len(rows)
+        for start in range(0, n, _CHUNK):                # Algorithm 6.6
+            chunk = commands[start:start + _CHUNK] if rows is None else commands[rows[start:start + _CHUNK]]
+            raw = chunk.tobytes()
             for pos in range(start, start + len(raw) // width):
                 key = raw[(pos - start) * width:(pos - start + 1) * width]
-                row, motors, accord = rules.get(key) or self._rule(key, commands[pos])
+                row, motors, accord = rules.get(key) or self._rule(key, chunk[pos - start])
                 if root.open & accord:
                     self._include(root, row, motors, accord, pos, float(q[pos]), float(ga[pos]))
                     if not root.open:             # every node closed: stop early
                         self.rules_used = pos + 1
                         return TreeEvaluation(float(self.value), float(self.guess), self.best, _bits(self.cand),
                                               q, ga, self.leaves, self.space.n_combinations)
-        self.rules_used = len(commands)
+        self.rules_used = n
         if prefix:
             return None
         raise ValueError("some combination has no active rule in accordance (is w∅ present?)")

@@ -402,7 +402,7 @@ class PartialRuleLearner:
                 r = rank_prefix(ac, rho, k)
                 order = ac[r]
                 qo, ga = self._guesses(order, u[: len(r)])
-                ev = self._tree.evaluate(t.cmd[order], qo, ga, prefix=len(r) < len(ac))
+                ev = self._tree.evaluate(t.cmd, qo, ga, prefix=len(r) < len(ac), rows=order)
                 if ev is not None:
                     break
                 k *= 4                            # a node stayed open: a longer prefix
