@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
 from pcbl.learning.evaluation import Tree, brute_force, first_accordant, rank, rank_prefix
 from pcbl.learning.features import FeatureDetectors
@@ -47,18 +48,28 @@ def _table_6_2():
     return rows, q, ga
 
 
+NEEDS_NUMBA = pytest.mark.skipif(not kernels.available(), reason="no numba")
+TREES = pytest.mark.parametrize("compiled", [pytest.param(False, id="python"),
+                                             pytest.param(True, id="compiled", marks=NEEDS_NUMBA)])
+"""The tree of the Python code (the reference, which keeps its nodes) and the compiled one."""
+
+
 def _described(space, combos):
     return sorted(space.describe(space.combinations[k]) for k in combos)
 
 
-def test_table_6_2_tree():
+@pytest.mark.parametrize("compiled", [False, pytest.param(True, marks=NEEDS_NUMBA)])
+def test_table_6_2_tree(compiled):
     rows, q, ga = _table_6_2()
-    tree = Tree(SPACE3)
+    tree = Tree(SPACE3, compiled=compiled)
     ev = tree.evaluate(rows, q, ga)
     assert ev.value == 8                         # goodness of the situation
     assert ev.guess == 6.5 and ev.best == 1      # rule (m1 <- v1) wins ...
     assert _described(SPACE3, ev.candidates) == ["(v1, v0, v0)", "(v1, v0, v1)"]   # ... as m1<-v1, m2<-v0, m3<-*
     assert tree.rules_used == 5                  # "only the five more relevant rules are used"
+    assert tree.leaf_count == 5
+    if compiled:
+        return                                   # the nodes are kept by the Python code only
     sizes = sorted(bin(leaf.mask).count("1") for leaf in tree.leaves)
     assert sizes == [1, 1, 2, 2, 2]              # five leaves: three of two combinations, two of one
     best_leaf = [leaf for leaf in tree.leaves if leaf.rule == 1][0]
@@ -119,18 +130,38 @@ def _same(a, b):
     assert np.array_equal(a.winners, b.winners)
 
 
-def test_tree_and_brute_force_identical_on_random_rule_sets():
+@TREES
+def test_tree_and_brute_force_identical_on_random_rule_sets(compiled):
     rng = np.random.default_rng(12345)
     for _ in range(300):
         space, rows, q, ga = _random_case(rng)
-        _same(Tree(space).evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga))
+        _same(Tree(space, compiled).evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga))
 
 
+@TREES
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1))
-def test_tree_and_brute_force_identical_hypothesis(seed):
+def test_tree_and_brute_force_identical_hypothesis(compiled, seed):
     space, rows, q, ga = _random_case(np.random.default_rng(seed))
-    _same(Tree(space).evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga))
+    _same(Tree(space, compiled).evaluate(rows, q, ga), brute_force(_acc(space, rows), q, ga))
+
+
+@NEEDS_NUMBA
+def test_the_compiled_tree_builds_the_python_one():
+    """Same rules used and leaves, and on a prefix of the ranking the same answer
+    (None while a node stays open), rows read from a command table."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        space, rows, q, ga = _random_case(rng)
+        order = np.arange(len(rows))
+        for k in (1, len(rows) // 2, len(rows)):
+            py, nb = Tree(space, compiled=False), Tree(space, compiled=True)
+            a = py.evaluate(rows, q, ga, prefix=True, rows=order[:k])
+            b = nb.evaluate(rows, q, ga, prefix=True, rows=order[:k])
+            assert (a is None) == (b is None)
+            assert (py.rules_used, py.leaf_count) == (nb.rules_used, nb.leaf_count)
+            if a is not None:
+                _same(a, b)
 
 
 def test_first_accordant_is_the_first_row_in_accordance():
@@ -145,13 +176,14 @@ def test_first_accordant_is_the_first_row_in_accordance():
         assert np.array_equal(first_accordant(acc), want)
 
 
-def test_one_tree_reused_agrees_with_brute_force():
+@TREES
+def test_one_tree_reused_agrees_with_brute_force(compiled):
     """A Tree keeps the masks of the commands it has seen; reused over many rule sets
     (as the learner does) it still agrees with brute force, and its lazily unpacked
     per-combination arrays equal brute force's."""
     rng = np.random.default_rng(99)
     space = ActionSpace.of({"m0": ["a", "b", "c"], "m1": ["a", "b"], "m2": ["a", "b"]})
-    tree = Tree(space)
+    tree = Tree(space, compiled)
     for _ in range(200):
         n = int(rng.integers(1, 30))
         rows = np.where(rng.random((n, 3)) < 0.5, -1, rng.integers(0, 2, (n, 3)))

@@ -207,8 +207,10 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
     brute force (the first rule in accordance with each combination, over the ranked
     active rules) and the tree (Algorithms 6.6-6.7), at 2^motors combinations, on a
     controller of mu - tau random rules with random statistics; the fastest of
-    ``repeat`` calls each (each evaluator's calls in a row), summed over the evaluations.  Also the learner's own tree
-    evaluation on the same states (AC ranked on a prefix, then the tree)."""
+    ``repeat`` calls each (each evaluator's calls in a row), summed over the
+    evaluations.  The tree is the compiled one when numba is there, and the Python
+    one (the reference it is checked against) is timed as well; also the learner's
+    own tree evaluation on the same states (AC ranked on a prefix, then the tree)."""
     features, space = reference_task(n_motors=motors)
     config = replace(PartialRuleConfig(), mu=MU, evaluation="tree")
     L = PartialRuleLearner(features, space, config, rng=np.random.default_rng(seed))
@@ -221,25 +223,26 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
     t.q[live] = rng.random(len(live)) * 3.0
     L.refresh(live)
     L.e_bar = 0.5
-    tree = Tree(space)
-    brute_s = tree_s = learner_s = 0.0
+    tree, python_tree = Tree(space), Tree(space, compiled=False)
+    brute_s = tree_s = python_s = learner_s = 0.0
     mismatches = 0
     for obs in _observations(features, evaluations - 1, seed + 2):
         ac = t.active(features.pack(obs), L._full)
         order = ac[rank(ac, t.rho[ac])]
         q, ga = L._guesses(order, rng.uniform(-1.0, 1.0, len(order)))
-        best = [np.inf, np.inf]
+        best = [np.inf, np.inf, np.inf]
         for _ in range(repeat):                   # each evaluator's calls in a row: neither
             t0 = time.perf_counter()              # runs in the caches the other left (as
             by_brute = brute_force(t.acc[order], q, ga)   # tree-vs-brute times them)
             best[0] = min(best[0], time.perf_counter() - t0)
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            by_tree = tree.evaluate(t.cmd, q, ga, rows=order)
-            best[1] = min(best[1], time.perf_counter() - t0)
-        brute_s, tree_s = brute_s + best[0], tree_s + best[1]
-        mismatches += not (by_brute.value == by_tree.value and by_brute.best == by_tree.best
-                           and np.array_equal(by_brute.candidates, by_tree.candidates))
+        for k, evaluator in ((1, tree), (2, python_tree)):
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                by_tree = evaluator.evaluate(t.cmd, q, ga, rows=order)
+                best[k] = min(best[k], time.perf_counter() - t0)
+            mismatches += not (by_brute.value == by_tree.value and by_brute.best == by_tree.best
+                               and np.array_equal(by_brute.candidates, by_tree.candidates))
+        brute_s, tree_s, python_s = brute_s + best[0], tree_s + best[1], python_s + best[2]
         state, own = L.rng.bit_generator.state, np.inf
         for _ in range(repeat):
             L.rng.bit_generator.state = state
@@ -249,9 +252,9 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
         learner_s += own
     n = evaluations
     return {"combinations": space.n_combinations, "evaluations": n, "rules": t.size,
-            "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6,
-            "learner_us": learner_s / n * 1e6,
-            "tree_speedup": brute_s / tree_s, "mismatches": mismatches}
+            "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6, "tree_compiled": tree._compiled,
+            "python_tree_us": python_s / n * 1e6, "learner_us": learner_s / n * 1e6,
+            "tree_speedup": brute_s / tree_s, "python_tree_speedup": brute_s / python_s, "mismatches": mismatches}
 
 
 def learning_speed(steps: int = 3000, repeat: int = 1) -> dict[str, Any]:
@@ -294,10 +297,13 @@ def format_report(report: dict[str, Any]) -> str:
                      f"{x['cpu_steps_per_second']:12,.0f} {x['rules']:7,}")
     e = report["evaluation"]
     speedup = e["tree_speedup"]
+    kind = "compiled tree" if e["tree_compiled"] else "tree"
     lines.append(f"  evaluation alone at {e['combinations']:,} combinations ({e['rules']:,} rules, "
-                 f"{e['evaluations']} evaluations): brute force {e['brute_us']:,.0f} us, tree "
-                 f"{e['tree_us']:,.0f} us: tree {speedup:.1f}x faster (goal >= {GOAL_TREE_RATIO:.0f}x: "
+                 f"{e['evaluations']} evaluations): brute force {e['brute_us']:,.0f} us, {kind} "
+                 f"{e['tree_us']:,.0f} us: {speedup:.1f}x faster (goal >= {GOAL_TREE_RATIO:.0f}x: "
                  f"{'met' if speedup >= GOAL_TREE_RATIO else 'NOT met'})"
+                 + (f"; the Python tree {e['python_tree_us']:,.0f} us ({e['python_tree_speedup']:.1f}x)"
+                    if e["tree_compiled"] else "")
                  + f"; the learner's own (ranked prefix, tree) {e['learner_us']:,.0f} us")
     if e["mismatches"]:
         lines.append(f"  the evaluators disagreed on {e['mismatches']} evaluations")

@@ -139,7 +139,7 @@ class SameDraws(PartialRuleLearner):
         tally["decisions"] += 1
         tally["mismatches"] += not _same(by_brute, by_tree)
         tally["rules_used"] += tree.rules_used
-        tally["leaves"] += len(tree.leaves)
+        tally["leaves"] += tree.leaf_count
 
 
 def _same(a: Evaluation, b: Evaluation) -> bool:

@@ -32,6 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
+from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
 
 
@@ -223,9 +224,14 @@ class Node:
 
 
 class Tree:
-    """Algorithms 6.6 and 6.7 over the valid combinations of ``space``."""
+    """Algorithms 6.6 and 6.7 over the valid combinations of ``space``.
 
-    def __init__(self, space: ActionSpace):
+    With the compiled kernels (``compiled``: None = when :mod:`pcbl.learning.kernels`
+    has them) the tree is built by ``numba_kernels.tree_evaluate`` on arrays and gives
+    the same evaluation; the nodes (``root``, ``leaves``) are kept only by this Python
+    code, the reference."""
+
+    def __init__(self, space: ActionSpace, compiled: bool | None = None):
         self.space = space
         combos = space.combinations
         # value_masks[m][v]: bitmask of valid combinations giving motor m value v
@@ -233,6 +239,17 @@ class Tree:
                             for m, mo in enumerate(space.motors)]
         self.all_mask = (1 << space.n_combinations) - 1
         self._rules: dict[bytes, tuple[list[int], int, int]] = {}
+        module = kernels.compiled() if compiled is None else kernels.loaded() if compiled else None
+        self._compiled = module is not None
+        if self._compiled:                        # the same masks as words, for the kernel
+            nw, nv = (space.n_combinations + 63) // 64, max(len(mo.values) for mo in space.motors)
+            self._value_words = np.zeros((space.n_motors, nv, nw), dtype=np.uint64)
+            for m, masks in enumerate(self.value_masks):
+                for v, mask in enumerate(masks):
+                    self._value_words[m, v] = _words(mask, nw)
+            self._n_values = np.array([len(mo.values) for mo in space.motors], dtype=np.int64)
+            self._all_words = _words(self.all_mask, nw)
+        self.leaf_count = 0
 
     def _rule(self, key: bytes, row: np.ndarray) -> tuple[list[int], int, int]:
         """A command's values per motor, the bitmask of its motors and the bitmask of the
@@ -258,6 +275,8 @@ class Tree:
 
         ``prefix``: the rules are only the first ones of the ranking; None when some
         node is still open after them (the caller takes a longer prefix)."""
+        if self._compiled:
+            return self._compiled_evaluate(commands, q, ga, prefix, rows)
         self.root = root = Node((), 0, self.all_mask)
         self.value, self.guess, self.best, self.cand = -np.inf, -np.inf, -1, 0
         self.leaves: list[Node] = []
@@ -273,10 +292,23 @@ class Tree:
                 if root.open & accord:
                     self._include(root, row, motors, accord, pos, float(q[pos]), float(ga[pos]))
                     if not root.open:             # every node closed: stop early
-                        self.rules_used = pos + 1
+                        self.rules_used, self.leaf_count = pos + 1, len(self.leaves)
                         return TreeEvaluation(float(self.value), float(self.guess), self.best, _bits(self.cand),
                                               q, ga, self.leaves, self.space.n_combinations)
-        self.rules_used = n
+        self.rules_used, self.leaf_count = n, len(self.leaves)
+        if prefix:
+            return None
+        raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
+
+    def _compiled_evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray, prefix: bool,
+                           rows: np.ndarray | None) -> Evaluation | None:
+        rows = np.arange(len(commands)) if rows is None else rows
+        compiled = kernels.loaded()               # not kept on the tree, so that it pickles
+        closed, value, guess, best, cand, winners, self.rules_used, self.leaf_count = compiled.tree_evaluate(
+            commands, rows, np.asarray(q, dtype=np.float64), np.asarray(ga, dtype=np.float64),
+            self._value_words, self._n_values, self._all_words, self.space.n_combinations)
+        if closed:
+            return RuleEvaluation(float(value), float(guess), int(best), cand, q, ga, winners)
         if prefix:
             return None
         raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
@@ -334,6 +366,11 @@ _CHUNK = 32
 _CACHE = 4096
 """Commands whose masks a tree keeps at most (a mask takes 576 bytes at 4608
 combinations); when full it starts again from none."""
+
+
+def _words(mask: int, n: int) -> np.ndarray:
+    """The bitmask ``mask`` as ``n`` 64-bit words, bit k in word k // 64."""
+    return np.frombuffer(mask.to_bytes(8 * n, "little"), dtype="<u8").astype(np.uint64)
 
 
 def _mask(flags: np.ndarray) -> int:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros   # numba's count-trailing-zeros intrinsic
 
 
 @njit(cache=True)
@@ -109,12 +110,8 @@ def winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot):
 
 @njit(cache=True)
 def _bit_index(bit):
-    """The index of the one set bit of ``bit``."""
-    k = 0
-    while bit > np.uint64(1):
-        bit >>= np.uint64(1)
-        k += 1
-    return k
+    """The index of the lowest set bit of ``bit`` (one instruction)."""
+    return trailing_zeros(bit)
 
 
 @njit(cache=True)
@@ -220,11 +217,11 @@ def low_creation_error(top, ids, children, creation_error, err):
 
 
 @njit(cache=True)
-def observe(obs, full, pos, neg, top, ant, ant_ids, ids, cmd_id, command_acc, a):
-    """AC of the boolean observation ``obs`` (packed here), its ids, and AC_ant(a): the
-    rules of ``ant`` still in the table (same id) whose command is in accordance with
-    ``a`` (``PartialRuleLearner.observe``), looked up per command (a small table
-    that stays in cache, where the rules' rows do not)."""
+def observe(obs, full, pos, neg, top, ant, version, removed_at, cmd_id, command_acc, a):
+    """AC of the boolean observation ``obs`` (packed here) and AC_ant(a): the rules of
+    ``ant`` (taken at removal count ``version``) not removed since whose command is in
+    accordance with ``a`` (``PartialRuleLearner.observe``), looked up per command (a
+    small table that stays in cache, where the rules' rows do not)."""
     packed = np.zeros(len(full), np.uint64)
     for k in range(len(obs)):
         if obs[k]:
@@ -235,8 +232,8 @@ def observe(obs, full, pos, neg, top, ant, ant_ids, ids, cmd_id, command_acc, a)
     for j in range(len(ant)):                    # branch-free, as in active
         s = ant[j]
         out[n] = s
-        n += (ids[s] == ant_ids[j]) & command_acc[cmd_id[s], a]
-    return ac, ids[ac], out[:n].copy()
+        n += (removed_at[s] <= version) & command_acc[cmd_id[s], a]
+    return ac, out[:n].copy()
 
 
 @njit(cache=True)
@@ -400,3 +397,131 @@ def q_update_and_choose(q, s, a, s2, reward, alpha, gamma, coin, pick, epsilon):
     if coin < epsilon:
         return pick
     return q_greedy(q, s2, (coin - epsilon) / (1.0 - epsilon))
+
+
+# -- the evaluation tree (Algorithms 6.6 and 6.7) -------------------------------------
+@njit(cache=True)
+def _meets(a, b):
+    """Whether the bit sets ``a`` and ``b`` (words) share a bit."""
+    for w in range(len(a)):
+        if a[w] & b[w]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _grown(arr, size):
+    out = np.empty((size,) + arr.shape[1:], arr.dtype)
+    out[:len(arr)] = arr
+    return out
+
+
+@njit(cache=True)
+def tree_evaluate(cmd, rows, q, ga, value_masks, n_values, all_mask, n_comb):
+    """``Tree.evaluate`` (Algorithms 6.6-6.7) on arrays: the rules ``rows`` of the
+    command table ``cmd`` (ranked; ``q``, ``ga`` by rank) are included one by one until
+    every node is closed.  Nodes are rows of arrays (the combinations under each and
+    those still under open nodes as bit words, the motor it splits on or -1 while open,
+    its first child: the children of a node are consecutive, one per value), and the
+    descent is a loop over an explicit path; a new leaf clears its combinations from
+    the open sets of the nodes on its path, as ``Tree._include`` does on its way back.
+
+    Returns (closed, v, largest guess, its rank, candidate combinations, the rank of
+    each combination's leaf, rules used, leaves)."""
+    words, n_motors = len(all_mask), cmd.shape[1]
+    cap = 256
+    mask = np.empty((cap, words), np.uint64)
+    open_ = np.empty((cap, words), np.uint64)
+    fixed = np.empty(cap, np.int64)
+    motor = np.empty(cap, np.int64)
+    child = np.empty(cap, np.int64)
+    mask[0], open_[0], fixed[0], motor[0] = all_mask, all_mask, 0, -1
+    nodes = 1
+    win = np.full(n_comb, -1, np.int64)
+    cand = np.zeros(words, np.uint64)
+    accord = np.empty(words, np.uint64)
+    path = np.empty(n_motors + 2, np.int64)
+    step = np.empty(n_motors + 2, np.int64)     # -1: not entered yet; else the next child
+    value, guess, best, leaves = -np.inf, -np.inf, -1, 0
+    for pos in range(len(rows)):
+        row = cmd[rows[pos]]
+        motors = 0
+        accord[:] = all_mask
+        for m in range(n_motors):
+            if row[m] >= 0:
+                motors |= 1 << m
+                for w in range(words):
+                    accord[w] &= value_masks[m, row[m], w]
+        if not _meets(open_[0], accord):
+            continue
+        depth, path[0], step[0] = 0, 0, -1
+        while depth >= 0:
+            n = path[depth]
+            if step[depth] < 0:                   # entering n (Algorithm 6.7)
+                if motor[n] < 0:
+                    rest = motors & ~fixed[n]
+                    if rest == 0:                 # transform into a leaf
+                        leaves += 1
+                        for w in range(words):
+                            bits = mask[n, w]
+                            while bits:
+                                low = bits & (~bits + np.uint64(1))
+                                win[w * 64 + _bit_index(low)] = pos
+                                bits ^= low
+                        if ga[pos] > guess:       # the strict > of Algorithm 6.7
+                            guess, best = ga[pos], pos
+                            cand[:] = mask[n]
+                        elif pos == best:         # another leaf of the best rule
+                            for w in range(words):
+                                cand[w] |= mask[n, w]
+                        value = max(value, q[pos])
+                        for d in range(depth + 1):    # closed: out of every open set above
+                            for w in range(words):
+                                open_[path[d], w] &= ~mask[n, w]
+                        depth -= 1
+                        continue
+                    m = _bit_index(np.uint64(rest & -rest))   # open node: extend it by its first motor
+                    if nodes + n_values[m] > cap:
+                        cap *= 2
+                        mask, open_ = _grown(mask, cap), _grown(open_, cap)
+                        fixed, motor, child = _grown(fixed, cap), _grown(motor, cap), _grown(child, cap)
+                    motor[n], child[n] = m, nodes
+                    for v in range(n_values[m]):
+                        for w in range(words):
+                            mask[nodes, w] = mask[n, w] & value_masks[m, v, w]
+                            open_[nodes, w] = mask[nodes, w]
+                        fixed[nodes], motor[nodes] = fixed[n] | 1 << m, -1
+                        nodes += 1
+                v = row[motor[n]]
+                if v >= 0:                        # the one compatible subtree holds them all
+                    step[depth] = n_values[motor[n]]
+                    depth += 1
+                    path[depth], step[depth] = child[n] + v, -1
+                    continue
+                step[depth] = 0
+            j = step[depth]                       # a free motor: every subtree with open
+            if row[motor[n]] < 0 and j < n_values[motor[n]]:   # combinations in accordance
+                step[depth] = j + 1
+                c = child[n] + j
+                if _meets(open_[c], accord):
+                    depth += 1
+                    path[depth], step[depth] = c, -1
+                continue
+            depth -= 1
+        done = True
+        for w in range(words):
+            done &= open_[0, w] == 0
+        if done:                                  # every node closed: stop early
+            return True, value, guess, best, _set_bits(cand, n_comb), win, pos + 1, leaves
+    return False, value, guess, best, _set_bits(cand, n_comb), win, len(rows), leaves
+
+
+@njit(cache=True)
+def _set_bits(words, n):
+    """The indices of the set bits of ``words`` below ``n``, ascending."""
+    out = np.empty(n, np.int64)
+    k = 0
+    for j in range(n):
+        out[k] = j
+        k += (words[j // 64] >> np.uint64(j % 64)) & np.uint64(1)
+    return out[:k].copy()

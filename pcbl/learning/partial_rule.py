@@ -161,8 +161,7 @@ class PartialRuleLearner:
         self.e_bar = 0.0
         self.q_min, self.q_max = np.inf, -np.inf
         self._ac = np.zeros(0, dtype=np.int64)
-        self._ac_ids = np.zeros(0, dtype=np.int64)
-        self._ac_version = 0
+        self._ac_version = 0                      # the table's removals when AC was taken
         self._ac_obs: np.ndarray | None = None
         self._pending: tuple[np.ndarray, int] | None = None
         self.last_action: int | None = None
@@ -195,9 +194,8 @@ class PartialRuleLearner:
         else:
             if self._ac_obs is None or not _same_observation(self._ac_obs, obs):
                 self._set_active(obs)             # first slice of an episode
-            elif self._ac_version != self.table.removals:
-                keep = self.table.ids[self._ac] == self._ac_ids   # drop eliminated rules
-                self._ac, self._ac_ids = self._ac[keep], self._ac_ids[keep]
+            elif self._ac_version != self.table.removals:    # drop eliminated rules
+                self._ac = self.table.still_in(self._ac, self._ac_version)
                 self._ac_version = self.table.removals
             k = self._choose(self._evaluate(self._ac))    # Algorithm 6.1: Action Evaluation
         self._pending = None
@@ -230,20 +228,19 @@ class PartialRuleLearner:
         a = self.last_action
         if a is None:
             raise RuntimeError("learn() before act()")
-        ant, ant_ids, version = self._ac, self._ac_ids, self._ac_version
+        ant, version = self._ac, self._ac_version
         compiled = self._kernels
         if compiled is not None:                  # the same in one compiled call
             t = self.table
             if obs.shape != (len(self.features),):
                 self.features.pack(obs)           # raises the error of a bad observation
-            self._ac, self._ac_ids, ant = compiled.observe(obs, self._full, t.pos, t.neg, t.top, ant, ant_ids,
-                                                           t.ids, t.cmd_id, t.command_acc, a)
+            self._ac, ant = compiled.observe(obs, self._full, t.pos, t.neg, t.top, ant, version, t.removed_at,
+                                             t.cmd_id, t.command_acc, a)
             self._ac_version = t.removals
             return ant, self._evaluate(self._ac) if evaluate else None
         self._set_active(obs)
         ev = self._evaluate(self._ac) if evaluate else None
-        if version != self.table.removals:
-            ant = ant[(self.table.ids[ant] == ant_ids)]       # drop rules removed since
+        ant = self.table.still_in(ant, version)               # drop rules removed since
         return ant[self.table.acc[ant, a]], ev                # AC_ant(a)
 
     def update(self, ant: np.ndarray, reward: float, v: float) -> None:
@@ -263,7 +260,6 @@ class PartialRuleLearner:
             self._ac = self._kernels.active(t.pos, t.neg, t.top, packed, self._full & ~packed)
         else:
             self._ac = self.table.active(packed, self._full)
-        self._ac_ids = self.table.ids[self._ac]
         self._ac_version = self.table.removals
 
     def _c(self, i: np.ndarray) -> np.ndarray:
@@ -506,11 +502,11 @@ class PartialRuleLearner:
         if not err > self.e_bar:
             return
         if t.size > cfg.mu - cfg.tau:
-            ids = t.ids[ant]
+            version = t.removals
             self._eliminate_redundant()
             if t.size > cfg.mu - cfg.tau:
                 self._eliminate_by_creation_error(err)
-            ant = ant[t.ids[ant] == ids]                      # rules just eliminated are gone
+            ant = t.still_in(ant, version)                    # rules just eliminated are gone
         self._generate(ant, q, err)
 
     def redundancy(self, slots: np.ndarray) -> np.ndarray:

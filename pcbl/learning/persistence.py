@@ -286,13 +286,20 @@ def partial_rule_doc(L: PartialRuleLearner) -> dict[str, Any]:
         "space": _space_doc(L.space),
         "table": table,
         "e_bar": _f(L.e_bar), "q_min": _f(L.q_min), "q_max": _f(L.q_max),
-        "ac": L._ac.tolist(), "ac_ids": L._ac_ids.tolist(), "ac_version": L._ac_version,
+        **_active_doc(L),
         "pending": pending, "last_action": L.last_action,
         "ac_obs": None if L._ac_obs is None else L._ac_obs.astype(int).tolist(),
         "steps": L.steps, "rules_created": L.rules_created, "rules_removed": L.rules_removed,
         "removed_redundant": L.removed_redundant, "removed_creation_error": L.removed_creation_error,
         "rng": _rng_doc(L.rng),
     }
+
+
+def _active_doc(L: PartialRuleLearner) -> dict[str, Any]:
+    """AC without the rules eliminated since it was taken, with the ids of the rules in
+    it (the document's way of telling stale slots: a slot may be reused)."""
+    ac = L.table.still_in(L._ac, L._ac_version)
+    return {"ac": ac.tolist(), "ac_ids": L.table.ids[ac].tolist(), "ac_version": L.table.removals}
 
 
 def partial_rule_from_doc(doc: dict[str, Any]) -> PartialRuleLearner:
@@ -329,7 +336,7 @@ def partial_rule_from_doc(doc: dict[str, Any]) -> PartialRuleLearner:
         pending_at.key("observation")._got("a list")
     last_action = _optional_int(d.key("last_action"), 0, nc - 1)
     ac_obs = _optional_bits(d.key("ac_obs"), nf)
-    ac_version = d.key("ac_version").int(0)
+    d.key("ac_version").int(0)                         # AC is checked by its ids
     e_bar, q_min, q_max = (d.key(k).number() for k in ("e_bar", "q_min", "q_max"))
     counts = {k: d.key(k).int(0) for k in ("steps", "rules_created", "rules_removed",
                                              "removed_redundant", "removed_creation_error")}
@@ -355,11 +362,11 @@ def partial_rule_from_doc(doc: dict[str, Any]) -> PartialRuleLearner:
     L.refresh(t.live_slots())
     L.e_bar, L.q_min, L.q_max = e_bar, q_min, q_max
     L._ac = np.array(ac, dtype=np.int64)
-    L._ac_ids = np.array(ac_ids, dtype=np.int64)
+    L._ac = L._ac[t.ids[L._ac] == np.array(ac_ids, dtype=np.int64)]   # the rules still there
     L._pending = pending
     L.last_action = last_action
     L._ac_obs = ac_obs
-    L._ac_version = ac_version
+    L._ac_version = t.removals
     L.steps, L.rules_created, L.rules_removed = (counts[k] for k in ("steps", "rules_created",
                                                                       "rules_removed"))
     L.removed_redundant = counts["removed_redundant"]

@@ -21,7 +21,9 @@ storage, so that the set of active rules is one vectorised expression over all r
   ``parent1``/``parent2`` (slots, -1 for initial rules); ``children`` (how many live
   rules were composed from this one: such a rule is protected from elimination);
 * ``ids``: a stable id per occupant, -1 for a free slot.  Freed slots are reused, so
-  stored slot lists (AC, AC_ant) are validated against the ids they were taken with.
+  a stored slot list (AC, AC_ant) is validated against the removals since it was
+  taken: ``removed_at[s]`` is the count of removals (``removals``) at the last
+  removal of slot ``s``, and :meth:`RuleTable.still_in` keeps the slots not removed since.
 
 Slot 0 always holds the empty rule w∅ = (TRUE_v, TRUE_c).
 """
@@ -166,6 +168,7 @@ class RuleTable:
         self.free: list[int] = []         # freed slots, reused last-freed first
         self.keys: dict[bytes, int] = {}  # syntactic key -> slot
         self.removals = 0                 # bumped by remove(): stored slot lists may be stale
+        self.removed_at = np.zeros(n, dtype=np.int64)
         # detector k and its negation both required: a view no observation satisfies
         self._never = features.mask() if len(features) else np.full(self.words, 0, dtype=np.uint64)
 
@@ -277,6 +280,10 @@ class RuleTable:
         self.acc[slot] = self.command_acc[number]
         self.cmd_id[slot] = number
 
+    def still_in(self, slots: np.ndarray, version: int) -> np.ndarray:
+        """``slots`` (taken when ``removals`` was ``version``) less those removed since."""
+        return slots if version == self.removals else slots[self.removed_at[slots] <= version]
+
     def command_masks(self) -> np.ndarray:
         """``command_mask`` of the commands numbered so far."""
         return self.command_mask[:len(self._commands)]
@@ -298,11 +305,12 @@ class RuleTable:
             self.free.append(slot)
             self.size -= 1
             self.removals += 1
+            self.removed_at[slot] = self.removals
 
     def _grow(self) -> None:
         extra = max(16, self.capacity)
         for name in ("pos", "neg", "cmd", "acc", "q", "e", "i", "c", "rho", "creation_error",
-                     "parent1", "parent2", "children", "ids", "cmd_id"):
+                     "parent1", "parent2", "children", "ids", "cmd_id", "removed_at"):
             arr = getattr(self, name)
             fill = {"cmd": -1, "parent1": -1, "parent2": -1, "ids": -1, "cmd_id": -1,
                     "creation_error": np.inf}.get(name, 0)
