@@ -53,6 +53,28 @@ def use(enabled: bool) -> bool:
     return old
 
 
+class UsesKernels:
+    """A learner that calls the compiled kernels: ``_kernels`` is their module or None
+    (the numpy code), bound from ``_compiled``.  It is an attribute because the hot
+    path reads it several times a step; it is left out of pickles and copies (a module
+    does not pickle) and bound again when one is loaded (None where numba is missing)."""
+
+    _compiled: bool
+
+    def _bind_kernels(self, compiled: bool) -> None:
+        self._compiled = compiled
+        self._kernels = loaded() if compiled else None
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_kernels", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_kernels(self._compiled)
+
+
 def available() -> bool:
     """Whether numba can be imported (whatever the switch)."""
     return loaded() is not None

@@ -126,7 +126,7 @@ class PartialRuleConfig:
     changes only the cost."""
 
 
-class PartialRuleLearner:
+class PartialRuleLearner(kernels.UsesKernels):
     """Algorithm 6.5 with Algorithms 6.3 and 6.4 (see the module docstring)."""
 
     def __init__(self, features: FeatureDetectors, space: ActionSpace,
@@ -149,7 +149,7 @@ class PartialRuleLearner:
                 self.table.q[slot], self.table.e[slot], self.table.i[slot] = rule.q, rule.e, rule.i
         self._tree = Tree(space)
         # the compiled loops (pcbl.learning.kernels) or numpy: the same results
-        self._compiled = kernels.compiled() is not None and len(features) > 0
+        self._bind_kernels(kernels.compiled() is not None and len(features) > 0)
         self._best_rho, self._best_slot = np.zeros(0), np.zeros(0, dtype=np.int64)   # their scratch
         self._prefix = 64                         # ranking prefix length that sufficed last
         # one motor: the motor value of each valid combination (winners without acc)
@@ -172,13 +172,6 @@ class PartialRuleLearner:
         self.rules_removed = 0
         self.removed_redundant = 0
         self.removed_creation_error = 0
-
-    @property
-    def _kernels(self):
-        """The compiled kernels' module, or None: the numpy code (also when a learner
-        made with them is loaded where numba is missing).  Not kept on the learner, so
-        that it copies and pickles."""
-        return kernels.loaded() if self._compiled else None
 
     @property
     def _compiled_winners(self) -> bool:

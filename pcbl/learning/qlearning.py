@@ -48,7 +48,7 @@ class QLearningConfig:
     """Initial Q value ("Initialize Q(s, a) arbitrarily (e.g., 0)", Algorithm 4.1)."""
 
 
-class QLearner:
+class QLearner(kernels.UsesKernels):
     """Tabular Q-learning over (observation, combination) pairs."""
 
     def __init__(self, features: FeatureDetectors, space: ActionSpace,
@@ -66,12 +66,7 @@ class QLearner:
         self._a: int | None = None
         self._next: tuple[bytes, int, int, float, int] | None = None   # (observation, state, choice, draw)
         self.steps = 0
-        self._compiled = kernels.compiled() is not None
-
-    @property
-    def _kernels(self):
-        """The compiled kernels' module or None (not kept: the learner copies and pickles)."""
-        return kernels.loaded() if self._compiled else None
+        self._bind_kernels(kernels.compiled() is not None)
 
     def state(self, observation: np.ndarray) -> int:
         """Row of ``observation`` in the Q-table (added on first sight)."""
@@ -143,8 +138,15 @@ class QLearner:
                 compiled.q_update(self.q, self._s, self._a, -1, float(reward), cfg.alpha, cfg.gamma)
             else:
                 key = _key(next_observation)
-                s2 = self._row(key)
-                coin, pick = self._draw()
+                s2 = self.states.get(key)
+                if s2 is None:
+                    s2 = self._row(key)
+                k = self._k                       # self._draw(), inline: this is the hot path
+                if k == len(self._coins):
+                    self._draw()
+                else:
+                    self._k = k + 1
+                coin, pick = self._coins[self._k - 1], self._picks[self._k - 1]
                 a2 = compiled.q_update_and_choose(self.q, self._s, self._a, s2, float(reward), cfg.alpha,
                                                   cfg.gamma, coin, pick, cfg.epsilon)
                 self._next = (key, s2, a2, coin, pick)
