@@ -118,3 +118,33 @@ def test_a_learner_with_compiled_kernels_pickles_and_goes_on_alike():
         assert run(L, a, 39)[0] == run(twin, a, 39)[0]
         values = (L.table.q, twin.table.q) if hasattr(L, "table") else (L.q, twin.q)
         assert np.array_equal(*values)
+
+
+@pytest.mark.skipif(not kernels.available(), reason="no numba")
+def test_a_pickled_learner_goes_on_alike_where_numba_is_missing(monkeypatch):
+    """Unpickled where the kernels cannot be loaded, a learner (and its tree) made with
+    them falls back to the numpy and Python code, with the same choices."""
+    import pickle
+
+    from pcbl.experiments.learning_bench import reference_task
+    from pcbl.learning import PartialRuleConfig, PartialRuleLearner
+
+    features, space = reference_task(n_motors=8)       # 256 combinations: the tree is used
+    obs = np.random.default_rng(2).random((60, len(features))) < 0.5
+    L = PartialRuleLearner(features, space, PartialRuleConfig(evaluation="tree", mu=300),
+                           rng=np.random.default_rng(0))
+    a = L.act(obs[0])
+    text = pickle.dumps((L, a))
+    actions = {}
+    for missing in (False, True):
+        if missing:
+            monkeypatch.setattr(kernels, "_module", None)
+            monkeypatch.setattr(kernels, "_tried", True)
+        M, b = pickle.loads(text)
+        assert (M._kernels is None) == missing and (M._tree._kernels is None) == missing
+        actions[missing] = []
+        for k in range(59):
+            M.learn(float(b[0] == obs[k, 0]), obs[k + 1], False)
+            b = M.act(obs[k + 1])
+            actions[missing].append(int(space.index_of(b)))
+    assert actions[False] == actions[True]

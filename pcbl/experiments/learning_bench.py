@@ -252,7 +252,7 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
         learner_s += own
     n = evaluations
     return {"combinations": space.n_combinations, "evaluations": n, "rules": t.size,
-            "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6, "tree_compiled": tree._compiled,
+            "brute_us": brute_s / n * 1e6, "tree_us": tree_s / n * 1e6, "tree_compiled": tree._kernels is not None,
             "python_tree_us": python_s / n * 1e6, "learner_us": learner_s / n * 1e6,
             "tree_speedup": brute_s / tree_s, "python_tree_speedup": brute_s / python_s, "mismatches": mismatches}
 

@@ -223,7 +223,7 @@ class Node:
         self.value = self.guess = 0.0
 
 
-class Tree:
+class Tree(kernels.UsesKernels):
     """Algorithms 6.6 and 6.7 over the valid combinations of ``space``.
 
     With the compiled kernels (``compiled``: None = when :mod:`pcbl.learning.kernels`
@@ -240,7 +240,7 @@ class Tree:
         self.all_mask = (1 << space.n_combinations) - 1
         self._rules: dict[bytes, tuple[list[int], int, int]] = {}
         module = kernels.compiled() if compiled is None else kernels.loaded() if compiled else None
-        self._compiled = module is not None
+        self._bind_kernels(module is not None)
         if self._compiled:                        # the same masks as words, for the kernel
             nw, nv = (space.n_combinations + 63) // 64, max(len(mo.values) for mo in space.motors)
             self._value_words = np.zeros((space.n_motors, nv, nw), dtype=np.uint64)
@@ -275,7 +275,7 @@ class Tree:
 
         ``prefix``: the rules are only the first ones of the ranking; None when some
         node is still open after them (the caller takes a longer prefix)."""
-        if self._compiled:
+        if self._kernels is not None:
             return self._compiled_evaluate(commands, q, ga, prefix, rows)
         self.root = root = Node((), 0, self.all_mask)
         self.value, self.guess, self.best, self.cand = -np.inf, -np.inf, -1, 0
@@ -303,8 +303,7 @@ class Tree:
     def _compiled_evaluate(self, commands: np.ndarray, q: np.ndarray, ga: np.ndarray, prefix: bool,
                            rows: np.ndarray | None) -> Evaluation | None:
         rows = np.arange(len(commands)) if rows is None else rows
-        compiled = kernels.loaded()               # not kept on the tree, so that it pickles
-        closed, value, guess, best, cand, winners, self.rules_used, self.leaf_count = compiled.tree_evaluate(
+        closed, value, guess, best, cand, winners, self.rules_used, self.leaf_count = self._kernels.tree_evaluate(
             commands, rows, np.asarray(q, dtype=np.float64), np.asarray(ga, dtype=np.float64),
             self._value_words, self._n_values, self._all_words, self.space.n_combinations)
         if closed:
