@@ -266,10 +266,15 @@ def test_one_motor_winners_without_ranking_equal_the_ranked_winners():
 
 def test_tree_on_a_prefix_of_the_ranking_widens_it_until_every_node_is_closed():
     """A first prefix too short to close the tree (one rule) is widened; the decision
-    is the tree's on the whole ranking."""
+    is the tree's on the whole ranking (the numpy path: the compiled one ranks no prefix)."""
+    from pcbl.learning import kernels
     from pcbl.learning.evaluation import Tree, rank
 
-    L = PartialRuleLearner(FD, SPACE, PartialRuleConfig(evaluation="tree"), rng=np.random.default_rng(2))
+    old = kernels.use(False)
+    try:
+        L = PartialRuleLearner(FD, SPACE, PartialRuleConfig(evaluation="tree"), rng=np.random.default_rng(2))
+    finally:
+        kernels.use(old)
     _run(L, 200, seed=3)
     obs = LandmarkNavigation().reset(seed=4)[0]
     L._set_active(obs)

@@ -353,8 +353,6 @@ class PartialRuleLearner(kernels.UsesKernels):
             winners, qg, value, guess, best, cand, rho = self._kernels.evaluate_tree(*args, self.rng.random(len(ac)))
             if len(winners):
                 ev = RuleEvaluation(float(value), float(guess), int(best), cand, qg[0], qg[1], winners)
-                used = int(winners.max()) + 1
-                self._adapt_prefix(self._widened(len(ac), used), used)
         else:                                     # Algorithm 6.2: one guess per combination
             won, vg, value, guess, cand, rho = self._kernels.evaluate_brute(*args, self.rng.random(nc))
             if len(won):
@@ -363,13 +361,6 @@ class PartialRuleLearner(kernels.UsesKernels):
             raise ValueError("some combination has no active rule in accordance (is w∅ present?)")
         self._last, self._compact = (ev, None), (ac, rho)
         return ev
-
-    def _widened(self, n: int, used: int) -> int:
-        """The prefix the numpy tree would have widened to, to hold ``used`` rules."""
-        k = self._prefix
-        while k < min(used, n):
-            k *= 4
-        return k
 
     def _evaluate(self, ac: np.ndarray) -> Evaluation:
         """Action Evaluation: rank AC by relevance, winner-takes-all, and the guesses of
