@@ -392,15 +392,22 @@ def duty_factors(phases: PhaseRecord, block: int, order: Sequence[int] = DIAGRAM
     block's slices in which the foot is on the ground (the overview of a long gait
     diagram; the dissertation's beta of section 3.6.1 over a whole cycle), or in
     ``phase``.  The last block may be shorter: its share is of the slices it has."""
+    return phase_shares(phases, block, (phase,), order)[phase]
+
+
+def phase_shares(phases: PhaseRecord, block: int, wanted: Sequence[Phase],
+                 order: Sequence[int] = DIAGRAM_ORDER) -> dict[Phase, dict[int, list[float]]]:
+    """:func:`duty_factors` for each phase of ``wanted``, the record read once."""
     if block < 1:
         raise ValueError(f"a block is at least one slice, got {block}")
-    factors = {leg: [] for leg in order}
+    shares = {p: {leg: [] for leg in order} for p in wanted}
     for start in range(0, len(phases), block):
         chunk = phases[start:start + block]
         for leg in order:
-            inside = sum(Phase.parse(record[leg]) is phase for record in chunk)
-            factors[leg].append(inside / len(chunk))
-    return factors
+            seen = [Phase.parse(record[leg]) for record in chunk]
+            for p in wanted:
+                shares[p][leg].append(sum(x is p for x in seen) / len(chunk))
+    return shares
 
 
 def step_period(phases: PhaseRecord) -> int | None:

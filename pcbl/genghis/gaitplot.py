@@ -161,14 +161,14 @@ def _draw_overview(figure, axes, phases, shown) -> None:
     slices = len(phases)
     period = gait.step_period(phases)
     block = gait.overview_block(slices, MAX_BLOCKS, period=period)
-    factors = gait.duty_factors(phases, block)
+    shares = gait.phase_shares(phases, block, (Phase.STANCE, Phase.RETRACT))
+    factors, retracts = shares[Phase.STANCE], shares[Phase.RETRACT]
     image = axes.imshow(np.array([factors[leg] for leg in reversed(gait.DIAGRAM_ORDER)]),
                         aspect="auto", origin="lower", interpolation="nearest",
                         cmap="viridis", vmin=0.0, vmax=1.0,
                         extent=(0, block * len(factors[gait.DIAGRAM_ORDER[0]]), -0.5, 5.5))
     axes.add_patch(Rectangle((shown[0], -0.5), shown[1] - shown[0], 6, fill=False,
                              edgecolor="red", linewidth=1.5))
-    retracts = gait.duty_factors(phases, block, phase=Phase.RETRACT)
     marks = [((k + 0.5) * block, y) for y, leg in enumerate(reversed(gait.DIAGRAM_ORDER))
              for k, share in enumerate(retracts[leg]) if share > 0]
     if marks:
