@@ -58,6 +58,8 @@ class PcblServer(LanguageServer):
         """Open file's URI -> its analysis, in the order the files were opened."""
         self.published: set[str] = set()
         """The URIs whose last published diagnostics were not empty."""
+        self.reads: dict[str, frozenset] = {}
+        """Open file's URI -> the identities of the files its program reads (its analysis's)."""
 
     # -- paths ----------------------------------------------------------------------
 
@@ -87,15 +89,16 @@ class PcblServer(LanguageServer):
         """Check the file at ``uri`` and the open files whose programs read it, then
         publish the diagnostics."""
         changed = file_identity(self.path_of(uri))
-        readers = [other for other, analysis in self.analyses.items() if other != uri
-                   and changed in {file_identity(p) for p in analysis.files}]
+        readers = [other for other in self.analyses if other != uri and changed in self.reads[other]]
         for one in [uri] + readers:
             text = self.workspace.get_text_document(one).source
-            self.analyses[one] = ide.analyse(text, self.path_of(one), self.read)
+            self.analyses[one] = analysis = ide.analyse(text, self.path_of(one), self.read)
+            self.reads[one] = frozenset(file_identity(p) for p in analysis.files)
         self.publish_all()
 
     def forget(self, uri: str) -> None:
         self.analyses.pop(uri, None)
+        self.reads.pop(uri, None)
         self.publish_all()
 
     def publish_all(self) -> None:
@@ -121,11 +124,10 @@ class PcblServer(LanguageServer):
         unless ``uri``'s program reads it too and ``uri`` was opened first."""
         mine = file_identity(self.path_of(uri))
         order = list(self.analyses)
-        for other, analysis in self.analyses.items():
-            if other == uri or mine not in {file_identity(p) for p in analysis.files}:
+        for other in self.analyses:
+            if other == uri or mine not in self.reads[other]:
                 continue
-            theirs = file_identity(self.path_of(other))
-            mutual = theirs in {file_identity(p) for p in self.analyses[uri].files}
+            mutual = file_identity(self.path_of(other)) in self.reads[uri]
             if not mutual or order.index(other) < order.index(uri):
                 return other
         return None
@@ -142,9 +144,9 @@ class PcblServer(LanguageServer):
         path = self.path_of(uri)
         for analysis in self.analyses.values():
             if path in analysis.sources:
-                return analysis.sources[path].text.split("\n")
+                return _lines(analysis.sources[path].text)
         try:
-            return Source.from_path(path).text.split("\n")
+            return _lines(Source.from_path(path).text)
         except (OSError, UnicodeDecodeError):
             return []
 
@@ -180,6 +182,13 @@ def guarded(handler):
             LOG.exception("pcbl lsp: internal error in %s", handler.__name__)
             return None
     return safe
+
+
+@functools.lru_cache(maxsize=32)
+def _lines(text: str) -> list[str]:
+    """``text`` split as the parser splits it (kept: every answer and publication of a
+    file needs its lines; callers do not change the list)."""
+    return text.split("\n")
 
 
 def build_server() -> PcblServer:
