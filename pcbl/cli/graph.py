@@ -180,7 +180,7 @@ class _Layout:
                 b.column = self.count
                 bands = [self.boxes[w.source].band for w in net.wires
                          if w.source in self.boxes and self.boxes[w.source].node.kind == BEHAVIOR
-                         and self._far(w, forward=True) == b.node.id]
+                         and _along(self.net, w.target, True, self.boxes.__contains__)[0] == b.node.id]
                 b.band = min(bands, default=0)
         self.plans = [self._plan(w) for w in _drawn_wires(net)]
         self._place_columns()
@@ -204,30 +204,14 @@ class _Layout:
             return self.boxes[self.attached[end][0]]
         return None
 
-    def _far(self, w: Wire, forward: bool) -> str:
-        """The box at the far end of ``w``, through circles."""
-        end, seen = (w.target if forward else w.source), set()
-        while end not in self.boxes and end not in seen:
-            seen.add(end)
-            nxt = [v for v in self.net.wires if (v.source if forward else v.target) == end
-                   and not v.side]
-            if not nxt:
-                break
-            end = nxt[0].target if forward else nxt[0].source
-        return end
-
     def _chains(self) -> None:
         """Which box and port each circle sits by: a suppressor (``depth`` circles
         before the input), an inhibitor after the output."""
         self.attached: dict[str, tuple[str, str | None, int]] = {}
         for n in self.net.nodes:
             if n.kind == SUPPRESSOR:
-                depth, end, port = 1, n.id, None
-                while end not in self.boxes:
-                    out = next(w for w in self.net.wires if w.source == end)
-                    end, port = out.target, out.target_port
-                    depth += end not in self.boxes
-                self.attached[n.id] = (end, port, depth)
+                end, last, depth = _along(self.net, n.id, True, self.boxes.__contains__)
+                self.attached[n.id] = (end, last.target_port, depth)
             elif n.kind == INHIBITOR:
                 into = next(w for w in self.net.wires if w.target == n.id and not w.side)
                 self.attached[n.id] = (into.source, into.source_port, 0)
@@ -674,14 +658,21 @@ def _draw_circles(axes, net: Network, layout: _Layout) -> None:
 
 def _layer_of(net: Network, w: Wire) -> str | None:
     """The layer whose colour a wire takes: its sending behavior's (through circles)."""
-    end, seen = w.source, set()
-    while end not in seen:
+    end, _, _ = _along(net, w.source, False, lambda e: net.node(e).kind == BEHAVIOR)
+    node = net.node(end)
+    return node.layer if node.kind == BEHAVIOR else None
+
+
+def _along(net: Network, end: str, forward: bool, stop) -> tuple[str, Wire | None, int]:
+    """Follow the wires through circles (not the side ones, which enter a circle
+    from a suppressing or inhibiting output) from ``end``, out of it (``forward``) or
+    into it, until ``stop(end)`` or no wire goes on: the end reached, the last wire
+    taken and how many were taken."""
+    last, taken, seen = None, 0, set()
+    while not stop(end) and end not in seen:
         seen.add(end)
-        node = net.node(end)
-        if node.kind == BEHAVIOR:
-            return node.layer
-        into = [v for v in net.wires if v.target == end and not v.side]
-        if not into:
-            return None
-        end = into[0].source
-    return None
+        on = next((v for v in net.wires if (v.source if forward else v.target) == end and not v.side), None)
+        if on is None:
+            break
+        last, end, taken = on, (on.target if forward else on.source), taken + 1
+    return end, last, taken
