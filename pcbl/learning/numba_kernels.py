@@ -269,25 +269,28 @@ def evaluate_tree(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot, t_q, t_e,
     """The outcome of Algorithms 6.6-6.7 from the winners: the rule of rank j guesses
     from u = 2 ``d[j]`` - 1 (as ``evaluate_brute``); v, the largest guess (the first
     winner in the ranking on ties: the strict > of Algorithm 6.7) and the combinations
-    of that winner.  Positions are ranks in AC; the q and guess of the rule of each rank
-    (rows 0 and 1) are NaN for the rules that won nothing; AC's relevances too."""
+    of that winner.  Positions are ranks in AC: each combination's winner's, and the
+    best one's; rows 0 and 1 of ``vg`` are each combination's winner's q and guess;
+    AC's relevances too."""
     order, position = winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot)
     ranked = np.empty(len(position), np.int64)
-    qg = np.full((2, len(ac)), np.nan)
+    vg = np.empty((2, n_comb))
     if len(order) == 0:
-        return ranked[:0], qg, 0.0, 0.0, 0, ranked[:0], rho[:0]
+        return ranked[:0], vg, 0.0, 0.0, 0, ranked[:0], rho[:0]
     rank = ranks(order, ac, rho)
+    guess = np.empty(len(order))
     best, value, top = 0, -np.inf, -np.inf
     for j in range(len(order)):
         s, r = order[j], rank[j]
-        qg[0, r] = t_q[s]
-        qg[1, r] = g = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * (2.0 * d[r] - 1.0)
+        guess[j] = g = t_q[s] + 2.0 * _epsilon(t_e, t_c, s, e_bar) * (2.0 * d[r] - 1.0)
         value = max(value, t_q[s])
         if g > top:
             best, top = r, g
-    for k in range(len(position)):
-        ranked[k] = rank[position[k]]
-    return ranked, qg, value, top, best, np.flatnonzero(ranked == best), rho[ac]
+    for k in range(n_comb):
+        j = position[k]
+        ranked[k] = rank[j]
+        vg[0, k], vg[1, k] = t_q[order[j]], guess[j]
+    return ranked, vg, value, top, best, np.flatnonzero(ranked == best), rho[ac]
 
 
 @njit(cache=True)

@@ -70,7 +70,7 @@ import numpy as np
 from pcbl.learning import confidence as eq
 from pcbl.learning import kernels
 from pcbl.learning.actions import ActionSpace
-from pcbl.learning.evaluation import (Evaluation, RuleEvaluation, SlotEvaluation, Tree, first_accordant,
+from pcbl.learning.evaluation import (Evaluation, SlotEvaluation, Tree, first_accordant,
                                       per_combination, rank, rank_prefix)
 from pcbl.learning.features import FeatureDetectors, Literal
 from pcbl.learning.rules import EMPTY_RULE, PartialCommand, PartialRule, PartialView, RuleTable
@@ -350,9 +350,9 @@ class PartialRuleLearner(kernels.UsesKernels):
         t, nc = self.table, self.space.n_combinations
         args = (ac, t.rho, t.cmd_id, self._commands(), nc, self._best_rho, self._best_slot, t.q, t.e, t.c, self.e_bar)
         if self.config.evaluation == "tree":      # Algorithms 6.6-6.7's outcome, from the winners
-            winners, qg, value, guess, best, cand, rho = self._kernels.evaluate_tree(*args, self.rng.random(len(ac)))
+            winners, vg, value, guess, best, cand, rho = self._kernels.evaluate_tree(*args, self.rng.random(len(ac)))
             if len(winners):
-                ev = RuleEvaluation(float(value), float(guess), int(best), cand, qg[0], qg[1], winners)
+                ev = Evaluation(float(value), float(guess), int(best), cand, winners, vg[0], vg[1])
         else:                                     # Algorithm 6.2: one guess per combination
             won, vg, value, guess, cand, rho = self._kernels.evaluate_brute(*args, self.rng.random(nc))
             if len(won):
