@@ -22,9 +22,83 @@ def _blocks() -> list[tuple[str, str]]:
 
 
 def _commands(line: str) -> list[list[str]]:
-    """The `pcbl` commands of a comment (`A && B`), each as its arguments, a
-    redirection (`> FILE`) kept as ('>', FILE) at the end."""
-    return [shlex.split(part)[1:] for part in line.split("&&")]
+    """The `pcbl` commands of a comment, each as its arguments, a redirection
+    (`> FILE`) kept as ('>', FILE) at the end: commands joined by `&&` or `;`, and
+    loops `for V in WORDS; do ...; done [> FILE]` (nested; `$(seq A B)` among the
+    words) expanded as the shell runs them (a loop's redirection is that of every
+    command in it: they write one file, in order)."""
+    line = re.sub(r"\$\(seq (\d+) (\d+)\)",
+                  lambda m: " ".join(map(str, range(int(m[1]), int(m[2]) + 1))), line)
+    lexer = shlex.shlex(line, posix=True, punctuation_chars=";&>")
+    lexer.whitespace_split = True
+    items, _ = _sequence(list(lexer), 0, stop="")
+    commands = _expand(items, {}, None)
+    assert all(argv[0] == "pcbl" for argv in commands)
+    return [argv[1:] for argv in commands]
+
+
+def _sequence(tokens: list[str], i: int, stop: str) -> tuple[list, int]:
+    """The commands and loops of ``tokens`` from ``i`` up to ``stop`` (or the end)."""
+    items: list = []
+    while i < len(tokens) and tokens[i] != stop:
+        if tokens[i] in (";", "&&"):
+            i += 1
+        elif tokens[i] == "for":
+            words_end = tokens.index(";", i)
+            assert tokens[i + 2] == "in" and tokens[words_end + 1] == "do"
+            var, words = tokens[i + 1], tokens[i + 3:words_end]
+            body, i = _sequence(tokens, words_end + 2, stop="done")
+            out, i = _redirect(tokens, i + 1)
+            items.append(("for", var, words, body, out))
+        else:
+            j = i
+            while j < len(tokens) and tokens[j] not in (";", "&&", ">"):
+                j += 1
+            argv = tokens[i:j]
+            out, i = _redirect(tokens, j)
+            items.append(("cmd", argv, out))
+    return items, i
+
+
+def _redirect(tokens: list[str], i: int) -> tuple[str | None, int]:
+    if i < len(tokens) and tokens[i] == ">":
+        return tokens[i + 1], i + 2
+    return None, i
+
+
+def _sub(word: str, env: dict[str, str]) -> str:
+    for var, value in env.items():
+        word = word.replace("$" + var, value)
+    return word
+
+
+def _expand(items: list, env: dict[str, str], out: str | None) -> list[list[str]]:
+    """The commands of ``items`` with the loops' variables ``env``, each with its
+    redirection (its own, else ``out``, that of the loop around it)."""
+    commands = []
+    for item in items:
+        if item[0] == "cmd":
+            file = _sub(item[2], env) if item[2] else out
+            commands.append([_sub(w, env) for w in item[1]] + ([">", file] if file else []))
+        else:
+            _, var, words, body, loop_out = item
+            for word in words:
+                inner = {**env, var: word}
+                commands += _expand(body, inner, _sub(loop_out, inner) if loop_out else out)
+    return commands
+
+
+def test_commands_expands_loops():
+    line = ("for C in a b; do for S in $(seq 1 2); do pcbl run $C.pcbl --seed $S --json; done "
+            "> out/$C.jsonl; done; pcbl run x.pcbl --scenario y --json > y.json && pcbl report "
+            "out/a.jsonl")
+    assert _commands(line) == [
+        ["run", "a.pcbl", "--seed", "1", "--json", ">", "out/a.jsonl"],
+        ["run", "a.pcbl", "--seed", "2", "--json", ">", "out/a.jsonl"],
+        ["run", "b.pcbl", "--seed", "1", "--json", ">", "out/b.jsonl"],
+        ["run", "b.pcbl", "--seed", "2", "--json", ">", "out/b.jsonl"],
+        ["run", "x.pcbl", "--scenario", "y", "--json", ">", "y.json"],
+        ["report", "out/a.jsonl"]]
 
 
 def test_results_has_generated_tables():
@@ -79,10 +153,20 @@ def test_report_of_a_sweep_and_of_files(tmp_path, capsys):
 @pytest.mark.parametrize("name, content, message", [
     ("r.json", None, "cannot read"), ("r.json", "{", "is not JSON"),
     ("r.json", '{"experiment": "gait-speed"}', "neither a sweep"),
+    ("r.json", "[1, 2]", "neither a sweep"),
+    ("r.json", '{"scenario": "abrupt", "sim": "genghis", "runs": []}', "neither a sweep"),
+    ("r.json", '{"scenario": "abrupt", "sim": "genghis", "passed": true, "seeds": [0], '
+     '"criteria": [{"name": "falls"}], "runs": []}', "neither a sweep"),
+    ("r.json", '{"sim": "genghis", "seed": 1, "slices": 5, "falls": 0}\n{"sim": ', "is not JSON"),
+    ("r.json", '{"sim": "genghis", "seed": 1, "slices": 5, "falls": 0}\n[]', "neither a sweep"),
+    ("r.json", '{"sim": "genghis", "seed": 1, "slices": 5, "falls": -1}', "neither a sweep"),
+    ("r.json", b"\xff\xfe", "is not JSON"),
     ("sweep.json", '{"experiment": "x", "points": [1]}', "not the manifest of a sweep")])
 def test_bad_inputs_are_usage_errors(name, content, message, tmp_path, capsys):
     path = tmp_path / name
-    if content is not None:
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
         path.write_text(content)
     assert cli.main(["report", str(tmp_path if name == "sweep.json" else path)]) == 2
     assert message in capsys.readouterr().err
@@ -140,3 +224,94 @@ def test_compare_puts_reports_of_one_experiment_in_one_table(tmp_path, capsys):
     other.write_text(json.dumps({**report("next", ["tokens"], [1.0]), "experiment": "free-gait"}))
     assert cli.main(["report", "--compare", str(paths[0]), str(other)]) == 2
     assert "--compare takes reports of one experiment" in capsys.readouterr().err
+
+
+def _options(argv: list[str]) -> dict[str, str]:
+    """A `pcbl run` command's options and their values (--json and --quiet left out)."""
+    flags = iter(argv)
+    return {flag: next(flags) for flag in flags if flag not in ("--json", "--quiet")}
+
+
+@pytest.mark.parametrize("line", [line for line, _ in _blocks() if "pcbl run" in line])
+def test_the_stored_runs_are_the_commands_outputs(line):
+    """Each `pcbl run` command above a table wrote its stored file: a scenario's report
+    of that scenario, simulator, seeds and slices, or a line of a series of runs with
+    the command's simulator, terrain, slices and seed, in order, in a file named after
+    the controller (its row's name); the report reads those files, and gait-speed
+    reports made above other tables."""
+    from pcbl.argos import scenarios as argos
+    from pcbl.genghis import scenarios as genghis
+
+    commands = _commands(line)
+    written: dict[str, list[list[str]]] = {}
+    for argv in commands[:-1]:
+        assert argv[0] == "run" and argv[-2] == ">" and "--json" in argv
+        written.setdefault(argv[-1], []).append(argv[:-2])
+    for file, runs in written.items():
+        text = (ROOT / file).read_text(encoding="utf-8")
+        if "--scenario" in runs[0]:
+            (argv,) = runs
+            given = _options(argv[2:])
+            stored = json.loads(text)
+            scenario = {"argos": argos, "genghis": genghis}[given["--sim"]].get(given["--scenario"])
+            assert (stored["scenario"], stored["sim"]) == (scenario.name, scenario.sim)
+            assert stored["seeds"] == ([int(given["--seed"])] if "--seed" in given
+                                       else list(scenario.seeds))
+            assert stored["slices"] == int(given.get("--slices", scenario.slices))
+            assert set(given) <= {"--sim", "--scenario", "--seed", "--slices"}
+        else:
+            stored_runs = [json.loads(row) for row in text.splitlines()]
+            assert len(stored_runs) == len(runs)
+            for argv, stored in zip(runs, stored_runs):
+                given = _options(argv[2:])
+                assert set(given) == {"--sim", "--terrain", "--slices", "--seed"}
+                assert (stored["sim"], stored["terrain"]) == (given["--sim"], given["--terrain"])
+                assert (stored["slices"], stored["seed"]) == (int(given["--slices"]),
+                                                              int(given["--seed"]))
+                assert Path(file).stem == Path(argv[1]).stem
+    read = [a for a in commands[-1][1:] if not a.startswith("--")]
+    assert [p for p in read if p in written] == list(written)
+    made_above_others = {argv[-1] for other, _ in _blocks() if other != line
+                         for argv in _commands(other)[:-1] if argv[-2] == ">"}
+    assert {p for p in read if p not in written} <= made_above_others
+
+
+def test_report_of_scenarios_and_runs(tmp_path, capsys, monkeypatch):
+    """Scenario reports and series of runs as `pcbl run --json` prints them: the
+    scenarios in one table, a row each; the series in another, a row per file, with
+    the falls of a gait-speed report given with them."""
+    monkeypatch.chdir(ROOT)
+    genghis = "controllers/genghis/genghis.pcbl"
+
+    def run(argv: list[str], path: Path, mode: str = "w") -> None:
+        cli.main(["run", *argv, "--json"])
+        with path.open(mode, encoding="utf-8") as f:
+            f.write(capsys.readouterr().out)
+    run([genghis, "--scenario", "abrupt", "--seed", "3", "--slices", "30"], tmp_path / "a.json")
+    run([genghis, "--scenario", "inversion", "--slices", "120"], tmp_path / "i.json")
+    for seed in (1, 2):
+        run([genghis, "--terrain", "abrupt", "--slices", "20", "--seed", str(seed)],
+            tmp_path / "genghis.jsonl", "a")
+    run(["controllers/genghis/tripod.pcbl", "--terrain", "abrupt", "--slices", "20",
+         "--seed", "3"], tmp_path / "tripod.jsonl")
+    paths = [tmp_path / "a.json", tmp_path / "genghis.jsonl", tmp_path / "i.json",
+             ROOT / "docs/results/gait-speed/abrupt.json"]
+    assert cli.main(["report", *map(str, paths)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:4] == ["#### Scenarios on genghis", "",
+                         "| scenario | verdict | runs without a fall | falls in all | least "
+                         "stability margin | what else |",
+                         "| --- | --- | ---: | ---: | ---: | --- |"]
+    assert re.fullmatch(r"\| `abrupt` \| FAIL: distance \| 1/1 \| 0 \| - \| distance: [\d.]+ "
+                        r"\(failed on seeds 3\) \|", lines[4])
+    assert lines[5].startswith("| `inversion` | FAIL: ")
+    assert lines[6:10] == ["", "#### genghis, abrupt terrain: 20 slices, seeds 1, 2", "",
+                           "| controller | runs | falls | runs with a fall | mean speed | speed, "
+                           "min .. max | gait-speed seed 1, 5 % holes (default) |"]
+    assert re.fullmatch(r"\| `genghis.pcbl` \(tokens\) \| 2 \| 0 \| 0 \| [\d.]+ \| [\d.]+ \.\. "
+                        r"[\d.]+ \| 0 \(0\) \|", lines[11])
+    assert lines[12:] == ["", "(gait-speed columns: the falls (postures with falls) of the "
+                          "strategy that runs the controller, in each report's postures)"]
+    # the gait-speed report is no table of its own
+    assert cli.main(["report", *(str(tmp_path / f) for f in ("genghis.jsonl", "tripod.jsonl"))]) == 2
+    assert "must share simulator, terrain, slices and seeds" in capsys.readouterr().err

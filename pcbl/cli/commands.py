@@ -275,9 +275,15 @@ def _add_sweep_parsers(sub) -> None:
                        help="no progress line on stderr")
     _add_runner_options(sweep)
     report = sub.add_parser("report", help="Markdown tables of stored results: sweep "
-                            "directories, `pcbl experiment NAME --json` outputs")
+                            "directories, `pcbl experiment NAME --json` outputs, `pcbl run "
+                            "--json` outputs (scenarios, runs)")
     report.add_argument("paths", nargs="+", metavar="PATH",
-                        help="a sweep directory or a gait-learning experiment's --json output")
+                        help="a sweep directory, an experiment's --json output (gait learning, "
+                             "gait-speed), a scenario's (`pcbl run FILE --scenario NAME "
+                             "--json`: the scenarios given make one table, a row each) or a "
+                             "file of runs' (`pcbl run FILE --json`, one a line: the files "
+                             "given make one table, a row each, named after the file; "
+                             "gait-speed reports given with them add their falls as columns)")
     report.add_argument("--out", metavar="FILE", help="write the Markdown to FILE, not stdout")
     report.add_argument("--compare", action="store_true",
                         help="one table of several reports of one gait-learning experiment, "

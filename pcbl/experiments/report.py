@@ -2,7 +2,7 @@
 and ``pcbl sweep``: the tables of docs/results.md are made by this module from
 results stored in the repository, each under the command that made it.
 
-Two kinds of stored result are read:
+Three kinds of stored result are read:
 
 * a sweep directory (:mod:`~pcbl.experiments.sweep`): one row per point, the
   experiment's headline numbers as mean, sample standard deviation and range over
@@ -10,13 +10,19 @@ Two kinds of stored result are read:
 * the output of ``pcbl experiment NAME --json`` for a gait-learning experiment
   (section 6.4): one row per algorithm (final mean reward and its spread over the
   runs, falls, rules, values stored, steps per second), then each algorithm's
-  smoothed reward curve; or for gait-speed (Figures 3.31, 3.32): one row per strategy.
+  smoothed reward curve; or for gait-speed (Figures 3.31, 3.32): one row per strategy;
+* the output of ``pcbl run FILE --scenario NAME --json`` (a scenario's report) or of
+  ``pcbl run FILE --json`` (a run's summary; a file of one a line, a series of runs):
+  the scenarios given in one command in one table, a row each (a heading table for
+  the heading scenarios), the series in another, a row per file.
 """
 from __future__ import annotations
 
 import csv
 import io
 import json
+import statistics
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +31,10 @@ from sim2d.options import OptionError, shown
 
 def load(path: str | Path) -> tuple[str, Any]:
     """``("sweep", (manifest, points))`` for a sweep directory (its points in grid
-    order; None for one not run yet) or ``("experiment", report)`` for a report file;
-    OptionError for anything else."""
+    order; None for one not run yet), ``("experiment", report)`` or
+    ``("gait-speed", report)`` for an experiment's report file, ``("scenario",
+    report)`` for a scenario's, ``("runs", summaries)`` for a file of run summaries
+    (one a line); OptionError for anything else."""
     from pcbl.experiments.sweep import MANIFEST
 
     path = Path(path)
@@ -39,13 +47,20 @@ def load(path: str | Path) -> tuple[str, Any]:
             point = path / entry["file"]
             points.append(_json(point) if point.is_file() else None)
         return "sweep", (manifest, points)
-    report = _json(path)
-    if isinstance(report, dict) and report.get("experiment") == "gait-speed" \
-            and isinstance(report.get("summary"), dict):
+    report = _json(path, lines=True)
+    if is_scenario(report):
+        return "scenario", report
+    if isinstance(report, list) and report and all(map(is_run, report)):
+        return "runs", report
+    if is_run(report):
+        return "runs", [report]
+    if is_gait_speed(report):
         return "gait-speed", report
     if not isinstance(report, dict) or not isinstance(report.get("algorithms"), dict):
         raise OptionError(f"{shown(str(path))} is neither a sweep directory nor the --json "
-                          "report of a gait-learning or gait-speed experiment")
+                          "output of a gait-learning or gait-speed experiment, of a scenario "
+                          "(`pcbl run FILE --scenario NAME --json`) or of runs (`pcbl run FILE "
+                          "--json`, one a line)")
     return "experiment", report
 
 
@@ -58,31 +73,56 @@ def _is_manifest(manifest: Any) -> bool:
                     and isinstance(e.get("point"), dict) for e in manifest["points"]))
 
 
-def _json(path: Path) -> Any:
+def _json(path: Path, lines: bool = False) -> Any:
+    """The JSON value in ``path``; with ``lines``, a file of several values, one a line
+    (JSON Lines, as a loop of ``pcbl run --json`` writes), as the list of them."""
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise OptionError(f"cannot read {shown(str(path))}: {exc.strerror or exc}") from None
-    except ValueError as exc:
+    except ValueError as exc:                       # not UTF-8
         raise OptionError(f"{shown(str(path))} is not JSON: {exc}") from None
+    try:
+        return json.loads(text)
+    except ValueError as exc:
+        error = exc
+    if lines and len(text.splitlines()) > 1:
+        try:
+            return [json.loads(line) for line in text.splitlines() if line.strip()]
+        except ValueError:
+            pass
+    raise OptionError(f"{shown(str(path))} is not JSON: {error}") from None
 
 
 def markdown(paths: list[str | Path], compare: bool = False) -> str:
-    """The Markdown of every stored result in ``paths``, one block each; with
-    ``compare``, gait-learning reports of one experiment in one table
-    (:func:`comparison_markdown`)."""
+    """The Markdown of every stored result in ``paths``, one block each, but the
+    scenario reports in one block (a row each) and the series of runs in one, the
+    falls of the gait-speed reports given with them as its columns; with ``compare``,
+    gait-learning reports of one experiment in one table (:func:`comparison_markdown`)."""
     if compare:
         reports = [load(path) for path in paths]
         if any(kind != "experiment" for kind, _ in reports):
             raise OptionError("--compare takes gait-learning reports (--json outputs), not "
                               "sweep directories")
         return comparison_markdown([report for _, report in reports]) + "\n"
+    loaded = [(Path(path), *load(path)) for path in paths]
+    scenarios = [value for _, kind, value in loaded if kind == "scenario"]
+    series = [(path, value) for path, kind, value in loaded if kind == "runs"]
+    # gait-speed reports given with series of runs are columns of the runs' table
+    speeds = [value for _, kind, value in loaded if kind == "gait-speed"] if series else []
     blocks = []
-    for path in paths:
-        kind, value = load(path)
-        blocks.append(sweep_markdown(*value) if kind == "sweep" else
-                      gait_speed_markdown(value) if kind == "gait-speed" else
-                      learning_markdown(value))
+    for _, kind, value in loaded:
+        if kind == "scenario":
+            if value is scenarios[0]:
+                blocks.append(scenario_markdown(scenarios))
+        elif kind == "runs":
+            if value is series[0][1]:
+                blocks.append(runs_markdown(series, speeds))
+        elif kind == "gait-speed":
+            if not series:
+                blocks.append(gait_speed_markdown(value))
+        else:
+            blocks.append(sweep_markdown(*value) if kind == "sweep" else learning_markdown(value))
     return "\n\n".join(blocks) + "\n"
 
 
@@ -339,5 +379,249 @@ def comparison_markdown(reports: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["REACHED", "TABLES", "comparison_markdown", "gait_speed_markdown", "learning_markdown", "load", "markdown", "seeds_text", "sweep_csv", "sweep_markdown",
+# -- pcbl run outputs: scenario reports and series of runs -------------------------------
+#
+# ``pcbl run FILE --scenario NAME --json`` (:meth:`pcbl.scenarios.Report.to_json`): the
+# reports given together make one table, a row per scenario; those whose every run has
+# a heading error (both robots' heading scenarios) a table of the walked turning radius
+# (Figures 3.20, 3.21).  ``pcbl run FILE --json``, one summary a line (a loop over
+# seeds): the files given together make one table, a row per file, named after it
+# (``genghis.jsonl``: ``genghis.pcbl``); gait-speed reports given with them add their
+# falls per strategy as columns (``genghis.pcbl`` is the strategy ``tokens``).
+# Nothing in them depends on when they are printed: wall times stay in the files.
+
+FALLS = "falls"
+MARGIN = "least stability margin"
+"""The criteria (:func:`pcbl.scenarios.no_falls`, :func:`pcbl.argos.scenarios.stable`)
+that have columns of their own in a scenario table."""
+
+RUN_KEYS = ("sim", "seed", "slices", "falls")
+"""What every ``pcbl run --json`` summary holds (pcbl.cli's ``_summary``)."""
+
+
+# -- pcbl run outputs: recognising them ---------------------------------------------------
+
+def is_scenario(report: Any) -> bool:
+    """Whether ``report`` is a ``pcbl run --scenario NAME --json`` output, with what its
+    table reads."""
+    return (isinstance(report, dict)
+            and all(isinstance(report.get(k), t) for k, t in
+                    (("scenario", str), ("sim", str), ("passed", bool), ("seeds", list),
+                     ("criteria", list), ("runs", list)))
+            and all(map(_count, report["seeds"]))
+            and all(isinstance(c, dict) and isinstance(c.get("name"), str)
+                    and isinstance(c.get("passed"), bool) and isinstance(c.get("values"), dict)
+                    and isinstance(c.get("seeds_failed"), list)
+                    and all(map(_count, c["seeds_failed"])) for c in report["criteria"])
+            and all(isinstance(r, dict) and _count(r.get("falls"))
+                    and isinstance(r.get("heading_error", {}), dict) for r in report["runs"]))
+
+
+def is_run(summary: Any) -> bool:
+    """Whether ``summary`` is a ``pcbl run --json`` output (without ``--scenario``)."""
+    return (isinstance(summary, dict) and isinstance(summary.get("sim"), str)
+            and all(_count(summary.get(k)) for k in RUN_KEYS[1:])
+            and (summary.get("speed") is None or _real(summary["speed"]))
+            and isinstance(summary.get("terrain", ""), str))
+
+
+def is_gait_speed(report: Any) -> bool:
+    """Whether ``report`` is a ``pcbl experiment gait-speed --json`` output, with the
+    parameters its titles read and a summary per strategy."""
+    p = report.get("parameters") if isinstance(report, dict) else None
+    return (isinstance(report, dict) and report.get("experiment") == "gait-speed"
+            and isinstance(p, dict) and isinstance(p.get("terrain"), str)
+            and _count(p.get("seed")) and _real(p.get("holes"))
+            and isinstance(report.get("summary"), dict)
+            and all(isinstance(r, dict) and _count(r.get("falls"))
+                    and _count(r.get("postures_with_falls")) for r in report["summary"].values()))
+
+
+def _count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _real(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _values_text(values: list) -> str:
+    """Values of one criterion over the seeds, in short: how many are true, the range
+    of numbers, each key's range for records, how often each other value came."""
+    if values and all(isinstance(v, bool) for v in values):
+        return f"{sum(values)}/{len(values)}"
+    if values and all(isinstance(v, dict) for v in values) \
+            and all(v.keys() == values[0].keys() for v in values):
+        return ", ".join(f"{k} {_values_text([v[k] for v in values])}" for k in values[0])
+    numbers = [v for v in values if _real(v)]
+    parts = []
+    if numbers:
+        low, high = min(numbers), max(numbers)
+        parts.append(f"{low:g}" if low == high else f"{low:g} .. {high:g}")
+    others = Counter(str(v) for v in values if not _real(v))
+    parts += [f"{v} on {n}" for v, n in others.items()]
+    return ", ".join(parts)
+
+
+# -- scenario tables -----------------------------------------------------------------------
+
+def _verdict(report: dict[str, Any]) -> str:
+    if report["passed"]:
+        return "pass"
+    return "FAIL: " + ", ".join(c["name"] for c in report["criteria"] if not c["passed"])
+
+
+def _title(what: str, reports: list[dict[str, Any]]) -> str:
+    sims = sorted({r["sim"] for r in reports})
+    seeds = {tuple(r["seeds"]) for r in reports}
+    where = f" on {', '.join(sims)}"
+    return (f"#### {what}{where}: seeds {seeds_text(list(seeds.pop()))}" if len(seeds) == 1
+            else f"#### {what}{where}")
+
+
+def scenario_markdown(reports: list[dict[str, Any]]) -> str:
+    """Scenario reports (``pcbl run ... --scenario NAME --json``) as one table, a row
+    per scenario in the order given; heading scenarios alone as
+    :func:`heading_markdown`."""
+    if all(r["runs"] and all(isinstance(run.get("heading_error"), dict) for run in r["runs"])
+           for r in reports):
+        return heading_markdown(reports)
+    lines = [_title("Scenarios", reports), "",
+             "| scenario | verdict | runs without a fall | falls in all | least stability "
+             "margin | what else |", "| --- | --- | ---: | ---: | ---: | --- |"]
+    for r in reports:
+        criteria = {c["name"]: c for c in r["criteria"]}
+        runs = r["runs"]
+        margin = criteria.get(MARGIN)
+        least = [v for v in margin["values"].values() if _real(v)] if margin else []
+        lines.append(f"| `{r['scenario']}` | {_verdict(r)} | "
+                     f"{sum(run['falls'] == 0 for run in runs)}/{len(runs)} | "
+                     f"{sum(run['falls'] for run in runs)} | "
+                     f"{format(min(least), 'g') if least else '-'} | {_else(r)} |")
+    return "\n".join(lines)
+
+
+def _else(report: dict[str, Any]) -> str:
+    """The "what else" cell: every criterion but the falls and the margin, then the
+    judged arcs and the largest drifts where the runs have heading errors."""
+    parts = []
+    for c in report["criteria"]:
+        if c["name"] in (FALLS, MARGIN):
+            continue
+        failed = f" (failed on seeds {seeds_text(c['seeds_failed'])})" if c["seeds_failed"] else ""
+        parts.append(f"{c['name']}: {_values_text(list(c['values'].values()))}{failed}")
+    errors = [run["heading_error"] for run in report["runs"]
+              if isinstance(run.get("heading_error"), dict)]
+    if errors:
+        h = _heading(errors)
+        parts.append(f"{h['arcs']} judged arcs; straight heading drift at most "
+                     f"{h['straight'][1]} rad; turn-in-place drift at most {h['turn'][1]}")
+    return "; ".join(parts) or "-"
+
+
+def _numbers(values: list) -> list[float]:
+    """The numbers of a heading error's field over the runs (None: no such segment;
+    ``"inf"``: an arc walked straight)."""
+    return [float(v) for v in values if _real(v) or v == "inf"]
+
+
+def _median_max(values: list[float], digits: int) -> tuple[str, str]:
+    if not values:
+        return "-", "-"
+    return tuple(format(v, f".{digits}f") for v in (statistics.median(values), max(values)))
+
+
+def _heading(errors: list[dict[str, Any]]) -> dict[str, Any]:
+    """Median and max over the runs of each run's largest radius error (of its judged
+    arcs), straight heading drift and turn-in-place drift; the judged arcs, and the
+    runs with one."""
+    arcs = [sum(isinstance(s, dict) and s.get("judged") is True for s in segments)
+            if isinstance(segments := e.get("segments"), list) else 0 for e in errors]
+    return {"radius": _median_max(_numbers([e.get("radius") for e in errors]), 4),
+            "straight": _median_max(_numbers([e.get("straight_drift") for e in errors]), 4),
+            "turn": _median_max(_numbers([e.get("turn_drift") for e in errors]), 1),
+            "arcs": sum(arcs), "judged_runs": sum(a > 0 for a in arcs)}
+
+
+def heading_markdown(reports: list[dict[str, Any]]) -> str:
+    """Heading scenarios (every run has a heading error, :func:`pcbl.trajectory.heading_error`)
+    as one table, a row per scenario: per run the largest relative radius error of its
+    judged arcs, the largest heading drift (rad) of its straight segments and position
+    drift of its turns in place; median and max over the runs."""
+    lines = [_title("Heading scenarios", reports), "",
+             "| scenario | falls | judged arcs (runs with one) | radius error, median / max "
+             "| straight drift (rad), median / max | turn-in-place drift, median / max "
+             "| verdict |", "| --- | ---: | ---: | --- | --- | --- | --- |"]
+    for r in reports:
+        h = _heading([run["heading_error"] for run in r["runs"]])
+        lines.append(f"| `{r['scenario']}` | {sum(run['falls'] for run in r['runs'])} | "
+                     f"{h['arcs']} ({h['judged_runs']}/{len(r['runs'])}) | "
+                     + " | ".join(" / ".join(h[k]) for k in ("radius", "straight", "turn"))
+                     + f" | {_verdict(r)} |")
+    return "\n".join(lines)
+
+
+# -- series of runs ------------------------------------------------------------------------
+
+def _ground(p: dict[str, Any]) -> str:
+    from pcbl.experiments.gait_speed import HOLES
+
+    if p["terrain"] != "abrupt":
+        return p["terrain"]
+    if p["holes"] == 0:
+        return "heights only"
+    return f"{p['holes'] * 100:g} % holes" + (" (default)" if p["holes"] == HOLES else "")
+
+
+def runs_markdown(series: list[tuple[Path, list[dict[str, Any]]]],
+                  speeds: list[dict[str, Any]]) -> str:
+    """Series of runs (``pcbl run FILE --json``, a file each) as one table, a row per
+    file: its runs, falls, runs with a fall and speed over the seeds; then, for each
+    gait-speed report in ``speeds``, the falls (postures with falls) of the strategy
+    whose controller the file is named after."""
+    from pcbl.experiments.gait_speed import STRATEGIES
+
+    kinds = {(run["sim"], run.get("terrain"), run["slices"]) for _, runs in series for run in runs}
+    seeds = {tuple(run["seed"] for run in runs) for _, runs in series}
+    if len(kinds) != 1 or len(seeds) != 1:
+        got = "; ".join(f"{shown(str(path))}: {_setting_text(runs)}" for path, runs in series)
+        raise OptionError("the runs given together must share simulator, terrain, slices and "
+                          f"seeds, got {got}")
+    (sim, terrain, slices), = kinds
+    strategy = {controller: name for name, controller in STRATEGIES.items()}
+    lines = [f"#### {sim}{f', {terrain} terrain' if terrain else ''}: {slices} slices, seeds "
+             f"{seeds_text(list(seeds.pop()))}", ""]
+    head = ["controller", "runs", "falls", "runs with a fall", "mean speed",
+            "speed, min .. max"]
+    head += [f"gait-speed seed {s['parameters']['seed']}, {_ground(s['parameters'])}"
+             for s in speeds]
+    lines += ["| " + " | ".join(head) + " |", "| --- |" + " ---: |" * (len(head) - 1)]
+    for path, runs in series:
+        name = f"{path.stem}.pcbl"
+        speed = [run["speed"] for run in runs if run.get("speed") is not None]
+        label = f"`{name}`" + (f" ({strategy[name]})" if name in strategy else "")
+        cells = [label, str(len(runs)), str(sum(run["falls"] for run in runs)),
+                 str(sum(run["falls"] > 0 for run in runs)),
+                 f"{statistics.fmean(speed):.3f}" if speed else "-",
+                 f"{min(speed):.3f} .. {max(speed):.3f}" if speed else "-"]
+        for s in speeds:
+            r = s["summary"].get(strategy.get(name, ""))
+            cells.append(f"{r['falls']} ({r['postures_with_falls']})" if r else "-")
+        lines.append("| " + " | ".join(cells) + " |")
+    if speeds:
+        lines += ["", "(gait-speed columns: the falls (postures with falls) of the strategy "
+                  "that runs the controller, in each report's postures)"]
+    return "\n".join(lines)
+
+
+def _setting_text(runs: list[dict[str, Any]]) -> str:
+    kinds = sorted({f"{r['sim']} {r.get('terrain') or ''} {r['slices']} slices".replace("  ", " ")
+                    for r in runs})
+    return f"{', '.join(kinds)}, seeds {seeds_text([r['seed'] for r in runs])}"
+
+
+__all__ = ["FALLS", "MARGIN", "REACHED", "RUN_KEYS", "TABLES", "comparison_markdown",
+           "gait_speed_markdown", "heading_markdown", "is_gait_speed", "is_run", "is_scenario",
+           "learning_markdown", "load", "markdown",
+           "runs_markdown", "scenario_markdown", "seeds_text", "sweep_csv", "sweep_markdown",
            "sweep_plot", "write_sweep"]
