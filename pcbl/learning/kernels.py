@@ -1,10 +1,12 @@
-"""Which implementation of the partial rule learner's hot loops runs.
+"""Which implementation of the learners' hot loops runs.
 
-With numba installed (optional extra ``pcbl[fast]``) the learner's rule activation,
-winner search, Statistics Update (Algorithm 6.3) and elimination candidates
-(Algorithm 6.4) are compiled loops (:mod:`pcbl.learning.numba_kernels`, cached on
-disk after the first compilation); without it the learner runs its numpy code.  Both
-give bit-identical results: the loops keep the numpy code's order of floating-point
+With numba installed (optional extra ``pcbl[fast]``) the partial rule learner's rule
+activation, winner search, Statistics Update (Algorithm 6.3), elimination candidates
+and composition of candidate pairs (Algorithm 6.4), the evaluation tree (Algorithms
+6.6-6.7, :class:`pcbl.learning.evaluation.Tree`) and Q-learning's choice and update
+are compiled loops (:mod:`pcbl.learning.numba_kernels`, cached on disk after the
+first compilation); without it the numpy and Python code runs.  Both give
+bit-identical results: the loops keep the numpy code's order of floating-point
 operations, and the winner of a combination is the same rule however it is found.
 
 Why numba: at mu = 10,000 a learning step is some thirty numpy calls on arrays of
