@@ -1,8 +1,10 @@
-"""The partial rule learner's hot loops compiled with numba (see :mod:`pcbl.learning.kernels`).
+"""The learners' hot loops compiled with numba (see :mod:`pcbl.learning.kernels`).
 
 Every kernel does, element by element and in the same order of floating-point
-operations, what the numpy code of :mod:`pcbl.learning.partial_rule` does over arrays,
-so both give bit-identical rules, statistics and choices (``tests/test_learning_golden.py``).
+operations, what the numpy and Python code it stands for does (in
+:mod:`pcbl.learning.partial_rule`, :mod:`~pcbl.learning.qlearning` and
+:class:`pcbl.learning.evaluation.Tree`), so both give bit-identical rules, statistics
+and choices (``tests/test_learning_golden.py``, ``tests/test_learning_evaluation.py``).
 No ``fastmath``: it would let LLVM reorder or fuse the arithmetic.
 """
 from __future__ import annotations
@@ -99,11 +101,9 @@ def winners(ac, rho, cmd_id, masks, n_comb, best_rho, best_slot):
             won = masks[b, w] & left[w]
             left[w] ^= won
             while won:
-                bit = won & (~won + np.uint64(1))   # the lowest set bit
-                k = w * 64 + _bit_index(bit)
-                position[k] = found
+                position[w * 64 + _bit_index(won)] = found
                 unwon -= 1
-                won ^= bit
+                won &= won - np.uint64(1)         # without its lowest set bit
         found += 1
     return order[:found].copy(), position
 
@@ -468,9 +468,8 @@ def tree_evaluate(cmd, rows, q, ga, value_masks, n_values, all_mask, n_comb):
                         for w in range(words):
                             bits = mask[n, w]
                             while bits:
-                                low = bits & (~bits + np.uint64(1))
-                                win[w * 64 + _bit_index(low)] = pos
-                                bits ^= low
+                                win[w * 64 + _bit_index(bits)] = pos
+                                bits &= bits - np.uint64(1)
                         if ga[pos] > guess:       # the strict > of Algorithm 6.7
                             guess, best = ga[pos], pos
                             cand[:] = mask[n]
@@ -483,7 +482,7 @@ def tree_evaluate(cmd, rows, q, ga, value_masks, n_values, all_mask, n_comb):
                                 open_[path[d], w] &= ~mask[n, w]
                         depth -= 1
                         continue
-                    m = _bit_index(np.uint64(rest & -rest))   # open node: extend it by its first motor
+                    m = _bit_index(np.uint64(rest))   # open node: extend it by its first motor
                     if nodes + n_values[m] > cap:
                         cap *= 2
                         mask, open_ = _grown(mask, cap), _grown(open_, cap)
