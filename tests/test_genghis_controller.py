@@ -356,6 +356,40 @@ def test_a_gait_step_of_an_unloaded_foot_waits_for_its_neighbours(run):
     assert s.register("Step[1]", "held") >= 1
 
 
+def test_a_translation_is_checked_again_on_the_support_that_executes_it(program):
+    """LegPosition executes the body translation of gesture execution's moves only as
+    far as the feet grounded in its own slice keep the stability margin: on the three
+    feet of a tripod, 10 behind the reference, a translation of 45 (feet back) would
+    bring the centre of gravity within 17 of the front edge; half of it keeps 37, so
+    the feet move back 22.5, not to the end of the workspace."""
+    s = program("tripod.pcbl", "legs").bind(seed=0, log=None, posture="neutral")
+    s.run(2)
+    for leg in gait.LEGS:
+        s.inject(f"LegPosition[{leg}]", "position", Vec(-10.0, -80.0) if leg in (1, 4, 5)
+                 else Vec(0.0, -40.0))
+    s.run(3)
+    assert contacts(s.sensors) == {1: True, 2: False, 3: False, 4: True, 5: True, 6: False}
+    for leg in gait.LEGS:
+        s.inject(f"LegPosition[{leg}]", "moves", [Vec(-45.0, 0.0)] * 6)
+        s.inject(f"LegPosition[{leg}]", "translation", Vec(-45.0, 0.0))
+    s.run(2)
+    assert [s.sensors[f"leg[{leg}].x"] for leg in (1, 4, 5)] == [-32.5] * 3
+    assert s.register("LegPosition[1]", "cuts") == 1 and s.summary()["falls"] == 0
+
+
+def test_a_translation_checked_before_a_foot_unloaded_does_not_tip_the_tripod(run):
+    """Abrupt ground of gait-speed seed 6, posture 14: with legs 2, 3 and 6 in the air,
+    the x balance's translation was checked on feet 1, 3, 4 and 5 (leg 3 had just
+    touched down, carrying 0.01), then leg 3 pressed in, leg 1 unloaded, and the
+    translation, executed on feet 3, 4 and 5, tipped the robot over at slice 83.
+    LegPosition checks it again on the feet grounded when it executes it."""
+    from pcbl.experiments.gait_speed import posture_seed
+
+    s = run("tripod.pcbl", 120, posture_seed(6, 14), terrain="abrupt")
+    assert s.summary()["falls"] == 0
+    assert s.register("LegPosition[3]", "cuts") >= 1
+
+
 # -- heading control and scenarios --------------------------------------------------------
 
 def test_a_direction_inversion_walks_back(program):
