@@ -382,12 +382,16 @@ def test_a_translation_checked_before_a_foot_unloaded_does_not_tip_the_tripod(ru
     the x balance's translation was checked on feet 1, 3, 4 and 5 (leg 3 had just
     touched down, carrying 0.01), then leg 3 pressed in, leg 1 unloaded, and the
     translation, executed on feet 3, 4 and 5, tipped the robot over at slice 83.
-    LegPosition checks it again on the feet grounded when it executes it."""
+    LegPosition checks it again on the feet grounded when it executes it: it cuts
+    that translation, the first it cuts in this run, and the robot walks on."""
     from pcbl.experiments.gait_speed import posture_seed
 
-    s = run("tripod.pcbl", 120, posture_seed(6, 14), terrain="abrupt")
+    s = run("tripod.pcbl", 82, posture_seed(6, 14), terrain="abrupt")
+    assert s.register("LegPosition[3]", "cuts") == 0
+    s.run(1)
+    assert s.register("LegPosition[3]", "cuts") == 1
+    s.run(40)
     assert s.summary()["falls"] == 0
-    assert s.register("LegPosition[3]", "cuts") >= 1
 
 
 # -- heading control and scenarios --------------------------------------------------------
