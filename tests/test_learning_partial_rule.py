@@ -306,7 +306,7 @@ def test_rule_generation_composes_the_best_pairs_of_all_of_ac_ant(width):
     L.refresh(live)
     L.e_bar, q, a = 3.0, 5.0, 0
     ac = t.active(FD.pack(LandmarkNavigation().reset(seed=2)[0]), FD.mask())
-    ant = ac[t.acc[ac, a]]
+    ant = ac[t.accordance(ac, a)]
     cand = [int(s) for s in ant if s != 0]
     score = {s: abs(t.q[s] - q) * t.c[s] + L.e_bar * (1 - t.c[s]) for s in cand}
     cand.sort(key=score.get)

@@ -150,6 +150,13 @@ class PcblServer(LanguageServer):
         except (OSError, UnicodeDecodeError):
             return []
 
+    def asked(self, params) -> tuple[ide.Analysis, ide.Position] | None:
+        """The analysis of the file a position request is about and the position in it,
+        or None for a file that is not open."""
+        uri = params.text_document.uri
+        analysis = self.analyses.get(uri)
+        return None if analysis is None else (analysis, self.from_client(uri, params.position))
+
     def from_client(self, uri: str, position: types.Position) -> ide.Position:
         codec = self.workspace.position_codec
         server = codec.position_from_client_units(self.lines(uri), position)
@@ -208,9 +215,8 @@ def build_server() -> PcblServer:
     @server.feature(types.TEXT_DOCUMENT_HOVER)
     @guarded
     def hover(ls: PcblServer, params: types.HoverParams):
-        uri = params.text_document.uri
-        analysis = ls.analyses.get(uri)
-        text = ide.hover(analysis, ls.from_client(uri, params.position)) if analysis else None
+        asked = ls.asked(params)
+        text = ide.hover(*asked) if asked else None
         if text is None:
             return None
         return types.Hover(contents=types.MarkupContent(kind=types.MarkupKind.Markdown,
@@ -219,23 +225,20 @@ def build_server() -> PcblServer:
     @server.feature(types.TEXT_DOCUMENT_DEFINITION)
     @guarded
     def definition(ls: PcblServer, params: types.DefinitionParams):
-        uri = params.text_document.uri
-        analysis = ls.analyses.get(uri)
-        found = ide.definition(analysis, ls.from_client(uri, params.position)) if analysis else None
+        asked = ls.asked(params)
+        found = ide.definition(*asked) if asked else None
         return ls.location(found) if found is not None else None
 
     @server.feature(types.TEXT_DOCUMENT_COMPLETION,
                     types.CompletionOptions(trigger_characters=[".", " "]))
     @guarded
     def completion(ls: PcblServer, params: types.CompletionParams):
-        uri = params.text_document.uri
-        analysis = ls.analyses.get(uri)
-        if analysis is None:
+        asked = ls.asked(params)
+        if asked is None:
             return None
-        found = ide.completions(analysis, ls.from_client(uri, params.position))
         items = [types.CompletionItem(label=c.label, kind=_COMPLETION_KIND[c.kind],
                                       detail=c.detail or None, sort_text=f"{i:05d}")
-                 for i, c in enumerate(found)]
+                 for i, c in enumerate(ide.completions(*asked))]
         return types.CompletionList(is_incomplete=False, items=items)
 
     @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)

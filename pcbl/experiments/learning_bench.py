@@ -60,13 +60,11 @@ def _observations(features: FeatureDetectors, steps: int, seed: int) -> np.ndarr
     return np.random.default_rng(seed).random((steps + 1, len(features))) < 0.5
 
 
-def _reward(obs: np.ndarray, action: np.ndarray) -> float:
-    return float(sum(int(action[k]) == int(obs[k]) for k in range(3)))
-
-
 class _Rewards:
-    """:func:`_reward` of the k-th observation, its first three detectors read before
-    the clock starts (indexing numpy scalars took about as long as a Q-learning step)."""
+    """The reference task's reward for the k-th observation and an action: how many of
+    motors 1..3 equal detectors 1..3.  The observations' first three detectors are read
+    before the clock starts (indexing numpy scalars took about as long as a Q-learning
+    step)."""
 
     def __init__(self, obs: np.ndarray):
         self.first = [tuple(row) for row in obs[:, :3].astype(int).tolist()]
@@ -162,6 +160,7 @@ def xcs_steps_per_second(steps: int = 3000, seed: int = 0, repeat: int = 1) -> d
 
     features, space = reference_task()
     obs = _observations(features, steps, seed + 2)
+    reward = _Rewards(obs)
     situations = [BitString(tuple(bool(b) for b in row)) for row in obs]
     combos = space.combinations
 
@@ -183,7 +182,7 @@ def xcs_steps_per_second(steps: int = 3000, seed: int = 0, repeat: int = 1) -> d
             return situations[self.k]
 
         def execute(self, action):
-            r = _reward(obs[self.k], combos[action])
+            r = reward(self.k, combos[action])
             self.k += 1
             return r
 
@@ -233,7 +232,7 @@ def evaluation_speed(evaluations: int = 100, seed: int = 0, motors: int = 12, re
         best = [np.inf, np.inf, np.inf]
         for _ in range(repeat):                   # each evaluator's calls in a row: neither
             t0 = time.perf_counter()              # runs in the caches the other left (as
-            by_brute = brute_force(t.acc[order], q, ga)   # tree-vs-brute times them)
+            by_brute = brute_force(t.accordance(order), q, ga)   # tree-vs-brute times them)
             best[0] = min(best[0], time.perf_counter() - t0)
         for k, evaluator in ((1, tree), (2, python_tree)):
             for _ in range(repeat):

@@ -128,7 +128,7 @@ class SameDraws(PartialRuleLearner):
         brute_s = tree_s = np.inf
         for _ in range(self.repeat):              # each evaluator's calls in a row: neither
             t0 = time.perf_counter()              # runs in the caches the other left
-            by_brute = brute_force(t.acc[order], q, ga)
+            by_brute = brute_force(t.accordance(order), q, ga)
             brute_s = min(brute_s, time.perf_counter() - t0)
         for _ in range(self.repeat):
             t0 = time.perf_counter()

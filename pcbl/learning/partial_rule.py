@@ -234,7 +234,7 @@ class PartialRuleLearner(kernels.UsesKernels):
         self._set_active(obs)
         ev = self._evaluate(self._ac) if evaluate else None
         ant = self.table.still_in(ant, version)               # drop rules removed since
-        return ant[self.table.acc[ant, a]], ev                # AC_ant(a)
+        return ant[self.table.accordance(ant, a)], ev                # AC_ant(a)
 
     def update(self, ant: np.ndarray, reward: float, v: float) -> None:
         """Statistics Update (Algorithm 6.3) and Partial Rule Management (Algorithm 6.4)
@@ -284,7 +284,7 @@ class PartialRuleLearner(kernels.UsesKernels):
         while True:
             r = rank_prefix(ac, rho, k)
             order = ac[r]
-            winners = first_accordant(t.acc[order])
+            winners = first_accordant(t.accordance(order))
             if len(r) == len(ac) or (winners >= 0).all():
                 break
             k *= 4
@@ -628,7 +628,7 @@ class PartialRuleLearner(kernels.UsesKernels):
         _, rho, eps = self._stats(ac)
         r = rank(ac, rho)
         order = ac[r]
-        winners = t.acc[order].argmax(axis=0)
+        winners = t.accordance(order).argmax(axis=0)
         out = []
         for k, pos in enumerate(winners):
             s = int(order[pos])

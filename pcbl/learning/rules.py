@@ -10,10 +10,11 @@ storage, so that the set of active rules is one vectorised expression over all r
   rule ``s`` is active for packed observation ``o`` iff ``pos & ~o == 0`` and
   ``neg & o == 0`` (in every word);
 * ``cmd[s, m]``: the value the partial command gives motor ``m``, or -1;
-* ``acc[s, k]``: whether the partial command is in accordance with valid combination
-  ``k`` (precomputed when the rule is inserted);
+* :meth:`RuleTable.accordance`: whether a rule's partial command is in accordance with
+  each valid combination ``k``, read from its command's row (below);
 * ``cmd_id[s]``: the number of the rule's distinct command (commands are numbered as
-  they first appear and never forgotten); ``command_acc[cmd_id[s]]`` is ``acc[s]``, and
+  they first appear and never forgotten); ``command_acc[c, k]``: whether command ``c`` is
+  in accordance with combination ``k`` (computed when the command first appears), and
   ``command_mask[c]`` holds the same as bits (bit k of word k // 64: combination k; the
   compiled evaluation finds the winners per command, :mod:`pcbl.learning.kernels`);
 * ``q``, ``e``, ``i``: the statistics, with ``c`` (confidence) and ``rho`` (relevance)
@@ -147,7 +148,6 @@ class RuleTable:
         self.pos = np.zeros((n, self.words), dtype=np.uint64)
         self.neg = np.zeros((n, self.words), dtype=np.uint64)
         self.cmd = np.full((n, nm), -1, dtype=np.int64)
-        self.acc = np.zeros((n, nc), dtype=bool)
         self.q = np.zeros(n)
         self.e = np.zeros(n)
         self.i = np.zeros(n, dtype=np.int64)
@@ -261,9 +261,8 @@ class RuleTable:
         return slot
 
     def index_command(self, slot: int) -> None:
-        """Set ``acc`` and ``cmd_id`` of ``slot`` from its command row (a known command's
-        accordance is copied: comparing the row with every combination took most of
-        the time of inserting a rule)."""
+        """Set ``cmd_id`` of ``slot`` from its command row, numbering a new command and
+        computing its accordance with every combination."""
         c = self.cmd[slot]
         key = c.tobytes()
         number = self._commands.get(key)
@@ -277,8 +276,15 @@ class RuleTable:
             raw = np.zeros(8 * self.command_mask.shape[1], dtype=np.uint8)
             raw[:(len(acc) + 7) // 8] = np.packbits(acc, bitorder="little")
             self.command_mask[number] = raw.view("<u8")
-        self.acc[slot] = self.command_acc[number]
         self.cmd_id[slot] = number
+
+    def accordance(self, slots: np.ndarray, combination: int | None = None) -> np.ndarray:
+        """(slots x combinations): whether each live rule's command is in accordance with
+        each valid combination (its command's row of ``command_acc``); with
+        ``combination``, with that one only (a vector over ``slots``)."""
+        if combination is None:
+            return self.command_acc[self.cmd_id[slots]]
+        return self.command_acc[self.cmd_id[slots], combination]
 
     def still_in(self, slots: np.ndarray, version: int) -> np.ndarray:
         """``slots`` (taken when ``removals`` was ``version``) less those removed since."""
@@ -300,7 +306,6 @@ class RuleTable:
                     self.children[p] -= 1
             self.ids[slot] = -1
             self.parent1[slot] = self.parent2[slot] = -1
-            self.acc[slot] = False
             self.pos[slot] = self.neg[slot] = self._never    # a free slot is never active
             self.free.append(slot)
             self.size -= 1
@@ -309,7 +314,7 @@ class RuleTable:
 
     def _grow(self) -> None:
         extra = max(16, self.capacity)
-        for name in ("pos", "neg", "cmd", "acc", "q", "e", "i", "c", "rho", "creation_error",
+        for name in ("pos", "neg", "cmd", "q", "e", "i", "c", "rho", "creation_error",
                      "parent1", "parent2", "children", "ids", "cmd_id", "removed_at"):
             arr = getattr(self, name)
             fill = {"cmd": -1, "parent1": -1, "parent2": -1, "ids": -1, "cmd_id": -1,

@@ -41,7 +41,7 @@ def greedy(learner: PartialRuleLearner, observation: np.ndarray) -> int:
     ac = t.active(features.pack(observation), features.mask())
     order = ac[rank(ac, t.rho[ac])]
     q = t.q[order]
-    return int(brute_force(t.acc[order], q, q).candidates[0])
+    return int(brute_force(t.accordance(order), q, q).candidates[0])
 
 
 class Arbiter:
